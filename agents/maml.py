@@ -1,0 +1,384 @@
+"""MAML for reinforcement learning (Finn et al. 2017), with a TRPO outer loop, as one agent.
+
+Meta-training (one ``train_iteration``):
+
+1. draw a meta-batch of training tasks (without replacement) from the agent's generator;
+2. roll out the shared initial policy ``theta`` ``rollouts_per_task`` times on each task;
+3. per task, take ``num_inner_steps`` vanilla policy-gradient steps (linear baseline, GAE,
+   normalised advantages), sampling fresh rollouts from each intermediate policy;
+4. roll out each task's adapted policy ``theta'_i``;
+5. update ``theta`` by TRPO on the mean over tasks of the surrogate of ``theta'_i(theta)``
+   on the post-update rollouts, with the KL between the adapted policies bounded by
+   ``max_kl``. The adaptation is recomputed inside the objective with ``create_graph=True``, so
+   the gradient and the KL Hessian go through the inner step (second order).
+
+Adaptation on an unseen task (``adapter``): trial 0 is the meta-learned initial policy; after
+every trial the adapter takes one inner step (``fast_lr``) on the trial's trajectory
+(``adapt_on="latest"``, on-policy, the default) or on all trials so far, importance-weighted
+by the policies that collected them (``adapt_on="all"``). MAML reads no demonstration.
+
+Modules: policy and units in :mod:`agents.maml_policy`, returns/baseline/GAE in
+:mod:`agents.maml_returns`, the losses in :mod:`agents.maml_objective`, TRPO in :mod:`agents.trpo`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import torch
+
+from agents.interface import Adapter, Agent, Sampler
+from agents.maml_objective import inner_step, log_probs, outer_task, outer_terms
+from agents.maml_policy import GaussianMLP, Params, SampledGaussianPolicy, detached_params
+from agents.maml_returns import BatchSpec, LinearFeatureBaseline, TaskBatch, task_batch
+from agents.trpo import TRPOSettings, trpo_step
+from tasks.controllers import ACTION_LIMIT, pi_h
+from tasks.trajectory import Trajectory
+
+_OBS_DIM = 3
+_ACTION_DIM = 3
+_DTYPES = {"float32": torch.float32, "float64": torch.float64}
+_ADAPT_MODES = ("latest", "all")
+
+
+@dataclass(frozen=True)
+class MAMLConfig:
+    """MAML-TRPO settings; defaults follow the reference MAML-RL setup (Finn et al. 2017)."""
+
+    fast_lr: float = 0.1
+    """Inner-loop (and adaptation) step size of the vanilla policy gradient."""
+    num_inner_steps: int = 1
+    """Inner policy-gradient steps per task during meta-training, each on fresh rollouts."""
+    meta_batch_size: int = 20
+    """Training tasks per meta-iteration (drawn without replacement; at most the training tasks)."""
+    rollouts_per_task: int = 20
+    """Episodes per task for each inner step and for the post-update (outer) batch."""
+    max_kl: float = 0.01
+    """TRPO's bound on the mean KL between the pre- and post-step adapted policies."""
+    cg_iters: int = 10
+    """Conjugate-gradient iterations for the TRPO step direction."""
+    cg_damping: float = 1e-5
+    """Damping added to the KL Hessian-vector product (F + damping * I)."""
+    ls_backtrack_ratio: float = 0.5
+    """Factor by which the line search shrinks a rejected step."""
+    ls_max_steps: int = 15
+    """Line-search fractions tried before the step is rejected and the parameters kept."""
+    gamma: float = 0.99
+    """Discount factor of returns and GAE."""
+    gae_lambda: float = 1.0
+    """GAE lambda (1.0: Monte-Carlo returns minus the baseline)."""
+    reward_scale: float = 100.0
+    """Multiplies rewards before returns are taken: -0.01..-0.05 m a step becomes -1..-5 (cm), the
+    magnitude the baseline's ridge and the reference step sizes were tuned for."""
+    normalize_advantages: bool = True
+    """Standardise advantages per task (as the reference does) before each policy-gradient loss."""
+    baseline_reg: float = 1e-5
+    """Initial ridge coefficient of the per-task linear feature baseline."""
+    hidden_sizes: tuple[int, ...] = (100, 100)
+    """Widths of the policy MLP's hidden layers (reference: 100, 100)."""
+    activation: Literal["relu", "tanh"] = "relu"
+    """Hidden-layer nonlinearity: relu or tanh."""
+    init_std: float = 0.5
+    """Initial action standard deviation, in units of the action limit (0.5: 1 mm)."""
+    obs_scale: float = 500.0
+    """Multiplies states (metres) at the policy's input: 1 / ACTION_LIMIT, so 2 mm reads as 1."""
+    first_order: bool = False
+    """Drop the second-order terms (first-order MAML); False is real MAML."""
+    adapt_on: Literal["latest", "all"] = "latest"
+    """Adaptation data per step on an unseen task: 'latest' trial (on-policy) or 'all' trials so
+    far (importance-weighted by the policy that collected each)."""
+    residual: bool = False
+    """Add the hand-engineered P controller to the policy mean (an extra; the paper's MAML has none)."""
+    dtype: Literal["float32", "float64"] = "float32"
+    """Floating-point type of the policy and its batches: float32 or float64."""
+
+    def __post_init__(self) -> None:
+        positive = ("fast_lr", "max_kl", "init_std", "obs_scale", "reward_scale")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"MAMLConfig.{name} must be positive, got {getattr(self, name)}")
+        for name in ("num_inner_steps", "meta_batch_size", "rollouts_per_task", "cg_iters", "ls_max_steps"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"MAMLConfig.{name} must be at least 1, got {getattr(self, name)}")
+        if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
+            raise ValueError(
+                f"MAMLConfig.gamma and gae_lambda must be in [0, 1], got {self.gamma}, {self.gae_lambda}"
+            )
+        if self.adapt_on not in _ADAPT_MODES:
+            raise ValueError(f"MAMLConfig.adapt_on must be one of {_ADAPT_MODES}, got {self.adapt_on!r}")
+        if self.dtype not in _DTYPES:
+            raise ValueError(f"MAMLConfig.dtype must be one of {sorted(_DTYPES)}, got {self.dtype!r}")
+        if not self.hidden_sizes or any(int(h) < 1 for h in self.hidden_sizes):
+            raise ValueError(f"MAMLConfig.hidden_sizes must be positive widths, got {self.hidden_sizes}")
+        if self.cg_damping < 0 or self.baseline_reg < 0:
+            raise ValueError("MAMLConfig.cg_damping and baseline_reg must be non-negative")
+        # TRPOSettings validates the line-search knobs.
+        TRPOSettings(self.max_kl, self.cg_iters, self.cg_damping, self.ls_backtrack_ratio, self.ls_max_steps)
+
+
+def _residual_offset_fn(action_limit: float) -> Callable[[np.ndarray, int], np.ndarray]:
+    """The P controller's action in normalised units, for the residual variant."""
+
+    def offset(obs: np.ndarray, step: int) -> np.ndarray:
+        return np.asarray(pi_h(obs, step), dtype=np.float64) / action_limit
+
+    return offset
+
+
+class MAMLAgent(Agent):
+    """MAML-TRPO behind the project's agent interface (see the module docstring)."""
+
+    name: ClassVar[str] = "maml"
+    recipe = "maml"
+    trains = True
+    uses_demonstration = False
+
+    def __init__(
+        self,
+        config: MAMLConfig | None = None,
+        seed: int = 0,
+        device: str = "cpu",
+    ) -> None:
+        self.config = config if config is not None else MAMLConfig()
+        self.seed = int(seed)
+        self.device = torch.device(device)
+        self.dtype = _DTYPES[self.config.dtype]
+        self.action_limit = float(ACTION_LIMIT)
+        self.generator = torch.Generator()  # on CPU on every device: the same draws everywhere
+        self.generator.manual_seed(self.seed)
+        cfg = self.config
+        self.module = GaussianMLP(
+            _OBS_DIM,
+            _ACTION_DIM,
+            tuple(int(h) for h in cfg.hidden_sizes),
+            cfg.activation,
+            cfg.init_std,
+            self.generator,
+            self.dtype,
+            self.device,
+        )
+        offset_fn = _residual_offset_fn(self.action_limit) if cfg.residual else None
+        self.spec = BatchSpec(
+            obs_scale=cfg.obs_scale,
+            action_limit=self.action_limit,
+            reward_scale=cfg.reward_scale,
+            gamma=cfg.gamma,
+            gae_lambda=cfg.gae_lambda,
+            normalize_advantages=cfg.normalize_advantages,
+            baseline=LinearFeatureBaseline(cfg.baseline_reg),
+            dtype=self.dtype,
+            device=self.device,
+            mean_offset_fn=offset_fn,
+        )
+        self.trpo = TRPOSettings(
+            cfg.max_kl, cfg.cg_iters, cfg.cg_damping, cfg.ls_backtrack_ratio, cfg.ls_max_steps
+        )
+        self.iteration = 0
+        self.env_steps = 0
+        self.last_timings: dict[str, float] = {}
+        """Wall-clock split of the last iteration (sample_s, update_s); kept out of the diagnostics
+        so that logs of equal runs stay byte-identical."""
+        self._adapters_made: dict[int, int] = {}
+
+    # -- policies -------------------------------------------------------------------------------
+
+    def params(self) -> Params:
+        """The live (leaf) parameters of the initial policy, by name."""
+        return dict(self.module.named_parameters())
+
+    def rollout_policy(
+        self, params_by_task: dict[int | None, Params], generator: torch.Generator | None = None
+    ) -> SampledGaussianPolicy:
+        """A rollout policy acting with the given parameter sets (noise from ``generator``)."""
+        return SampledGaussianPolicy(
+            self.module,
+            params_by_task,
+            generator if generator is not None else self.generator,
+            self.config.obs_scale,
+            self.action_limit,
+            self.spec.mean_offset_fn,
+        )
+
+    def batch(self, trajectories: Sequence[Trajectory]) -> TaskBatch:
+        """One task's policy-gradient batch under this agent's units and return settings."""
+        return task_batch(trajectories, self.spec)
+
+    # -- meta-training --------------------------------------------------------------------------
+
+    def _meta_batch(self, sampler: Sampler) -> list[int]:
+        ids = list(sampler.task_ids)
+        if self.config.meta_batch_size > len(ids):
+            raise ValueError(
+                f"meta_batch_size {self.config.meta_batch_size} exceeds the {len(ids)} training tasks"
+            )
+        order = torch.randperm(len(ids), generator=self.generator).tolist()
+        return [int(ids[i]) for i in order[: self.config.meta_batch_size]]
+
+    def _sample(
+        self, sampler: Sampler, tasks: list[int], params_by_task: dict[int | None, Params]
+    ) -> list[list[Trajectory]]:
+        k = self.config.rollouts_per_task
+        trajectories = sampler.rollouts(tasks, self.rollout_policy(params_by_task), k)
+        if len(trajectories) != len(tasks) * k:
+            raise ValueError(f"sampler returned {len(trajectories)} trajectories, expected {len(tasks) * k}")
+        self.env_steps += sum(len(t) for t in trajectories)
+        return [trajectories[i * k : (i + 1) * k] for i in range(len(tasks))]
+
+    def train_iteration(self, sampler: Sampler) -> dict[str, float]:
+        """One meta-iteration: sample, adapt per task, sample again, one TRPO step on ``theta``."""
+        cfg = self.config
+        steps_before = self.env_steps
+        sample_s = 0.0
+        start = time.perf_counter()
+        tasks = self._meta_batch(sampler)
+        theta = detached_params(self.module)
+        current: dict[int | None, Params] = {None: theta}
+        inner_batches: list[list[TaskBatch]] = [[] for _ in tasks]
+        pre_returns: list[float] = []
+        for step in range(cfg.num_inner_steps):
+            t0 = time.perf_counter()
+            per_task = self._sample(sampler, tasks, current)
+            sample_s += time.perf_counter() - t0
+            if step == 0:
+                pre_returns = [t.episode_return for trajs in per_task for t in trajs]
+            new_current: dict[int | None, Params] = {}
+            for i, (task, trajs) in enumerate(zip(tasks, per_task, strict=True)):
+                batch = self.batch(trajs)
+                inner_batches[i].append(batch)
+                params = current.get(task, theta)
+                with torch.enable_grad():
+                    leaf = {n: p.detach().requires_grad_(True) for n, p in params.items()}
+                    adapted = inner_step(self.module, leaf, batch, cfg.fast_lr, create_graph=False)
+                new_current[task] = {n: p.detach() for n, p in adapted.items()}
+            current = new_current
+        t0 = time.perf_counter()
+        post = self._sample(sampler, tasks, current)
+        sample_s += time.perf_counter() - t0
+        outer_data = [
+            outer_task(self.module, theta_req(theta), inner_batches[i], self.batch(post[i]), cfg.fast_lr)
+            for i in range(len(tasks))
+        ]
+        params = self.params()
+        names = list(params)
+
+        def objective(create_graph: bool):
+            return outer_terms(
+                self.module, params, outer_data, cfg.fast_lr, create_graph and not cfg.first_order
+            )
+
+        result = trpo_step([params[n] for n in names], objective, self.trpo)
+        self.iteration += 1
+        total = time.perf_counter() - start
+        self.last_timings = {"sample_s": sample_s, "update_s": total - sample_s, "total_s": total}
+        post_trajs = [t for trajs in post for t in trajs]
+        return {
+            "pre_return": float(np.mean(pre_returns)),
+            "post_return": float(np.mean([t.episode_return for t in post_trajs])),
+            "post_success": float(np.mean([t.succeeded for t in post_trajs])),
+            "surrogate_before": result.loss_before,
+            "surrogate_after": result.loss_after,
+            "kl": result.kl,
+            "step_fraction": result.step_fraction,
+            "accepted": float(result.accepted),
+            "grad_norm": result.grad_norm,
+            "env_steps": float(self.env_steps - steps_before),
+        }
+
+    # -- adaptation -----------------------------------------------------------------------------
+
+    def adapter(self, task_id: int, demonstration: Trajectory | None = None) -> MAMLAdapter:
+        """A fresh adaptation session on ``task_id``; the demonstration is ignored (MAML uses none).
+
+        The session's action noise comes from its own generator, seeded from (agent seed,
+        iteration, task, how many sessions of this task this agent object has opened), so that
+        evaluation never consumes the training generator and repeated sessions differ.
+        """
+        count = self._adapters_made.get(int(task_id), 0)
+        self._adapters_made[int(task_id)] = count + 1
+        entropy = [self.seed, self.iteration, int(task_id), count]
+        seed = int(np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+        generator = torch.Generator()
+        generator.manual_seed(seed)
+        return MAMLAdapter(self, int(task_id), generator)
+
+    # -- checkpoints ----------------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        """Parameters, RNG state and counters (the baseline is refit per batch and has no state)."""
+        return {
+            "policy": {n: p.detach().cpu().clone() for n, p in self.module.named_parameters()},
+            "rng": self.generator.get_state(),
+            "iteration": self.iteration,
+            "env_steps": self.env_steps,
+            "seed": self.seed,
+            "config": asdict(self.config),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        for key in ("policy", "rng", "iteration", "env_steps"):
+            if key not in state:
+                raise KeyError(f"MAML state_dict lacks {key!r}")
+        own = dict(self.module.named_parameters())
+        if set(state["policy"]) != set(own):
+            raise KeyError(f"MAML state_dict parameters {sorted(state['policy'])} do not match {sorted(own)}")
+        with torch.no_grad():
+            for n, p in own.items():
+                if state["policy"][n].shape != p.shape:
+                    raise ValueError(
+                        f"MAML state_dict {n} has shape {tuple(state['policy'][n].shape)}, "
+                        f"expected {tuple(p.shape)}"
+                    )
+                p.copy_(state["policy"][n].to(device=self.device, dtype=self.dtype))
+        self.generator.set_state(state["rng"])
+        self.iteration = int(state["iteration"])
+        self.env_steps = int(state["env_steps"])
+        self._adapters_made = {}
+
+
+def theta_req(theta: Params) -> Params:
+    """Leaf copies of ``theta`` that require grad (the inner step differentiates with respect to them)."""
+    return {n: p.detach().clone().requires_grad_(True) for n, p in theta.items()}
+
+
+@dataclass
+class _Trial:
+    trajectory: Trajectory
+    batch_params: Params
+
+
+class MAMLAdapter(Adapter):
+    """Gradient steps on one unseen task, trial after trial (see ``MAMLConfig.adapt_on``)."""
+
+    def __init__(self, agent: MAMLAgent, task_id: int, generator: torch.Generator) -> None:
+        self._agent = agent
+        self.task_id = task_id
+        self._generator = generator
+        self.params: Params = detached_params(agent.module)
+        self._trials: list[_Trial] = []
+
+    def policy(self) -> SampledGaussianPolicy:
+        """The current adapted policy (the meta-learned initial policy before any trial)."""
+        return self._agent.rollout_policy({None: self.params}, self._generator)
+
+    def observe(self, trial: Trajectory) -> None:
+        """One inner step on the latest trial, or on all trials so far (importance-weighted)."""
+        if trial.task_id != self.task_id:
+            raise ValueError(f"adapter of task {self.task_id} got a trial of task {trial.task_id}")
+        agent = self._agent
+        self._trials.append(_Trial(trial, self.params))
+        used = self._trials if agent.config.adapt_on == "all" else self._trials[-1:]
+        batch = agent.batch([t.trajectory for t in used])
+        behaviour = None
+        if agent.config.adapt_on == "all":
+            with torch.no_grad():
+                behaviour = torch.cat(
+                    [log_probs(agent.module, t.batch_params, agent.batch([t.trajectory])) for t in used]
+                )
+        with torch.enable_grad():
+            leaf = theta_req(self.params)
+            new = inner_step(agent.module, leaf, batch, agent.config.fast_lr, False, behaviour)
+        self.params = {n: p.detach() for n, p in new.items()}

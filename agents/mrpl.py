@@ -1,0 +1,449 @@
+"""MRPL (Algorithms 1 and 2 of the paper) and, through three flags, its ablations and PEARL.
+
+One implementation serves five registered methods; the flags are fixed by the method's name:
+
+============================  ========  ==================  ==========  ============
+name                          residual  use_demonstration   protocol    recipe
+============================  ========  ==================  ==========  ============
+``mrpl``                      yes       yes                 mrpl        mrpl
+``mrpl-nodemo``               yes       no                  mrpl        mrpl
+``mrpl-noresi``               no        yes                 mrpl        mrpl-noresi
+``mrpl-noresi-nodemo``        no        no                  mrpl        mrpl-noresi
+``pearl``                     no        no                  pearl       mrpl-noresi
+============================  ========  ==================  ==========  ============
+
+Training (Algorithm 1) depends only on ``residual``, so methods of one recipe share one trained
+model and load each other's ``state_dict``. The flags are not config fields because changing them
+changes *which* method runs, not how it is tuned; the config holds the hyper-parameters shared by
+all five.
+
+TCRP: u' = pi_H(s, t) + pi_phi(u | s, z) (eq. 2), pi_phi a tanh-Gaussian MLP scaled to
++-ACTION_LIMIT. Residual agents store the residual u = u' - pi_H(s, t) (the executed u' from the
+trajectory, so clipping by the executor is accounted for) in their buffers and contexts;
+non-residual agents store u'.
+
+Adaptation (Algorithm 2, protocol ``mrpl``): the demonstration's actions are preprocessed
+(u <- u' - pi_H(s, t) for residual agents), the context starts as the demonstration (or empty
+without one), and every trial samples z from the posterior of all the context so far, rolls out
+and appends its transitions. Protocol ``pearl`` (PEARL's evaluation): z from the prior for the
+first ``num_exploration_trials`` trials, then from the posterior of the trials so far.
+
+Latent size: 5 (``latent_size``). The paper's text says the TEN ends in FC_10 and that TCRP takes a
+13-D input, which reads as a 10-D z; but FC_10 is exactly a mean and a variance of a 5-D z, the
+authors' released configuration uses 5, and with 5 the networks here have 822k parameters, the
+821k measured for the authors' code (DESIGN.md) up to their 7-D context. So 5 it is; 10 is one
+override away.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import numpy as np
+import torch
+
+from agents.interface import Adapter, Agent, Sampler
+from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
+from agents.replay import ROW_DIM, TaskReplay
+from tasks.controllers import ACTION_LIMIT, pi_h
+from tasks.policy import Policy
+from tasks.trajectory import Trajectory
+
+Protocol = Literal["mrpl", "pearl"]
+
+
+@dataclass(frozen=True)
+class MRPLConfig:
+    """Hyper-parameters of MRPL and its variants (defaults: the paper, PEARL and the authors' config)."""
+
+    latent_size: int = 5
+    """Size of the task latent z (5: the authors' configuration; the paper's text implies 10)."""
+    policy_hidden: tuple[int, ...] = (300, 300, 300)
+    """Hidden layers of the residual policy pi_phi (TCRP: FC300-FC300-FC300)."""
+    critic_hidden: tuple[int, ...] = (300, 300, 300)
+    """Hidden layers of the two Q networks and the V network (PEARL's net size 300)."""
+    encoder_hidden: tuple[int, ...] = (200, 200, 200)
+    """Hidden layers of the task encoder TEN (FC200-FC200-FC200)."""
+    lr: float = 3e-4
+    """Adam learning rate of every network."""
+    gamma: float = 0.99
+    """Discount factor."""
+    tau: float = 0.005
+    """Soft-update rate of the target V network."""
+    reward_scale: float = 100.0
+    """Rewards (minus a distance in metres) are multiplied by this in the Bellman target."""
+    kl_weight: float = 0.1
+    """beta of eq. 4: weight of KL(q(z|c) || N(0, I)), summed over the meta-batch's tasks."""
+    batch_size: int = 256
+    """Transitions per task drawn from B_rl for each update."""
+    context_batch_size: int = 256
+    """Context transitions per task drawn from B_c for each update (and for posterior rollouts)."""
+    meta_batch: int = 16
+    """Tasks per update (drawn with replacement from the training tasks)."""
+    horizon: int = 50
+    """The tasks' episode length; turns the step budgets below into episode counts."""
+    num_initial_steps: int = 2000
+    """Env steps per training task collected with prior z before the first update (both buffers)."""
+    num_tasks_sample: int = 5
+    """Training tasks (distinct) whose data are refreshed in each iteration."""
+    num_steps_prior: int = 400
+    """Per sampled task and iteration: env steps with z from the prior, into B_rl and B_c."""
+    num_steps_posterior: int = 0
+    """Per sampled task and iteration: env steps with z from the posterior of B_c, into B_rl and B_c."""
+    num_extra_rl_steps_posterior: int = 400
+    """Per sampled task and iteration: env steps with posterior z, into B_rl only."""
+    num_train_steps_per_itr: int = 2000
+    """Gradient updates per iteration."""
+    replay_capacity: int = 1_000_000
+    """Capacity of each task's B_rl (rows; memory is allocated as the buffer fills)."""
+    policy_mean_reg: float = 1e-3
+    """Weight of the policy's mean^2 regulariser (PEARL)."""
+    policy_std_reg: float = 1e-3
+    """Weight of the policy's log_std^2 regulariser (PEARL)."""
+    obs_scale: float = 100.0
+    """Positions (states, and the reward, a distance) are multiplied by this before the networks
+    see them (metres -> centimetres): raw metres (~1e-3) would leave ReLU networks nearly blind."""
+    clip_aware_critic: bool = True
+    """Evaluate Q at the residual that acts after the executor clips u' = pi_H + u to the action
+    range, i.e. at the quantity the buffers store; False evaluates Q at the raw policy output."""
+    amp_bf16: bool = False
+    """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32)."""
+    deterministic_adaptation: bool = True
+    """Adaptation trials act with the policy's mean (tanh of it), as PEARL evaluates; z is still
+    sampled from the posterior."""
+    num_exploration_trials: int = 1
+    """Protocol ``pearl`` only: trials that use a prior z before the posterior takes over."""
+
+    def __post_init__(self) -> None:
+        positive = ["latent_size", "batch_size", "context_batch_size", "meta_batch", "horizon",
+                    "num_tasks_sample", "replay_capacity", "lr", "reward_scale", "obs_scale"]
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ValueError(f"MRPLConfig.{name} must be positive, got {getattr(self, name)!r}")
+        nonneg = ["num_initial_steps", "num_steps_prior", "num_steps_posterior",
+                  "num_extra_rl_steps_posterior", "num_train_steps_per_itr", "kl_weight",
+                  "policy_mean_reg", "policy_std_reg", "num_exploration_trials"]
+        for name in nonneg:
+            if getattr(self, name) < 0:
+                raise ValueError(f"MRPLConfig.{name} must be >= 0, got {getattr(self, name)!r}")
+        for name in ("gamma", "tau"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"MRPLConfig.{name} must lie in [0, 1], got {getattr(self, name)!r}")
+        for name in ("policy_hidden", "critic_hidden", "encoder_hidden"):
+            sizes = getattr(self, name)
+            if not sizes or any(int(k) <= 0 for k in sizes):
+                raise ValueError(f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, got {sizes!r}")
+
+
+@dataclass(frozen=True)
+class MRPLVariant:
+    """The flags that make the five methods out of one implementation (fixed by the method name)."""
+
+    residual: bool
+    use_demonstration: bool
+    protocol: Protocol
+
+
+VARIANTS: dict[str, MRPLVariant] = {
+    "mrpl": MRPLVariant(residual=True, use_demonstration=True, protocol="mrpl"),
+    "mrpl-nodemo": MRPLVariant(residual=True, use_demonstration=False, protocol="mrpl"),
+    "mrpl-noresi": MRPLVariant(residual=False, use_demonstration=True, protocol="mrpl"),
+    "mrpl-noresi-nodemo": MRPLVariant(residual=False, use_demonstration=False, protocol="mrpl"),
+    "pearl": MRPLVariant(residual=False, use_demonstration=False, protocol="pearl"),
+}
+"""The registered MRPL-family methods."""
+
+
+def recipe_for(variant: MRPLVariant) -> str:
+    """Training depends only on the residual flag: two recipes cover the five methods."""
+    return "mrpl" if variant.residual else "mrpl-noresi"
+
+
+def base_actions(trajectory: Trajectory) -> np.ndarray:
+    """pi_H(s_t, t) for every row t of a trajectory (t is the row index: episodes start at step 0)."""
+    return np.stack([pi_h(obs, t) for t, obs in enumerate(trajectory.obs)]) if len(trajectory) else \
+        np.zeros((0, 3))
+
+
+def transition_rows(trajectory: Trajectory, residual: bool) -> np.ndarray:
+    """Replay rows (obs, u, r, s', done, base) in metres; u = u' - pi_H(s, t) when residual."""
+    base = base_actions(trajectory) if residual else np.zeros_like(trajectory.actions)
+    done = trajectory.success.astype(float)[:, None]
+    rows = np.concatenate([trajectory.obs, trajectory.actions - base, trajectory.rewards[:, None],
+                           trajectory.next_obs, done, base], axis=1)
+    assert rows.shape[1] == ROW_DIM
+    return rows
+
+
+def _seed_generator(*entropy: int) -> torch.Generator:
+    seed = int(np.random.SeedSequence(list(entropy)).generate_state(2, np.uint32).astype(np.uint64)
+               @ np.array([1, 2**32], dtype=np.uint64))
+    return torch.Generator().manual_seed(seed)
+
+
+_TRAIN_STREAM, _INIT_STREAM, _ADAPT_STREAM = 1, 2, 3
+
+
+class TCRPPolicy:
+    """The task-conditioned (residual) policy as a ``tasks.policy.Policy`` for rollouts.
+
+    Each row's z is fixed for its episode: either given per task (``z_by_task``), or drawn from
+    the prior for every row at ``reset`` (``z_by_task=None``). Actions are sampled with
+    ``generator``, or the mean action when ``deterministic``.
+    """
+
+    def __init__(self, agent: MRPLAgent, z_by_task: dict[int, torch.Tensor] | None,
+                 generator: torch.Generator, deterministic: bool) -> None:
+        self._agent = agent
+        self._z_by_task = z_by_task
+        self._generator = generator
+        self._deterministic = deterministic
+        self._z: torch.Tensor | None = None
+
+    def reset(self, task_ids: Sequence[int]) -> None:
+        latent = self._agent.config.latent_size
+        if self._z_by_task is None:
+            z = torch.randn(len(task_ids), latent, generator=self._generator)
+        else:
+            missing = [t for t in task_ids if int(t) not in self._z_by_task]
+            if missing:
+                raise KeyError(f"TCRPPolicy has no latent for tasks {missing}")
+            z = torch.stack([self._z_by_task[int(t)].cpu() for t in task_ids])
+        self._z = z.to(self._agent.device)
+
+    def act(self, obs: np.ndarray, step: int) -> np.ndarray:
+        if self._z is None:
+            raise RuntimeError("TCRPPolicy.act called before reset")
+        agent = self._agent
+        obs = np.asarray(obs, dtype=np.float64)
+        x = torch.as_tensor(obs, dtype=torch.float32).to(agent.device) * agent.scales.position
+        noise = None if self._deterministic else \
+            torch.randn(len(obs), 3, generator=self._generator).to(agent.device)
+        with torch.no_grad():
+            u = agent.learner.act(x, self._z, noise).cpu().double().numpy() * ACTION_LIMIT
+        return u + pi_h(obs, step) if agent.variant.residual else u
+
+
+class MRPLAdapter(Adapter):
+    """Algorithm 2 (protocol ``mrpl``) or PEARL's evaluation (protocol ``pearl``) on one task."""
+
+    def __init__(self, agent: MRPLAgent, task_id: int, demonstration: Trajectory | None) -> None:
+        self._agent = agent
+        self._task_id = int(task_id)
+        self._generator = _seed_generator(agent.seed, _ADAPT_STREAM, self._task_id)
+        self._context: list[torch.Tensor] = []
+        self._trials = 0
+        if agent.variant.use_demonstration:
+            if demonstration is None:
+                raise ValueError(f"method '{agent.name}' adapts from a demonstration, but none was given")
+            self._append(demonstration)
+
+    def _append(self, trajectory: Trajectory) -> None:
+        rows = torch.as_tensor(transition_rows(trajectory, self._agent.variant.residual), dtype=torch.float32)
+        self._context.append(self._agent.scales.context(rows))
+
+    def context(self) -> torch.Tensor:
+        """All context so far, normalised (N, 10): the (preprocessed) demonstration, then the trials."""
+        return torch.cat(self._context) if self._context else torch.zeros(0, 10)
+
+    def latent(self) -> torch.Tensor:
+        """A fresh z for the next trial (prior or posterior, as the protocol says)."""
+        agent = self._agent
+        eps = torch.randn(agent.config.latent_size, generator=self._generator)
+        use_prior = not self._context or (
+            agent.variant.protocol == "pearl" and self._trials < agent.config.num_exploration_trials)
+        if use_prior:
+            return eps
+        with torch.no_grad():
+            mu, var = agent.learner.posterior(self.context().to(agent.device))
+        return (mu.cpu() + var.sqrt().cpu() * eps).float()
+
+    def policy(self) -> Policy:
+        z = self.latent()
+        return TCRPPolicy(self._agent, {self._task_id: z}, self._generator,
+                          deterministic=self._agent.config.deterministic_adaptation)
+
+    def observe(self, trial: Trajectory) -> None:
+        if trial.task_id != self._task_id:
+            raise ValueError(f"adapter of task {self._task_id} got a trial of task {trial.task_id}")
+        self._append(trial)
+        self._trials += 1
+
+
+class MRPLAgent(Agent):
+    """MRPL-family agent: Algorithm 1 in ``train_iteration``, Algorithm 2 in ``adapter``."""
+
+    def __init__(self, config: MRPLConfig | None = None, *, variant: str | MRPLVariant = "mrpl", seed: int = 0,
+                 device: str | torch.device = "cpu") -> None:
+        if isinstance(variant, str):
+            if variant not in VARIANTS:
+                raise KeyError(f"unknown MRPL variant '{variant}' (known: {', '.join(VARIANTS)})")
+            self.name, variant = variant, VARIANTS[variant]
+        else:
+            self.name = next((n for n, v in VARIANTS.items() if v == variant), "mrpl-custom")
+        self.variant = variant
+        self.config = config or MRPLConfig()
+        self.recipe = recipe_for(variant)
+        self.uses_demonstration = variant.use_demonstration
+        self.seed = int(seed)
+        self.device = torch.device(device)
+        cfg = self.config
+        self.scales = Scales(position=cfg.obs_scale, action_limit=ACTION_LIMIT, reward_scale=cfg.reward_scale)
+        self.learner = MRPLLearner(
+            latent_size=cfg.latent_size, policy_hidden=tuple(cfg.policy_hidden),
+            critic_hidden=tuple(cfg.critic_hidden), encoder_hidden=tuple(cfg.encoder_hidden), lr=cfg.lr,
+            gamma=cfg.gamma, tau=cfg.tau, kl_weight=cfg.kl_weight, policy_mean_reg=cfg.policy_mean_reg,
+            policy_std_reg=cfg.policy_std_reg, clip_aware_critic=cfg.clip_aware_critic, amp_bf16=cfg.amp_bf16,
+            scales=self.scales, generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
+        self._rng = np.random.default_rng(np.random.SeedSequence([self.seed, _TRAIN_STREAM]))
+        self._generator = _seed_generator(self.seed, _TRAIN_STREAM)
+        self.rl_buffer = TaskReplay(cfg.replay_capacity)
+        self.context_buffer = TaskReplay(cfg.replay_capacity)
+        self.iteration = 0
+        self.updates = 0
+        self.env_steps = 0
+        self._initialized = False
+
+    # --- Algorithm 1 -----------------------------------------------------------------------------
+
+    def _posterior_latents(self, task_ids: Sequence[int]) -> dict[int, torch.Tensor]:
+        """z ~ q(z | c) per task, c a fresh ``context_batch_size`` sample of its B_c (prior if empty)."""
+        latents: dict[int, torch.Tensor] = {}
+        eps = torch.randn(len(task_ids), self.config.latent_size, generator=self._generator)
+        with_context = [t for t in task_ids if self.context_buffer.size(t) > 0]
+        if with_context:
+            rows = self.context_buffer.sample(with_context, self.config.context_batch_size, self._rng)
+            with torch.no_grad():
+                ctx = self.scales.context(torch.from_numpy(rows).to(self.device))
+                mu, var = self.learner.posterior(ctx)
+            post = dict(zip(with_context, zip(mu.cpu(), var.cpu(), strict=True), strict=True))
+        for i, t in enumerate(task_ids):
+            if t in latents:
+                continue
+            if t in with_context:
+                mu_t, var_t = post[t]
+                latents[t] = mu_t + var_t.sqrt() * eps[i]
+            else:
+                latents[t] = eps[i]
+        return latents
+
+    def _store(self, trajectories: list[Trajectory], to_context: bool) -> dict[int, int]:
+        steps: dict[int, int] = {}
+        for traj in trajectories:
+            rows = transition_rows(traj, self.variant.residual)
+            self.rl_buffer.add(traj.task_id, rows)
+            if to_context:
+                self.context_buffer.add(traj.task_id, rows)
+            steps[traj.task_id] = steps.get(traj.task_id, 0) + len(traj)
+        self.env_steps += sum(steps.values())
+        return steps
+
+    def _collect(self, sampler: Sampler, task_ids: Sequence[int], num_steps: int, posterior: bool,
+                 to_context: bool) -> None:
+        """At least ``num_steps`` env steps per task (whole episodes), all tasks stepped together.
+
+        Prior z: a fresh prior draw per episode, as many episodes at once as the budget needs.
+        Posterior z: one episode per task per round, z re-inferred from a new B_c sample each round.
+        """
+        if num_steps <= 0:
+            return
+        collected = dict.fromkeys(task_ids, 0)
+        while True:
+            pending = [t for t in task_ids if collected[t] < num_steps]
+            if not pending:
+                return
+            if posterior:
+                policy = TCRPPolicy(self, self._posterior_latents(pending), self._generator, deterministic=False)
+                episodes = 1
+            else:
+                policy = TCRPPolicy(self, None, self._generator, deterministic=False)
+                episodes = math.ceil(max(num_steps - collected[t] for t in pending) / self.config.horizon)
+            for t, n in self._store(sampler.rollouts(pending, policy, episodes), to_context).items():
+                collected[t] += n
+
+    def train_iteration(self, sampler: Sampler) -> dict[str, float]:
+        cfg = self.config
+        train_ids = [int(t) for t in sampler.task_ids]
+        steps_before = self.env_steps
+        if not self._initialized:
+            self._collect(sampler, train_ids, cfg.num_initial_steps, posterior=False, to_context=True)
+            self._initialized = True
+        k = min(cfg.num_tasks_sample, len(train_ids))
+        sampled = [train_ids[i] for i in self._rng.choice(len(train_ids), size=k, replace=False)]
+        for t in sampled:
+            self.context_buffer.clear(t)
+        self._collect(sampler, sampled, cfg.num_steps_prior, posterior=False, to_context=True)
+        self._collect(sampler, sampled, cfg.num_steps_posterior, posterior=True, to_context=True)
+        self._collect(sampler, sampled, cfg.num_extra_rl_steps_posterior, posterior=True, to_context=False)
+
+        ready = [t for t in train_ids if self.rl_buffer.size(t) > 0 and self.context_buffer.size(t) > 0]
+        totals: dict[str, torch.Tensor] = {}
+        for _ in range(cfg.num_train_steps_per_itr):
+            if not ready:
+                break
+            batch_tasks = [ready[i] for i in self._rng.integers(0, len(ready), size=cfg.meta_batch)]
+            rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
+            ctx = torch.from_numpy(self.context_buffer.sample(batch_tasks, cfg.context_batch_size, self._rng))
+            try:
+                out = self.learner.update(rl.to(self.device), ctx.to(self.device), self._generator)
+            except NonFiniteLossError as err:
+                raise NonFiniteLossError(
+                    f"MRPL training iteration {self.iteration} (update {self.updates}): non-finite loss {err}"
+                ) from None
+            self.updates += 1
+            for key, value in out.items():
+                totals[key] = totals[key] + value if key in totals else value
+        n = max(1, cfg.num_train_steps_per_itr) if totals else 1
+        stats = {key: float(value) / n for key, value in totals.items()}
+        stats["env_steps"] = float(self.env_steps - steps_before)
+        stats["updates"] = float(self.updates)
+        self.iteration += 1
+        return stats
+
+    # --- Algorithm 2 -----------------------------------------------------------------------------
+
+    def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
+        return MRPLAdapter(self, task_id, demonstration if self.variant.use_demonstration else None)
+
+    # --- state -----------------------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "recipe": self.recipe,
+            "config": asdict(self.config),
+            "learner": self.learner.state_dict(),
+            "rl_buffer": self.rl_buffer.state_dict(),
+            "context_buffer": self.context_buffer.state_dict(),
+            "rng": self._rng.bit_generator.state,
+            "generator": self._generator.get_state(),
+            "iteration": self.iteration,
+            "updates": self.updates,
+            "env_steps": self.env_steps,
+            "initialized": self._initialized,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if state.get("recipe") != self.recipe:
+            raise ValueError(f"cannot load a '{state.get('recipe')}' model into '{self.name}' "
+                             f"(recipe '{self.recipe}')")
+        net_fields = ("latent_size", "policy_hidden", "critic_hidden", "encoder_hidden")
+        mine = asdict(self.config)
+        theirs = state["config"]
+        diff = [f for f in net_fields if tuple(np.atleast_1d(mine[f])) != tuple(np.atleast_1d(theirs[f]))]
+        if diff:
+            raise ValueError(f"cannot load into '{self.name}': network shape fields differ: {', '.join(diff)}")
+        self.learner.load_state_dict(state["learner"])
+        self.rl_buffer.load_state_dict(state["rl_buffer"])
+        self.context_buffer.load_state_dict(state["context_buffer"])
+        self._rng.bit_generator.state = state["rng"]
+        self._generator.set_state(state["generator"])
+        self.iteration = int(state["iteration"])
+        self.updates = int(state["updates"])
+        self.env_steps = int(state["env_steps"])
+        self._initialized = bool(state["initialized"])
+
+
+__all__ = ["LOSS_NAMES", "MRPLAdapter", "MRPLAgent", "MRPLConfig", "MRPLVariant", "TCRPPolicy", "VARIANTS"]

@@ -1,0 +1,218 @@
+"""MRPL's networks and its gradient step: SAC (eqs. 5-9) with the task encoder (eqs. 3-4), batched.
+
+One call of ``MRPLLearner.update`` is one training step of Algorithm 1 (lines 17-27) for a whole
+meta-batch: the rows of every task are flattened into one (tasks x batch) batch that goes through
+each shared network once; only z differs per task. All losses are formed from one set of forward
+passes and summed into one backward pass:
+
+- J_q (eq. 4) + J_Q (eq. 5): the critics see z *with* its gradient, so the encoder is trained
+  through the Bellman error plus beta * KL(q(z|c) || N(0, I)).
+- J_V (eqs. 7-8) and J_pi (eq. 9) share one policy sample (no second policy pass), with z detached.
+  They need Q at the fresh actions; that pass uses the critics' weights cut from the graph, so the
+  actor's loss moves the actions and never the critics. Because every loss is formed before any
+  optimiser step, J_V and J_pi see Q before this step's update (SAC's simultaneous form), where
+  PEARL's reference code evaluates them after the critic step: one pass instead of two.
+
+The per-parameter Adam state makes one Adam over all networks identical to one Adam per network
+with the same hyper-parameters. Entropy temperature is 1 (the reward scale sets the trade-off), as
+in PEARL.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from agents.networks import (
+    ContextEncoder,
+    EnsembleMLP,
+    MLP,
+    TanhGaussianPolicy,
+    kl_to_standard_normal,
+    product_of_gaussians,
+)
+from agents.replay import COLUMNS, CONTEXT
+
+OBS_DIM = 3
+"""State: end-effector position relative to the assumed goal (m)."""
+ACTION_DIM = 3
+"""Action: displacement (m), +-ACTION_LIMIT per axis."""
+CONTEXT_DIM = 10
+"""A context transition (s, u, r, s')."""
+LOSS_NAMES = ("qf_loss", "vf_loss", "policy_loss", "kl_loss")
+"""The losses an update forms, in the order the NaN guard reports them."""
+
+
+class NonFiniteLossError(FloatingPointError):
+    """A loss became NaN or infinite; the update stopped before any parameter changed."""
+
+
+@dataclass(frozen=True)
+class Scales:
+    """How metres become network inputs: positions (and the reward, a distance) times ``position``,
+    actions divided by the action limit (so the policy's tanh range is exactly the action range)."""
+
+    position: float
+    action_limit: float
+    reward_scale: float
+
+    def context(self, rows: torch.Tensor) -> torch.Tensor:
+        """Stored rows (..., >=10) in metres -> normalised (s, u, r, s') context (..., 10)."""
+        c = rows[..., CONTEXT]
+        scale = torch.tensor([self.position] * 3 + [1.0 / self.action_limit] * 3 + [self.position] * 4,
+                             dtype=c.dtype, device=c.device)
+        return c * scale
+
+
+class MRPLLearner:
+    """The five networks (encoder, policy, twin Q, V, target V), one Adam, and the batched update."""
+
+    def __init__(self, *, latent_size: int, policy_hidden: tuple[int, ...], critic_hidden: tuple[int, ...],
+                 encoder_hidden: tuple[int, ...], lr: float, gamma: float, tau: float, kl_weight: float,
+                 policy_mean_reg: float, policy_std_reg: float, clip_aware_critic: bool, amp_bf16: bool,
+                 scales: Scales, generator: torch.Generator, device: torch.device) -> None:
+        self.device = device
+        self.latent_size = latent_size
+        self.gamma, self.tau, self.kl_weight = gamma, tau, kl_weight
+        self.policy_mean_reg, self.policy_std_reg = policy_mean_reg, policy_std_reg
+        self.clip_aware_critic = clip_aware_critic
+        self.amp_bf16 = amp_bf16
+        self.scales = scales
+        g, d = generator, device
+        self.encoder = ContextEncoder(CONTEXT_DIM, encoder_hidden, latent_size, generator=g, device=d)
+        self.policy = TanhGaussianPolicy(OBS_DIM + latent_size, policy_hidden, ACTION_DIM, generator=g, device=d)
+        self.qf = EnsembleMLP(2, OBS_DIM + ACTION_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
+        self.vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
+        self.target_vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
+        self.target_vf.load_state_dict(self.vf.state_dict())
+        self.target_vf.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(
+            [{"params": self.encoder.parameters()}, {"params": self.policy.parameters()},
+             {"params": self.qf.parameters()}, {"params": self.vf.parameters()}],
+            lr=lr,
+        )
+
+    # --- inference -----------------------------------------------------------------------------
+
+    def autocast(self) -> contextlib.AbstractContextManager:
+        """bfloat16 autocast around the matrix products when ``amp_bf16`` (losses stay float32)."""
+        if not self.amp_bf16:
+            return contextlib.nullcontext()
+        return torch.autocast(device_type=self.device.type, dtype=torch.bfloat16)
+
+    def posterior(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """q(z | c) for (..., N, 10) normalised context rows: (mu, var), each (..., latent)."""
+        with self.autocast():
+            mu_n, var_n = self.encoder(context)
+        return product_of_gaussians(mu_n, var_n)
+
+    def act(self, obs: torch.Tensor, z: torch.Tensor, noise: torch.Tensor | None) -> torch.Tensor:
+        """The policy's action in (-1, 1) units for normalised states (N, 3) and latents (N, L)."""
+        with self.autocast():
+            action, _, _, _ = self.policy(torch.cat([obs, z], dim=-1), noise)
+        return action.float()
+
+    def parameter_count(self) -> int:
+        """Trainable parameters (the target V network excluded)."""
+        nets = (self.encoder, self.policy, self.qf, self.vf)
+        return sum(p.numel() for net in nets for p in net.parameters())
+
+    # --- the training step -----------------------------------------------------------------------
+
+    def update(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, generator: torch.Generator
+               ) -> dict[str, torch.Tensor]:
+        """One gradient step on a meta-batch.
+
+        ``rl_rows`` (T, B, ROW_DIM) from each task's B_rl, ``context_rows`` (T, C, ROW_DIM) from its
+        B_c, both in metres on ``self.device``. Noise (z and the policy sample) comes from the CPU
+        ``generator``, so CPU and CUDA runs draw the same numbers. Returns the losses (detached
+        scalars); raises ``NonFiniteLossError`` before touching any parameter if one is not finite.
+        """
+        tasks, batch, _ = rl_rows.shape
+        z_noise = torch.randn(tasks, self.latent_size, generator=generator).to(self.device)
+        a_noise = torch.randn(tasks * batch, ACTION_DIM, generator=generator).to(self.device)
+        losses, extras = self.losses(rl_rows, context_rows, z_noise, a_noise)
+        if not bool(torch.isfinite(losses).all()):
+            bad = [f"{n}={v:.4g}" for n, v in zip(LOSS_NAMES, losses.tolist(), strict=True) if not np.isfinite(v)]
+            raise NonFiniteLossError(", ".join(bad))
+        self.optimizer.zero_grad(set_to_none=True)
+        losses.sum().backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            target = list(self.target_vf.parameters())
+            torch._foreach_lerp_(target, [p.detach() for p in self.vf.parameters()], self.tau)
+        out = dict(zip(LOSS_NAMES, losses.detach(), strict=True))
+        out.update(extras)
+        return out
+
+    def losses(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, z_noise: torch.Tensor,
+               a_noise: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The four losses of one step (stacked in ``LOSS_NAMES`` order) from one set of forward passes.
+
+        ``z_noise`` (T, latent) and ``a_noise`` (T*B, 3) are the standard-normal draws of the
+        reparameterised z and policy samples. Summing the four and calling backward once gives each
+        network exactly the gradient of its own objective (see the module docstring).
+        """
+        s = self.scales
+        tasks, batch, _ = rl_rows.shape
+        flat = rl_rows.reshape(tasks * batch, -1)
+        obs = flat[:, COLUMNS["obs"]] * s.position
+        action = flat[:, COLUMNS["action"]] / s.action_limit
+        reward = flat[:, COLUMNS["reward"]] * s.reward_scale
+        next_obs = flat[:, COLUMNS["next_obs"]] * s.position
+        not_done = 1.0 - flat[:, COLUMNS["done"]]
+        base = flat[:, COLUMNS["base"]] / s.action_limit
+
+        # Eq. 3 and the reparameterised z ~ q(z|c) of each task; the KL term of eq. 4.
+        mu, var = self.posterior(s.context(context_rows))
+        z_task = mu + var.sqrt() * z_noise
+        kl = kl_to_standard_normal(mu, var).sum()
+        z = z_task.repeat_interleave(batch, dim=0)
+        z_free = z.detach()
+
+        with self.autocast():
+            new_action, log_pi, pre_mean, log_std = self.policy(torch.cat([obs, z_free], -1), a_noise)
+            q_pred = self.qf(torch.cat([obs, action, z], -1)).float()                 # (2, TB, 1)
+            v_pred = self.vf(torch.cat([obs, z_free], -1)).float()
+            with torch.no_grad():
+                v_next = self.target_vf(torch.cat([next_obs, z_free], -1)).float()
+            if self.clip_aware_critic:
+                # The residual that actually acts once the executor clips u' = pi_H + u: the same
+                # quantity the buffers hold (u' - pi_H), so the critic is asked about what it saw.
+                new_action_q = (base + new_action).clamp(-1.0, 1.0) - base
+            else:
+                new_action_q = new_action
+            q_new = self.qf(torch.cat([obs, new_action_q, z_free], -1), self.qf.detached_params()).float()
+        min_q_new = q_new.min(dim=0).values                                               # (TB, 1)
+        log_pi = log_pi.unsqueeze(-1)
+
+        q_target = (reward + not_done * self.gamma * v_next).detach()
+        qf_loss = (q_pred - q_target).pow(2).mean(dim=(1, 2)).sum()                    # J_Q1 + J_Q2
+        vf_loss = (v_pred - (min_q_new - log_pi).detach()).pow(2).mean()                # eqs. 7-8
+        policy_loss = (log_pi - min_q_new).mean()                                       # eq. 9
+        policy_loss = policy_loss + self.policy_mean_reg * pre_mean.pow(2).mean() \
+            + self.policy_std_reg * log_std.pow(2).mean()
+        kl_loss = self.kl_weight * kl
+        losses = torch.stack([qf_loss, vf_loss, policy_loss, kl_loss])
+        extras = {"kl": kl.detach(), "q_mean": q_pred.detach().mean(), "log_pi_mean": log_pi.detach().mean()}
+        return losses, extras
+
+    # --- state -----------------------------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        return {
+            "encoder": self.encoder.state_dict(),
+            "policy": self.policy.state_dict(),
+            "qf": self.qf.state_dict(),
+            "vf": self.vf.state_dict(),
+            "target_vf": self.target_vf.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        for name in ("encoder", "policy", "qf", "vf", "target_vf"):
+            getattr(self, name).load_state_dict(state[name])
+        self.optimizer.load_state_dict(state["optimizer"])

@@ -1,0 +1,218 @@
+"""Fig. 3, Fig. 4 and Fig. 7 of the paper from the results store, as seaborn figures (PNG and PDF).
+
+Each figure shows what the store holds and says in its caption what is missing, what the shaded
+band is (a 95 % stratified-bootstrap CI of the mean) and how many seeds, sessions and tasks it
+pools. The same results give byte-identical files: no timestamps or software versions in the
+metadata, one bundled font, a fixed bootstrap seed, and no global pyplot state (each figure is a
+``matplotlib.figure.Figure`` of its own, so figures drawn before cannot leak into it).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+import pandas as pd
+import seaborn as sns
+from matplotlib.figure import Figure
+
+from benchmark.analysis.aggregate import adaptation_curves, pooled, training_curves
+from benchmark.analysis.frames import Results
+from benchmark.analysis.methods import PEGS14, color, display_name, sort_methods
+from benchmark.analysis.stats import BOOTSTRAP_SEED, REPS
+
+FIG3A_METHODS = ("mrpl", "pearl", "maml")
+FIG3B_METHODS = ("mrpl", "pearl", "maml", "random-search", "he-ng", "he-dg")
+FIG4_METHODS = ("mrpl", "mrpl-nodemo", "mrpl-noresi", "mrpl-noresi-nodemo")
+
+PNG_METADATA = {"Software": None}
+PDF_METADATA = {"Creator": None, "Producer": None, "CreationDate": None, "ModDate": None}
+RC = {
+    "font.family": "DejaVu Sans",  # ships with matplotlib: the same glyphs on every machine
+    "pdf.fonttype": 42,
+    "svg.hashsalt": "mrpl-bench",
+    "savefig.dpi": 150,
+    "figure.dpi": 100,
+    "path.simplify": False,
+}
+BAND = (f"Shaded: 95 % stratified-bootstrap CI of the mean (runs resampled within each task, "
+        f"{REPS} replicates, seed {BOOTSTRAP_SEED})")
+
+
+@dataclass(frozen=True)
+class Drawn:
+    """A written figure: its files, its caption and the methods it expected but did not find."""
+
+    name: str
+    paths: list[Path]
+    caption: str
+    missing: list[str]
+
+
+@contextlib.contextmanager
+def _style():
+    with matplotlib.rc_context(RC), sns.axes_style("whitegrid"), sns.plotting_context("paper"):
+        yield
+
+
+def save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
+    """Write ``stem.png`` and ``stem.pdf`` with metadata that does not change between runs."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    png, pdf = out_dir / f"{stem}.png", out_dir / f"{stem}.pdf"
+    fig.savefig(png, format="png", metadata=PNG_METADATA)
+    fig.savefig(pdf, format="pdf", metadata=PDF_METADATA)
+    return [png, pdf]
+
+
+def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean") -> None:
+    rows = curves[curves["statistic"] == statistic]
+    for method in sort_methods(rows["method"].unique()):
+        own = rows[rows["method"] == method].sort_values("x")
+        few = len(own) <= 30
+        sns.lineplot(data=own, x="x", y="point", ax=ax, color=color(method), label=display_name(method),
+                     marker="o" if few else None, markersize=4, errorbar=None, estimator=None)
+        ax.fill_between(own["x"].to_numpy(float), own["low"].to_numpy(float), own["high"].to_numpy(float),
+                        color=color(method), alpha=0.2, linewidth=0)
+
+
+def _no_data(ax, what: str) -> None:
+    ax.text(0.5, 0.5, "\n".join(textwrap.wrap(f"no results for {what}", 40)), ha="center", va="center",
+            transform=ax.transAxes, fontsize=8, color="0.4")
+
+
+def _missing(expected, present) -> list[str]:
+    return [m for m in expected if m not in set(present)]
+
+
+def _missing_text(missing: list[str]) -> str:
+    return "Missing (no finished cells): " + ", ".join(display_name(m) for m in missing) + ". " if missing else ""
+
+
+def _caption(fig: Figure, text: str, width: int = 150) -> None:
+    """The caption inside the image (so it travels with it); constrained layout makes room for it."""
+    fig.supxlabel("\n".join(textwrap.wrap(text, width)), x=0.01, ha="left", fontsize=6, linespacing=1.3)
+
+
+def _legend(ax) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, frameon=True)
+
+
+def fig3(results: Results, out_dir: Path) -> Drawn:
+    """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
+    train = training_curves(results.train, "sim", list(FIG3A_METHODS))
+    adapt = adaptation_curves(results.trials, "sim", list(FIG3B_METHODS), shift=True)
+    missing = sorted(set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
+                     key=lambda m: sort_methods(FIG3B_METHODS).index(m))
+    sim_trials = results.trials[results.trials["suite"] == "sim"]
+    sim_train = results.train[(results.train["suite"] == "sim") & results.train["task"].notna()]
+    caption = (
+        f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
+        f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(FIG3A_METHODS))}). "
+        f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
+        f"(MRPL, HE-DG: 1) ({pooled(sim_trials, list(FIG3B_METHODS))}). {BAND}. {_missing_text(missing)}"
+    )
+    with _style():
+        fig = Figure(figsize=(10, 4.2), layout="constrained")
+        ax_a, ax_b = fig.subplots(1, 2)
+        if train.empty:
+            _no_data(ax_a, "meta-training (train.csv of mrpl, mrpl-noresi, maml)")
+        _draw_curves(ax_a, train)
+        ax_a.set(title="(a) meta-training", xlabel="meta-training env steps", ylabel="average return (test tasks)")
+        if adapt.empty:
+            _no_data(ax_b, "adaptation on sim")
+        _draw_curves(ax_b, adapt)
+        ax_b.set(title="(b) adaptation", xlabel="episodes of task data (demonstrations + trials)",
+                 ylabel="return")
+        _legend(ax_a)
+        _legend(ax_b)
+        _caption(fig, caption)
+        paths = save(fig, out_dir, "fig3")
+    _write_csv(pd.concat([train.assign(panel="a"), adapt.assign(panel="b")], ignore_index=True),
+               out_dir / "fig3.csv")
+    return Drawn("fig3", [*paths, out_dir / "fig3.csv"], caption, missing)
+
+
+def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
+    rows = train[train["metric"] == "eval_return"]
+    return rows.assign(session=0)
+
+
+def fig4(results: Results, out_dir: Path) -> Drawn:
+    """Fig. 4: adaptation curves of MRPL and its three ablations on sim (unshifted: trial index)."""
+    adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS), shift=False)
+    missing = _missing(FIG4_METHODS, adapt["method"])
+    sim_trials = results.trials[results.trials["suite"] == "sim"]
+    caption = (
+        f"Fig. 4 (sim suite, profile {results.profile}). Return per adaptation trial of MRPL and its "
+        f"ablations; trial 0 is the zero-trial (only the demonstration, if any, precedes it) "
+        f"({pooled(sim_trials, list(FIG4_METHODS))}). {BAND}. {_missing_text(missing)}"
+    )
+    with _style():
+        fig = Figure(figsize=(6, 4.4), layout="constrained")
+        ax = fig.subplots()
+        if adapt.empty:
+            _no_data(ax, "MRPL or its ablations on sim")
+        _draw_curves(ax, adapt)
+        ax.set(title="ablations", xlabel="adaptation trial", ylabel="return")
+        _legend(ax)
+        _caption(fig, caption, width=110)
+        paths = save(fig, out_dir, "fig4")
+    _write_csv(adapt, out_dir / "fig4.csv")
+    return Drawn("fig4", [*paths, out_dir / "fig4.csv"], caption, missing)
+
+
+def fig7(results: Results, out_dir: Path) -> Drawn:
+    """Fig. 7 (pegs14): adaptation curves aggregated over the 14 pegs, and one small panel per peg."""
+    trials = results.trials[results.trials["suite"] == "pegs14"]
+    present = sort_methods(trials["method"].unique())
+    aggregate = adaptation_curves(results.trials, "pegs14", present, shift=True)
+    per_peg = []
+    for label in [p for p in PEGS14 if p in set(trials["label"])]:
+        curves = adaptation_curves(trials[trials["label"] == label], "pegs14", present, shift=True)
+        per_peg.append(curves.assign(label=label))
+    per_peg_frame = pd.concat(per_peg, ignore_index=True) if per_peg else aggregate.assign(label="")
+    missing = _missing(FIG3B_METHODS + FIG4_METHODS[1:], present)
+    pegs_missing = [p for p in PEGS14 if p not in set(trials["label"])]
+    caption = (
+        f"Fig. 7 (pegs14 suite, simulated Table I pegs, policy trained on sim without further training; "
+        f"profile {results.profile}). Return per adaptation trial, shifted right by the demonstrations used; "
+        f"left: pooled over pegs ({pooled(trials, present)}); right: one panel per peg. {BAND}. "
+        f"{_missing_text(missing)}"
+        + (f"Pegs missing: {', '.join(pegs_missing)}." if pegs_missing and not trials.empty else "")
+    )
+    with _style():
+        fig = Figure(figsize=(15, 5.4), layout="constrained")
+        left, right = fig.subfigures(1, 2, width_ratios=(1, 2.8))
+        ax = left.subplots()
+        if aggregate.empty:
+            _no_data(ax, "pegs14")
+        _draw_curves(ax, aggregate)
+        ax.set(title="14 pegs pooled", xlabel="episodes of task data (demonstrations + trials)", ylabel="return")
+        _legend(ax)
+        axes = right.subplots(2, 7, sharex=True, sharey=True).ravel()
+        by_peg = dict(tuple(per_peg_frame.groupby("label", sort=False))) if per_peg else {}
+        for ax_peg, label in zip(axes, PEGS14, strict=True):
+            if label in by_peg:
+                _draw_curves(ax_peg, by_peg[label])
+            else:
+                _no_data(ax_peg, label)
+            ax_peg.set_title(label, fontsize=8)
+            ax_peg.set(xlabel="", ylabel="")
+            if ax_peg.get_legend():
+                ax_peg.get_legend().remove()
+        right.supxlabel("episodes of task data", fontsize=8)
+        right.supylabel("return", fontsize=8)
+        _caption(fig, caption)
+        paths = save(fig, out_dir, "fig7")
+    _write_csv(pd.concat([aggregate.assign(label="all"), per_peg_frame], ignore_index=True), out_dir / "fig7.csv")
+    return Drawn("fig7", [*paths, out_dir / "fig7.csv"], caption, missing)
+
+
+def _write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """The numbers behind a figure, so a reader can check a curve without re-running the bootstrap."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frame.to_csv(path, index=False, float_format="%.6g", lineterminator="\n")

@@ -1,0 +1,189 @@
+"""Where cells run: ``serial`` (this process), ``local`` (a spawn process pool), ``ray`` (real Ray).
+
+One scheduler serves all three: it submits every cell whose dependencies (its recipe owner's cell)
+are complete, waits for any to finish, and goes on; a failed cell fails only the cells that need
+its trained model, and the run ends with the list of failures. A cell is an idempotent task that
+returns its folder, so a retried or repeated task does no harm. Each cell sets its own torch
+thread count (``run.torch_threads``), which is what makes the backends agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from benchmark.cell import CellSpec, run_cell
+from benchmark.config import ConfigError
+from benchmark.progress import Display
+from benchmark.store import CellId
+
+BACKENDS = ("serial", "local", "ray")
+
+
+@dataclass(frozen=True)
+class Failure:
+    """A cell that did not complete, and why (one line)."""
+
+    cell: CellId
+    error: str
+
+
+def _report(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _one_line(err: BaseException) -> str:
+    cause = getattr(err, "cause", None)  # Ray wraps the task's exception
+    if isinstance(cause, BaseException):
+        err = cause
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(": ")
+
+
+def _pool_cell(spec: CellSpec) -> str:
+    """The task of the process pool (a module-level function, importable in spawned workers)."""
+    return run_cell(spec, _report)
+
+
+class SerialBackend:
+    """Cells one after another in this process: the reference for the other two."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None):
+        self.capacity = 1
+        self.results: dict[int, tuple[str | None, BaseException | None]] = {}
+
+    def submit(self, spec: CellSpec) -> int:
+        try:
+            self.results[id(spec)] = (run_cell(spec, _report), None)
+        except Exception as err:  # noqa: BLE001 - a failed cell must not stop the others
+            self.results[id(spec)] = (None, err)
+        return id(spec)
+
+    def wait(self, handles: Sequence[Any]) -> list[tuple[Any, str | None, BaseException | None]]:
+        return [(h, *self.results.pop(h)) for h in handles]
+
+    def close(self) -> None:
+        pass
+
+
+class LocalBackend:
+    """A pool of ``workers`` processes started with ``spawn`` (no state forked from the driver)."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None):
+        self.capacity = workers or os.cpu_count() or 1
+        self.pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=self.capacity, mp_context=multiprocessing.get_context("spawn"))
+
+    def submit(self, spec: CellSpec) -> concurrent.futures.Future:
+        return self.pool.submit(_pool_cell, spec)
+
+    def wait(self, handles: Sequence[Any]):
+        done, _ = concurrent.futures.wait(handles, return_when=concurrent.futures.FIRST_COMPLETED)
+        out = []
+        for future in done:
+            err = future.exception()
+            out.append((future, None if err else future.result(), err))
+        return out
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class RayBackend:
+    """Real Ray: joins the cluster at ``address``, or starts a local one on loopback without dashboard.
+
+    Every cell is a task of one CPU; the results folder must be shared by the nodes (it is on one
+    machine; on a cluster, a shared filesystem).
+    """
+
+    def __init__(self, workers: int | None = None, address: str | None = None):
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError("--backend ray needs Ray: install the 'ray' extra") from None
+        self.ray = ray
+        repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        runtime_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(
+            p for p in (repo, os.environ.get("PYTHONPATH")) if p)}}
+        if address:
+            ray.init(address=address, runtime_env=runtime_env, log_to_driver=True)
+        else:
+            ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
+                     _node_ip_address="127.0.0.1", runtime_env=runtime_env, log_to_driver=True,
+                     configure_logging=False)
+        self.task = ray.remote(num_cpus=1, max_retries=1)(_pool_cell)
+        self.capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+    def submit(self, spec: CellSpec):
+        return self.task.remote(spec)
+
+    def wait(self, handles: Sequence[Any]):
+        ready, _ = self.ray.wait(list(handles), num_returns=1)
+        out = []
+        for ref in ready:
+            try:
+                out.append((ref, self.ray.get(ref), None))
+            except Exception as err:  # noqa: BLE001 - reported with the cell
+                out.append((ref, None, err))
+        return out
+
+    def close(self) -> None:
+        self.ray.shutdown()
+
+
+def make_backend(name: str, workers: int | None = None, address: str | None = None):
+    """The backend called ``name``; ``workers`` defaults to the number of cores."""
+    if name not in BACKENDS:
+        raise ConfigError(f"unknown backend {name!r} (known: {', '.join(BACKENDS)})")
+    if workers is not None and workers <= 0:
+        raise ConfigError(f"--workers must be a positive integer, got {workers}")
+    if address and name != "ray":
+        raise ConfigError("--address is only for --backend ray")
+    return {"serial": SerialBackend, "local": LocalBackend, "ray": RayBackend}[name](workers, address)
+
+
+def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failure]:
+    """Run ``specs`` (owners before the cells that need them) on ``backend``; return the failures."""
+    from benchmark import store
+
+    pending = []
+    complete: set[CellId] = set()
+    for spec in specs:
+        if store.inspect_cell(spec.folder).state == "done":
+            complete.add(spec.cell)
+        else:
+            pending.append(spec)
+    display.skipped(len(complete))
+    failed: dict[CellId, str] = {}
+    running: dict[Any, tuple[CellSpec, float]] = {}
+    while pending or running:
+        for spec in list(pending):
+            blocked = [d for d in spec.deps if d in failed]
+            if blocked:
+                pending.remove(spec)
+                failed[spec.cell] = f"needs the trained model of {blocked[0]}, which failed"
+                display.finished(spec, 0.0, failed[spec.cell])
+            elif all(d in complete for d in spec.deps) and len(running) < backend.capacity:
+                pending.remove(spec)
+                started = time.time()  # before submit: the serial backend runs the cell inside it
+                running[backend.submit(spec)] = (spec, started)
+        if not running:
+            for spec in pending:  # only when an owner is missing from the grid
+                failed[spec.cell] = f"needs {spec.deps[0]}, which is not in the grid"
+                display.finished(spec, 0.0, failed[spec.cell])
+            break
+        for handle, _folder, err in backend.wait(list(running)):
+            spec, started = running.pop(handle)
+            if err is None:
+                complete.add(spec.cell)
+                display.finished(spec, time.time() - started)
+            else:
+                failed[spec.cell] = _one_line(err)
+                display.finished(spec, time.time() - started, failed[spec.cell])
+    return [Failure(cell, error) for cell, error in failed.items()]

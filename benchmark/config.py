@@ -1,0 +1,326 @@
+"""Run settings as frozen dataclasses, the TOML profiles that fill them, and command-line overrides.
+
+A profile is a TOML file with a ``[run]`` table (fields of :class:`RunConfig`) and one optional
+``[methods.<name>]`` table per method, whose keys are fields of that method's config class in
+``agents.registry``. ``--set run.iterations=3`` or ``--set methods.mrpl.batch_size=64`` overrides
+any of them. Everything is checked before anything is written: a typo in a field name must never
+silently run the default instead. A field's docstring (the string literal after it) is its
+``--help`` text, read by :func:`field_help`.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import json
+import textwrap
+import tomllib
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from benchmark.seeds import PUBLISHED_SEEDS
+
+PROFILE_DIR = Path(__file__).with_name("profiles")
+SUITES: tuple[str, ...] = ("sim", "pegs14")
+"""The task suites the runner knows; ``sim`` trains, ``pegs14`` only evaluates the sim-trained models."""
+
+
+class ConfigError(ValueError):
+    """A bad setting; its message is one line that names the setting."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What a run computes: its grid and its budgets. Every cell's results depend only on these."""
+
+    suites: tuple[str, ...] = SUITES
+    "Task suites to run (sim, pegs14); pegs14 evaluates the sim-trained models without further training."
+    methods: tuple[str, ...] = ()
+    "Methods to run (names in agents.registry); empty means every registered method."
+    seeds: tuple[int, ...] = PUBLISHED_SEEDS[:3]
+    "Run seeds (non-negative integers); the published list is benchmark.seeds.PUBLISHED_SEEDS."
+    iterations: int = 20
+    "Meta-training iterations of each recipe (Algorithm 1's outer loop)."
+    train_tasks: int = 40
+    "How many of the sim training tasks meta-training uses (the first ones; the suite has 40)."
+    eval_every: int = 5
+    "Evaluate the recipe on the sim test tasks every this many iterations (and at the first and last)."
+    eval_trials: int = 1
+    "Adaptation trials per test task in a periodic evaluation; the last trial's return and success count."
+    eval_tasks: int = 5
+    "How many of the sim test tasks a periodic evaluation uses (the first ones)."
+    checkpoint_every: int = 5
+    "Save a resumable checkpoint every this many iterations (and after the last)."
+    adapt_trials: int = 10
+    "Adaptation trials per test task after training; trial 0 is the zero-trial."
+    test_tasks: int = 20
+    "How many test tasks adaptation uses (the first ones of the suite's test split; pegs14 has 14)."
+    sessions: int = 3
+    "Independent adaptation sessions per pegs14 peg (the paper evaluates each peg three times)."
+    task_seed: int = 0
+    "Seed that draws the suites' tasks; the same for every run seed, so all seeds see the same tasks."
+    torch_threads: int = 1
+    "Torch intra-op threads inside every cell, whatever the backend, so that results are bit-identical."
+    sim_threads: int = 1
+    "MuJoCo threads of each cell's batched rollouts (results do not depend on it; the cores are shared)."
+    device: str = "cpu"
+    "Torch device of the agents: cpu or cuda (cuda:N)."
+
+    def __post_init__(self) -> None:
+        positive = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "checkpoint_every",
+                    "adapt_trials", "test_tasks", "sessions", "torch_threads", "sim_threads")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"run.{name} must be a positive integer, got {getattr(self, name)}")
+        if self.task_seed < 0:
+            raise ConfigError(f"run.task_seed must be a non-negative integer, got {self.task_seed}")
+        if not self.suites:
+            raise ConfigError("run.suites is empty")
+        if not self.seeds:
+            raise ConfigError("run.seeds is empty")
+        for seed in self.seeds:
+            if seed < 0:
+                raise ConfigError(f"run.seeds must be non-negative integers, got {seed}")
+        for name in ("suites", "methods", "seeds"):
+            values = getattr(self, name)
+            if len(set(values)) != len(values):
+                raise ConfigError(f"run.{name} lists an entry twice: {list(values)}")
+        if not (self.device == "cpu" or self.device == "cuda" or self.device.startswith("cuda:")):
+            raise ConfigError(f"run.device must be cpu or cuda[:N], got {self.device!r}")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A named profile, resolved: run settings plus the override tables of the methods."""
+
+    name: str
+    run: RunConfig
+    method_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+
+def field_help(cls: type) -> dict[str, str]:
+    """The docstring of every field of dataclass ``cls``: the string literal written after it.
+
+    Read from the source with ``ast`` because Python keeps no attribute docstrings at run time.
+    Inherited fields are looked up in the base classes. Fields without one get an empty string.
+    """
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass):
+            continue
+        try:
+            source = textwrap.dedent(inspect.getsource(klass))
+        except (OSError, TypeError):
+            continue
+        node = ast.parse(source).body[0]
+        if not isinstance(node, ast.ClassDef):
+            continue
+        body = node.body
+        for stmt, after in zip(body, body[1:] + [None], strict=True):
+            if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name)
+                    and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+                    and isinstance(after.value.value, str)):
+                docs[stmt.target.id] = " ".join(after.value.value.split())
+    return {f.name: docs.get(f.name, "") for f in dataclasses.fields(cls)}
+
+
+# ---------------------------------------------------------------------------------------------
+# Values: TOML or command-line text, checked against a dataclass field's type
+
+
+def _type_hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def coerce(value: Any, hint: Any, where: str) -> Any:
+    """``value`` checked against type ``hint`` (int, float, bool, str, tuples, lists, optionals).
+
+    Integers are accepted where floats are expected; nothing else is converted, so that a string
+    "3" for an integer field, or 2.5 for one, is an error naming ``where``.
+    """
+    origin = typing.get_origin(hint)
+    if origin is typing.Literal:
+        if value not in typing.get_args(hint):
+            raise ConfigError(f"{where} must be one of {list(typing.get_args(hint))}, got {value!r}")
+        return value
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in typing.get_args(hint) if a is not type(None)]
+        if value is None and len(options) < len(typing.get_args(hint)):
+            return None
+        errors = []
+        for option in options:
+            try:
+                return coerce(value, option, where)
+            except ConfigError as err:
+                errors.append(err)
+        raise errors[0] if errors else ConfigError(f"{where}: unsupported type {hint}")
+    if origin in (tuple, list, Sequence):
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{where} must be a list, got {value!r}")
+        args = typing.get_args(hint)
+        if origin is tuple and args and args[-1] is not Ellipsis:
+            if len(args) != len(value):
+                raise ConfigError(f"{where} must have {len(args)} entries, got {len(value)}")
+            items = [coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True))]
+        else:
+            inner = args[0] if args else Any
+            items = [coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value)]
+        return tuple(items) if origin is not list else items
+    if hint is Any:
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} must be true or false, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} must be an integer, got {value!r}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{where} must be a number, got {value!r}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} must be a string, got {value!r}")
+        return value
+    if isinstance(hint, type) and isinstance(value, hint):
+        return value
+    raise ConfigError(f"{where} has a type the runner cannot set ({hint}), got {value!r}")
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value as TOML (``3``, ``2.5``, ``true``, ``["sim"]``, ``"x"``), else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        if any(c in text for c in "[]{}=\"'\n") or not text.strip():
+            raise ConfigError(f"malformed value {text!r}") from None
+        return text
+
+
+def build_dataclass(cls: type, values: Mapping[str, Any], where: str) -> Any:
+    """An instance of dataclass ``cls`` from ``values``, every key and type checked."""
+    hints = _type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls) if f.init}
+    kwargs = {}
+    for key, value in values.items():
+        if key not in known:
+            raise ConfigError(f"unknown field {where}.{key} (known: {', '.join(sorted(known))})")
+        kwargs[key] = coerce(value, hints[key], f"{where}.{key}")
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (ValueError, TypeError) as err:
+        raise ConfigError(f"{where}: {err}") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# Profiles
+
+
+def profile_names() -> list[str]:
+    """The profiles shipped with the package."""
+    return sorted(p.stem for p in PROFILE_DIR.glob("*.toml"))
+
+
+def profile_path(name: str) -> Path:
+    """The TOML file of profile ``name``, or of a user's own profile given as a path to a .toml file."""
+    if name.endswith(".toml"):
+        path = Path(name)
+        if not path.is_file():
+            raise ConfigError(f"profile file {name} does not exist")
+        return path
+    path = PROFILE_DIR / f"{name}.toml"
+    if not path.is_file():
+        raise ConfigError(f"unknown profile {name!r} (known: {', '.join(profile_names())})")
+    return path
+
+
+def apply_override(tables: dict[str, Any], assignment: str) -> None:
+    """Apply one ``run.field=value`` or ``methods.<name>.field=value`` to the raw profile tables."""
+    key, sep, text = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(f"malformed override {assignment!r}: expected section.field=value")
+    parts = key.split(".")
+    value = parse_value(text.strip())
+    if parts[0] == "run" and len(parts) == 2:
+        tables.setdefault("run", {})[parts[1]] = value
+    elif parts[0] == "methods" and len(parts) == 3:
+        tables.setdefault("methods", {}).setdefault(parts[1], {})[parts[2]] = value
+    else:
+        raise ConfigError(f"malformed override key {key!r}: expected run.<field> or methods.<method>.<field>")
+
+
+def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any) -> Profile:
+    """Profile ``name`` with ``--set`` overrides and then command-line options (suites, seeds, ...)
+    applied; the run settings are checked here, the method tables by :func:`method_config`."""
+    path = profile_path(name)
+    try:
+        tables = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"profile {path} is not valid TOML: {err}") from None
+    unknown = set(tables) - {"run", "methods"}
+    if unknown:
+        raise ConfigError(f"profile {path.name} has unknown table(s) {sorted(unknown)} (known: run, methods)")
+    for assignment in overrides:
+        apply_override(tables, assignment)
+    run_table = dict(tables.get("run", {}))
+    run_table.update({k: v for k, v in run_overrides.items() if v is not None})
+    run = build_dataclass(RunConfig, run_table, "run")
+    methods = tables.get("methods", {})
+    for method, table in methods.items():
+        if not isinstance(table, dict):
+            raise ConfigError(f"methods.{method} must be a table of fields")
+    return Profile(name=Path(name).stem if name.endswith(".toml") else name, run=run,
+                   method_overrides={m: dict(t) for m, t in methods.items()})
+
+
+def method_config(profile: Profile, method: str) -> dict[str, Any]:
+    """The resolved config of ``method``: the registry's defaults, then the overrides of its recipe's
+    owner (so that every method of a recipe builds the same networks), then its own.
+
+    Returned as a plain dict (JSON-able, tuples as lists) of every field, checked by building the
+    method's config class.
+    """
+    from agents import registry
+
+    cls = registry.config_class(method)
+    recipe = registry.recipe_of(method)
+    merged: dict[str, Any] = {}
+    if recipe and recipe != method:
+        merged.update(profile.method_overrides.get(recipe, {}))
+    merged.update(profile.method_overrides.get(method, {}))
+    if cls is None:
+        if merged:
+            raise ConfigError(f"method {method} has no settings, but methods.{method} sets {sorted(merged)}")
+        return {}
+    instance = build_dataclass(cls, merged, f"methods.{method}")
+    return json.loads(json.dumps(dataclasses.asdict(instance)))
+
+
+def check_names(profile: Profile) -> tuple[list[str], list[str]]:
+    """The profile's suites and methods, each checked against its registry (empty methods: all)."""
+    from agents import registry
+
+    known_methods = list(registry.names())
+    methods = list(profile.run.methods) or known_methods
+    for method in methods:
+        if method not in known_methods:
+            raise ConfigError(f"unknown method {method!r} (known: {', '.join(known_methods)})")
+    for method in profile.method_overrides:
+        if method not in known_methods:
+            raise ConfigError(f"unknown method {method!r} in [methods.{method}] "
+                              f"(known: {', '.join(known_methods)})")
+    suites = list(profile.run.suites)
+    for suite in suites:
+        if suite not in SUITES:
+            raise ConfigError(f"unknown suite {suite!r} (known: {', '.join(SUITES)})")
+    return suites, methods

@@ -1,0 +1,124 @@
+"""From a profile to the ordered list of cells a run must compute, checked before anything is written.
+
+The grid is every (suite, method, seed) the profile asks for, plus the ``sim`` cell of each needed
+recipe's owner (a method that shares a recipe, and every ``pegs14`` cell of a learning method,
+loads that cell's trained model). Owners come first, so every backend can respect the order.
+Planning also checks each cell's folder on disk: a cell computed with another config is an error
+naming it, before any work starts.
+"""
+
+from __future__ import annotations
+
+import functools
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from benchmark import store
+from benchmark.cell import CellSpec, cell_config
+from benchmark.config import ConfigError, Profile, check_names, method_config
+from benchmark.store import CellId
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class MethodInfo:
+    """What the grid needs to know about a method: its resolved config and the recipe it uses."""
+
+    name: str
+    config: dict[str, Any]
+    recipe: str | None
+    """None for methods that train nothing (their cells need no trained model)."""
+
+
+@functools.cache
+def _trains(method: str) -> bool:
+    """Whether ``method``'s agent learns anything (read from a default agent's ``trains`` flag)."""
+    from agents import registry
+
+    return bool(registry.make(method, seed=0, device="cpu").trains)
+
+
+def method_info(profile: Profile, method: str) -> MethodInfo:
+    from agents import registry
+
+    recipe = registry.recipe_of(method) if _trains(method) else None
+    return MethodInfo(method, method_config(profile, method), recipe)
+
+
+def code_version() -> dict[str, Any]:
+    """The git commit of the code and whether the working tree differs from it (None outside git)."""
+    def git(*args: str) -> str | None:
+        try:
+            return subprocess.run(["git", *args], cwd=REPO_ROOT, capture_output=True, text=True,
+                                  timeout=30, check=True).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return None
+
+    commit = git("rev-parse", "HEAD")
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "dirty": None if status is None else bool(status)}
+
+
+def check_results_root(results_root: Path) -> None:
+    """The results folder must be a folder (or not exist yet)."""
+    if results_root.exists() and not results_root.is_dir():
+        raise ConfigError(f"--results {results_root} is a file, not a folder")
+
+
+def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[CellSpec]:
+    """The cells of ``profile`` under ``results_root/<profile>/``, recipe owners first.
+
+    Every name and config is validated, and (with ``check_disk``) every existing cell folder is
+    compared with the config it would get; nothing is written.
+    """
+    results_root = Path(results_root)
+    check_results_root(results_root)
+    profile_dir = results_root / profile.name
+    if profile_dir.exists() and not profile_dir.is_dir():
+        raise ConfigError(f"results folder {profile_dir} is a file, not a folder")
+    suites, methods = check_names(profile)
+    run = profile.run
+    infos: dict[str, MethodInfo] = {}
+
+    def info(method: str) -> MethodInfo:
+        if method not in infos:
+            infos[method] = method_info(profile, method)
+        return infos[method]
+
+    from agents import registry
+
+    wanted: list[CellId] = [CellId(s, m, seed) for s in suites for m in methods for seed in run.seeds]
+    cells: dict[CellId, None] = {}
+    for cell in wanted:
+        recipe = info(cell.method).recipe
+        if recipe is not None:
+            cells.setdefault(CellId("sim", recipe, cell.seed))
+        cells.setdefault(cell)
+
+    code = code_version()
+    specs = []
+    for cell in cells:
+        method = info(cell.method)
+        recipe = method.recipe
+        trains = recipe is not None and cell.suite == "sim" and cell.method == recipe
+        if recipe is not None and not trains and info(recipe).recipe != recipe:
+            raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which is not a method that trains it")
+        protocols = {}
+        if trains:
+            protocols = {m: info(m).config for m in registry.names() if info(m).recipe == recipe}
+        config = cell_config(cell, run, method.config, recipe, info(recipe).config if recipe else None)
+        specs.append(CellSpec(
+            cell=cell, profile_dir=str(profile_dir), run=run, method_config=method.config, recipe=recipe,
+            trains=trains, protocols=protocols, owner=None if trains or recipe is None else CellId("sim", recipe, cell.seed),
+            config=config, code=code))
+    suite_order = {s: i for i, s in enumerate(("sim", "pegs14"))}
+    method_order = {m: i for i, m in enumerate(registry.names())}
+    specs.sort(key=lambda s: (not s.trains, suite_order.get(s.cell.suite, 9), method_order.get(s.cell.method, 99),
+                              s.cell.seed))
+    if check_disk:
+        for spec in specs:
+            store.check_config(spec.folder, spec.config, spec.cell)
+    return specs

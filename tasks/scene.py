@@ -1,0 +1,167 @@
+"""The MJCF scene of one peg-in-hole task: table, hole block, floating compliant wrist, peg, F/T sensor.
+
+Frames: the hole's bottom centre is the world origin, its rim is at ``z = HOLE_DEPTH``. The wrist
+is a floating body driven by three slide and three hinge joints whose ``position`` actuators form
+a Cartesian impedance *inside* the physics step (no Python per substep); gravity is compensated.
+The peg body hangs under the wrist at the grasp pose; its origin is the peg tip. Joint coordinates
+of the slides are the end-effector (nominal peg tip) position in world coordinates, which is why
+``qpos[:3]`` is the end-effector position everywhere in this package.
+
+Contact settings (DESIGN.md, measured for tight fits): 0.5 ms timestep, ``implicitfast``,
+elliptic cones, ``solref="0.001 1"`` (time constant twice the timestep, the least MuJoCo keeps),
+``solimp="0.99 0.999 0.0002"``, margin 0, condim 3. Penetration stays at a few micrometres, far
+under a tenth of the tightest per-side clearance here (RJ45: 0.15 mm).
+
+Impedance: translational stiffness 10 kN/m with critical damping (1.05 kg moving mass, so a
+2 mm move settles to 0.1 mm in about 35 ms); rotational 50 N m/rad. At 10 kN/m a 2 mm command
+into a rigid surface builds 20 N, so Algorithm 3's 10 N guard fires after 1 mm of deflection;
+at the few kN/m a free-space-only design would pick, the guard could never fire.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from tasks import geometry
+from tasks.pegs import PegSpec
+
+TIMESTEP = 0.0005
+HOLE_DEPTH = 0.015
+PEG_LENGTH = 0.040
+PEG_CONTACT_LENGTH = 0.020
+BLOCK_HALF = 0.040
+RING_WIDTH = 0.004
+WRIST_MASS = 1.0
+PEG_MASS = 0.05
+STIFFNESS = 10_000.0
+ROT_STIFFNESS = 50.0
+ROT_ARMATURE = 0.002
+PIVOT_HEIGHT = PEG_LENGTH + 0.03
+FRICTION = 0.3
+SOLREF = (0.001, 1.0)
+SOLIMP = (0.99, 0.999, 0.0002)
+
+SLIDES = ("x", "y", "z")
+HINGES = ("rx", "ry", "rz")
+
+
+def _prism_vertices(poly: np.ndarray, z0: float, z1: float) -> np.ndarray:
+    return np.concatenate([np.c_[poly, np.full(len(poly), z0)], np.c_[poly, np.full(len(poly), z1)]])
+
+
+def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
+    """The scene of ``peg`` as an MJCF element tree (see the module docstring for frames)."""
+    root = mjcf.RootElement(model=f"peg_in_hole_{peg.name}")
+    root.compiler.angle = "radian"
+    opt = root.option
+    opt.timestep = TIMESTEP
+    opt.integrator = "implicitfast"
+    opt.cone = "elliptic"
+    root.visual.headlight.ambient = (0.4, 0.4, 0.4)
+    g = root.default.geom
+    g.solref = SOLREF
+    g.solimp = SOLIMP
+    g.margin = 0.0
+    g.condim = 3
+    g.friction = (FRICTION, 0.005, 0.0001)
+
+    wb = root.worldbody
+    wb.add("light", pos=(0.1, -0.1, 0.4), dir=(-0.25, 0.25, -1), diffuse=(0.7, 0.7, 0.7))
+    wb.add("camera", name="side", pos=(0.09, -0.09, 0.07), xyaxes=(0.707, 0.707, 0, -0.35, 0.35, 0.87))
+    wb.add("camera", name="top", pos=(0, 0, 0.25), xyaxes=(1, 0, 0, 0, 1, 0))
+    # Table top (and the hole's floor) fills z < 0.
+    wb.add("geom", name="table", type="box", size=(0.2, 0.2, 0.01), pos=(0, 0, -0.01), rgba=(0.55, 0.45, 0.35, 1))
+
+    # The block: a ring of convex pieces around the cavity out to a square of half size
+    # ``ring``, then four boxes out to BLOCK_HALF. Short pieces have small bounding volumes, so
+    # the broad phase hands few pairs to the (costly) convex narrow phase.
+    outline = peg.outline()
+    ring = float(np.max(np.abs(outline))) + RING_WIDTH
+    blue = (0.35, 0.5, 0.75, 1)
+    for i, piece in enumerate(geometry.hole_pieces(outline, ring)):
+        root.asset.add("mesh", name=f"hole{i}", vertex=_prism_vertices(piece, 0.0, HOLE_DEPTH).ravel())
+        wb.add("geom", name=f"hole{i}", type="mesh", mesh=f"hole{i}", rgba=blue)
+    half_w = (BLOCK_HALF - ring) / 2
+    for k, (cx, cy, sx, sy) in enumerate([
+        (0, ring + half_w, BLOCK_HALF, half_w), (0, -ring - half_w, BLOCK_HALF, half_w),
+        (ring + half_w, 0, half_w, ring), (-ring - half_w, 0, half_w, ring),
+    ]):
+        wb.add("geom", name=f"frame{k}", type="box", size=(sx, sy, HOLE_DEPTH / 2),
+               pos=(cx, cy, HOLE_DEPTH / 2), rgba=blue)
+
+    wrist = wb.add("body", name="wrist", pos=(0, 0, 0), gravcomp=1)
+    wrist.add("inertial", pos=(0, 0, PIVOT_HEIGHT), mass=WRIST_MASS, diaginertia=(1e-3, 1e-3, 1e-3))
+    for name, axis in zip(SLIDES, np.eye(3), strict=True):
+        wrist.add("joint", name=name, type="slide", axis=axis)
+    for name, axis in zip(HINGES, np.eye(3), strict=True):
+        wrist.add("joint", name=name, type="hinge", axis=axis, pos=(0, 0, PIVOT_HEIGHT), armature=ROT_ARMATURE)
+    pegb = wrist.add("body", name="peg", pos=(0, 0, 0), gravcomp=1)
+    pegb.add("inertial", pos=(0, 0, PEG_LENGTH / 2), mass=PEG_MASS, diaginertia=(1e-5, 1e-5, 1e-5))
+    pegb.add("site", name="ft", pos=(0, 0, PEG_LENGTH), size=(0.002,))
+    orange = (0.85, 0.55, 0.2, 1)
+    for i, piece in enumerate(peg.pieces):
+        # Only the lowest PEG_CONTACT_LENGTH can touch the block (the hole is shallower), so the
+        # colliding prism is that short and a visual-only prism shows the rest of the peg.
+        root.asset.add("mesh", name=f"peg{i}", vertex=_prism_vertices(piece, 0.0, PEG_CONTACT_LENGTH).ravel())
+        pegb.add("geom", name=f"peg{i}", type="mesh", mesh=f"peg{i}", rgba=orange)
+        root.asset.add("mesh", name=f"pegvis{i}",
+                       vertex=_prism_vertices(piece, PEG_CONTACT_LENGTH, PEG_LENGTH).ravel())
+        pegb.add("geom", name=f"pegvis{i}", type="mesh", mesh=f"pegvis{i}", rgba=orange,
+                 contype=0, conaffinity=0, group=1)
+
+    kv = 2 * np.sqrt(STIFFNESS * (WRIST_MASS + PEG_MASS))
+    for name in SLIDES:
+        root.actuator.add("position", name=f"a{name}", joint=name, kp=STIFFNESS, kv=kv)
+    rot_kv = 2 * np.sqrt(ROT_STIFFNESS * ROT_ARMATURE)
+    for name in HINGES:
+        root.actuator.add("position", name=f"a{name}", joint=name, kp=ROT_STIFFNESS, kv=rot_kv)
+    root.sensor.add("force", name="force", site="ft")
+    root.sensor.add("torque", name="torque", site="ft")
+    return root
+
+
+@dataclass(frozen=True)
+class CompiledScene:
+    """A compiled scene and the facts about it that the executor needs."""
+
+    xml: str
+    assets: dict
+    model: mujoco.MjModel
+    peg_body: int
+    tare: np.ndarray  # (6,) F/T reading at rest in free space: the peg's weight
+
+    def new_model(self) -> mujoco.MjModel:
+        """A private copy of the model (grasp errors edit the peg body's pose)."""
+        return copy.copy(self.model)
+
+
+_CACHE: dict[tuple, CompiledScene] = {}
+
+
+def _compile(peg: PegSpec) -> CompiledScene:
+    root = build_mjcf(peg)
+    xml = root.to_xml_string()
+    assets = root.get_assets()
+    model = mujoco.MjModel.from_xml_string(xml, assets)
+    data = mujoco.MjData(model)
+    data.qpos[2] = HOLE_DEPTH + 0.05
+    data.ctrl[2] = data.qpos[2]
+    mujoco.mj_forward(model, data)
+    tare = data.sensordata[:6].copy()
+    peg_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "peg")
+    return CompiledScene(xml=xml, assets=assets, model=model, peg_body=peg_body, tare=tare)
+
+
+def compile_scene(peg: PegSpec) -> CompiledScene:
+    """Compile (once per geometry) the scene of ``peg``; the result is shared, never edit its model."""
+    key = peg.key()
+    if key not in _CACHE:
+        if len(_CACHE) > 512:
+            _CACHE.clear()
+        _CACHE[key] = _compile(peg)
+    return _CACHE[key]

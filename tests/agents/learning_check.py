@@ -1,0 +1,106 @@
+"""The MRPL learning check on the ``sim`` suite, shared by the fast (CI) and slow tests.
+
+Trains the residual recipe on the 40 training tasks with fixed seeds, then measures on the 20
+held-out test tasks: MRPL's zero-trial success (z from the demonstration only), MRPL-NoDemo's
+first trial (z from the prior) and HE-NG's success, all on the same number of episodes per task.
+Run it by hand (it prints a progress log) with::
+
+    PYTHONPATH=. python tests/agents/learning_check.py --iterations 60 --eval-every 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+import agents
+from agents.interface import Agent
+from tasks import suites
+
+REDUCED_MRPL: dict[str, object] = {
+    "policy_hidden": (256, 256),
+    "critic_hidden": (256, 256),
+    "encoder_hidden": (128, 128, 128),
+    "latent_size": 5,
+    "meta_batch": 8,
+    "batch_size": 32,
+    "context_batch_size": 32,
+    "num_initial_steps": 100,
+    "num_tasks_sample": 5,
+    "num_steps_prior": 50,
+    "num_steps_posterior": 0,
+    "num_extra_rl_steps_posterior": 50,
+    "num_train_steps_per_itr": 250,
+}
+"""The reduced MRPL of DESIGN.md: 2x256 actor/critics, 3x128 encoder, 5-D z, meta-batch 8 x 32,
+250 updates and 500 env steps per iteration."""
+
+
+@dataclass
+class CheckResult:
+    iterations: int
+    updates: int
+    env_steps: int
+    wall_s: float
+    success: dict[str, float]
+    history: list[tuple[int, int, float]] = field(default_factory=list)
+
+
+def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: int) -> float:
+    """Mean success of the first trial on every task of ``suite`` (``episodes`` resets each)."""
+    sampler = suite.sampler(seed, threads=1)
+    wins = []
+    for task in suite.task_ids:
+        demo = suite.demonstration(task) if agent.uses_demonstration else None
+        policy = agent.adapter(task, demo).policy()
+        wins += [t.succeeded for t in sampler.rollouts([task], policy, episodes)]
+    return float(np.mean(wins))
+
+
+def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed: int = 0, episodes: int = 1,
+        eval_every: int = 0, log=None) -> CheckResult:
+    torch.set_num_threads(1)
+    train = suites.load("sim", "train", suite_seed)
+    test = suites.load("sim", "test", suite_seed)
+    sampler = train.sampler(seed, threads=1)
+    agent = agents.make("mrpl", seed=seed, **config)
+    start = time.perf_counter()
+    history = []
+    for it in range(iterations):
+        stats = agent.train_iteration(sampler)
+        if eval_every and ((it + 1) % eval_every == 0 or it + 1 == iterations):
+            rate = zero_trial_success(agent, test, episodes, seed=1000)
+            history.append((it + 1, agent.updates, rate))
+            if log:
+                log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
+                    f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
+                    f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f}")
+    wall = time.perf_counter() - start
+    nodemo = agents.make("mrpl-nodemo", seed=seed, **config)
+    nodemo.load_state_dict(agent.state_dict())
+    success = {
+        "mrpl": zero_trial_success(agent, test, episodes, seed=1000),
+        "mrpl-nodemo": zero_trial_success(nodemo, test, episodes, seed=1000),
+        "he-ng": zero_trial_success(agents.make("he-ng"), test, episodes, seed=1000),
+    }
+    return CheckResult(iterations, agent.updates, sampler.env_steps, wall, success, history)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--iterations", type=int, default=60)
+    parser.add_argument("--eval-every", type=int, default=10)
+    parser.add_argument("--episodes", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    result = run(args.iterations, REDUCED_MRPL, seed=args.seed, episodes=args.episodes,
+                 eval_every=args.eval_every, log=lambda s: print(s, flush=True))
+    print(f"done: {result}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,170 @@
+"""Figures, Table I and the claims report end to end on a real (smoke) results store."""
+
+from __future__ import annotations
+
+import shutil
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmark.analysis import claims, frames, generate_all, load_results, stats, table
+from benchmark.analysis.methods import PEGS14
+
+EXPECTED = ["fig3.png", "fig3.pdf", "fig3.csv", "fig4.png", "fig4.pdf", "fig4.csv", "fig7.png", "fig7.pdf",
+            "fig7.csv", "table1.csv", "table1.md", "table1.tex", "table1_extended.csv", "table1_extended.md",
+            "table1_extended.tex", "claims.md", "index.md"]
+
+
+@pytest.fixture(scope="module")
+def generated(smoke_store, tmp_path_factory) -> tuple[Path, list[Path], float]:
+    out = tmp_path_factory.mktemp("figures")
+    start = time.perf_counter()
+    paths = generate_all(smoke_store, out)
+    return out, paths, time.perf_counter() - start
+
+
+def test_every_output_is_written(generated):
+    out, paths, seconds = generated
+    assert [p.name for p in paths] == EXPECTED
+    for path in paths:
+        assert path.is_file() and path.stat().st_size > 0, path
+    assert (out / "fig3.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "fig3.pdf").read_bytes()[:5] == b"%PDF-"
+    print(f"generate_all on the cheap smoke store: {seconds:.1f} s")
+
+
+def test_same_results_give_byte_identical_files(smoke_store, generated, tmp_path):
+    out, paths, _ = generated
+    again = generate_all(smoke_store, tmp_path)
+    for first, second in zip(paths, again, strict=True):
+        assert first.read_bytes() == second.read_bytes(), f"{first.name} differs between two runs"
+
+
+def test_no_timestamps_or_versions_in_the_files(generated):
+    out, _, _ = generated
+    pdf = (out / "fig3.pdf").read_bytes()
+    assert b"/CreationDate" not in pdf and b"/Producer" not in pdf and b"Matplotlib" not in pdf
+    assert b"Software" not in (out / "fig3.png").read_bytes()
+
+
+def test_figures_show_what_exists_and_say_what_is_missing(generated):
+    out, _, _ = generated
+    fig3 = pd.read_csv(out / "fig3.csv")
+    assert set(fig3["method"]) == {"he-ng", "he-dg", "random-search"}
+    assert (fig3["low"] <= fig3["point"] + 1e-12).all() and (fig3["point"] <= fig3["high"] + 1e-12).all()
+    # Fig. 3b shifts HE-DG by its one demonstration, and nothing else
+    mean = fig3[fig3["statistic"] == "mean"]
+    assert (mean.loc[mean["method"] == "he-dg", "x"] - mean.loc[mean["method"] == "he-dg", "trial"] == 1).all()
+    assert (mean.loc[mean["method"] == "he-ng", "x"] == mean.loc[mean["method"] == "he-ng", "trial"]).all()
+    index = (out / "index.md").read_text()
+    assert "Missing (no finished cells): MRPL, PEARL, MAML" in index
+    assert "2 seeds x 1 session x 14 tasks" in index and "2 seeds x 2 sessions x 14 tasks" in index
+    fig7 = pd.read_csv(out / "fig7.csv")
+    assert set(fig7["label"]) == {"all", *PEGS14}
+
+
+def test_curve_points_are_the_bootstrap_of_the_logged_trials(smoke_store, generated):
+    """A Fig. 3b point recomputed from adapt.csv with plain pandas, seeds x tasks."""
+    out, _, _ = generated
+    raw = pd.concat([pd.read_csv(p).assign(seed=int(p.parent.name.split("=")[1]))
+                     for p in sorted((smoke_store / "smoke" / "sim" / "he-ng").glob("seed=*/adapt.csv"))])
+    zero = raw[(raw["metric"] == "return") & (raw["trial"] == 0)]
+    matrix = zero.pivot(index="seed", columns="task", values="value").to_numpy()
+    expected = stats.bootstrap_interval(stats.mean, matrix)
+    fig3 = pd.read_csv(out / "fig3.csv")
+    row = fig3[(fig3["method"] == "he-ng") & (fig3["trial"] == 0) & (fig3["statistic"] == "mean")].iloc[0]
+    assert row["point"] == pytest.approx(zero["value"].mean(), rel=1e-5)
+    assert (row["low"], row["high"]) == pytest.approx((expected.low, expected.high), rel=1e-5)
+
+
+def test_table_numbers_match_the_logs(smoke_store, generated):
+    out, _, _ = generated
+    rows = pd.read_csv(out / "table1_extended.csv")
+    assert set(rows["peg"]) == set(PEGS14) and len(rows) == 3 * 14
+    raw = pd.concat([pd.read_csv(p) for p in sorted((smoke_store / "smoke" / "pegs14" / "he-dg").glob("seed=*/adapt.csv"))])
+    for peg in ("S-2", "USB"):
+        own = raw[raw["label"] == peg]
+        success = own[own["metric"] == "success"]
+        row = rows[(rows["method"] == "he-dg") & (rows["peg"] == peg)].iloc[0]
+        assert row["success_rate"] == pytest.approx(100 * success["value"].mean())
+        assert row["n_trials"] == len(success) == 2 * 2 * 3  # seeds x sessions x trials
+        zero = success[success["trial"] == 0]["value"].mean()
+        assert row["zero_trial_rate"] == pytest.approx(100 * zero)
+        assert bool(row["zero_trial"]) == (zero >= table.ZERO_TRIAL_MARK)
+        steps = own[own["metric"] == "insertion_step"]["value"].dropna()
+        assert (np.isnan(row["insertion_steps"]) and steps.empty) or row["insertion_steps"] == pytest.approx(
+            steps.mean())
+    main = (out / "table1.md").read_text()
+    assert "MRPL (paper)" in main and "| 100 | 100 | 100 | 100 | 83 | 70 | 97 |" in main  # the paper's row
+    tex = (out / "table1.tex").read_text()
+    assert r"\begin{tabular}" in tex and r"\checkmark" in tex
+
+
+def test_claims_need_the_methods_they_compare(generated):
+    out, _, _ = generated
+    text = (out / "claims.md").read_text()
+    lines = [line for line in text.splitlines() if line.startswith("| ") and "verdict" not in line]
+    assert len(lines) == len(claims.CLAIMS)
+    assert all("**not enough data**" in line for line in lines)  # no MRPL, PEARL or MAML in this store
+    assert "no finished sim cells of MRPL" in text
+
+
+def test_claim_statistics_on_real_matrices(smoke_store):
+    results = load_results(smoke_store)
+    x, y = claims.same_data(results, "sim", "he-dg", "he-ng")
+    assert x.values.shape == y.values.shape == (2, 14)  # runs = 2 seeds x 1 session, 14 tasks
+    interval = claims.poi(x, y)
+    assert 0.0 <= interval.low <= interval.point <= interval.high <= 1.0
+    assert claims.poi(x, x).point == 0.5
+    first = claims.at_trial(results, "pegs14", "he-ng", "first", metric="success", task="label")
+    assert first.values.shape == (4, 14) and set(first.tasks) == set(PEGS14)
+
+
+def test_unfinished_cells_are_skipped_with_a_warning(smoke_store, tmp_path):
+    copy = tmp_path / "results"
+    shutil.copytree(smoke_store, copy)
+    unfinished = copy / "smoke" / "sim" / "he-ng" / "seed=1"
+    (unfinished / "DONE").unlink()
+    with pytest.warns(frames.IncompleteCellWarning, match=r"he-ng.seed=1"):
+        results = load_results(copy)
+    assert results.incomplete == [unfinished]
+    assert results.seeds("sim", "he-ng") == [0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", frames.IncompleteCellWarning)
+        generate_all(copy, tmp_path / "out")
+    assert "1 unfinished cell(s) skipped: `sim/he-ng/seed=1`" in (tmp_path / "out" / "claims.md").read_text()
+
+
+@pytest.mark.parametrize("damage", ["truncate", "text", "header"])
+def test_a_corrupt_csv_is_one_error_naming_the_file(smoke_store, tmp_path, damage):
+    copy = tmp_path / "results"
+    shutil.copytree(smoke_store, copy)
+    target = copy / "smoke" / "pegs14" / "he-dg" / "seed=0" / "adapt.csv"
+    text = target.read_text()
+    if damage == "truncate":
+        target.write_text(text[: len(text) // 2].rsplit(",", 2)[0])
+    elif damage == "text":
+        target.write_text(text.replace(",return,", ",return,abc", 1))
+    else:
+        target.write_text(text.replace("session", "sesion", 1))
+    with pytest.raises(ValueError, match=r"corrupt results file .*pegs14/he-dg/seed=0/adapt.csv") as error:
+        load_results(copy)
+    assert "\n" not in str(error.value)
+
+
+def test_results_folder_layouts(smoke_store, tmp_path):
+    assert frames.find_profile_dir(smoke_store) == smoke_store / "smoke"
+    assert frames.find_profile_dir(smoke_store / "smoke") == smoke_store / "smoke"
+    shutil.copytree(smoke_store / "smoke" / "sim", tmp_path / "other" / "sim")
+    shutil.copytree(smoke_store / "smoke", tmp_path / "smoke")
+    with pytest.raises(ValueError, match="several profiles"):
+        frames.find_profile_dir(tmp_path)
+    assert frames.find_profile_dir(tmp_path, "other") == tmp_path / "other"
+    with pytest.raises(ValueError, match="no results"):
+        frames.find_profile_dir(tmp_path / "smoke" / "sim")
+    with pytest.raises(ValueError, match="does not exist"):
+        frames.find_profile_dir(tmp_path / "nowhere")

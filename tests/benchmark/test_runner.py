@@ -1,0 +1,139 @@
+"""The runner end to end on a tiny real grid: a rerun does no work, damaged cells are recomputed to
+the same bytes, shared recipes train once, and every bad input is one line, a non-zero exit and no
+files."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from benchmark_helpers import TINY, cli_args, run_cli, snapshot
+
+from benchmark import store
+from benchmark.cli import main
+
+GRID = ["--methods", "mrpl", "mrpl-nodemo", "he-ng", "--suites", "sim", "pegs14", "--seeds", "0",
+        "--backend", "serial"]
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished tiny run: its root, and the bytes of its result files."""
+    root = tmp_path_factory.mktemp("results")
+    out = run_cli(cli_args(root, *GRID))
+    assert out.returncode == 0, out.stderr
+    return root, snapshot(root / "smoke")
+
+
+def test_grid_layout_and_shared_recipe(finished):
+    root, files = finished
+    cells = sorted({name.rsplit("/", 1)[0] for name in files})
+    assert cells == ["pegs14/he-ng/seed=0", "pegs14/mrpl-nodemo/seed=0", "pegs14/mrpl/seed=0",
+                     "sim/he-ng/seed=0", "sim/mrpl-nodemo/seed=0", "sim/mrpl/seed=0"]
+    # only the recipe owner trains; it evaluates both protocols of the recipe
+    assert [n for n in files if n.endswith("train.csv")] == ["sim/mrpl/seed=0/train.csv"]
+    train = files["sim/mrpl/seed=0/train.csv"].decode().splitlines()
+    assert train[0] == "iteration,env_steps,method,task,metric,value"
+    evaluated = {line.split(",")[2] for line in train[1:] if ",eval_return," in line}
+    assert evaluated == {"mrpl", "mrpl-nodemo"}
+    assert {line.split(",")[0] for line in train[1:] if ",eval_return," in line} == {"0", "1", "2"}
+    assert sorted(p.name for p in (root / "smoke/sim/mrpl/seed=0/checkpoints").iterdir()) == \
+        ["iter_000001.pt", "iter_000002.pt"]
+    assert not (root / "smoke/sim/mrpl-nodemo/seed=0/checkpoints").exists()
+    adapt = files["pegs14/mrpl/seed=0/adapt.csv"].decode().splitlines()
+    assert adapt[0] == "task,label,session,trial,env_steps,metric,value"
+    rows = [line.split(",") for line in adapt[1:]]
+    assert {(r[0], r[2], r[3]) for r in rows} == {(t, s, k) for t in "01" for s in "01" for k in "01"}
+    assert {r[5] for r in rows} == {"return", "success", "insertion_step", "peak_force"}
+    config = json.loads(files["pegs14/mrpl/seed=0/config.json"])
+    assert config["recipe"] == "mrpl" and config["run"]["iterations"] == 2 and config["run"]["sessions"] == 2
+    manifest = json.loads((root / "smoke/sim/mrpl/seed=0/manifest.json").read_text())
+    assert manifest["torch_threads"] == 1 and manifest["packages"]["torch"] and "wall_s" in manifest
+
+
+def test_second_run_does_no_work(finished):
+    root, files = finished
+    marker = root / "smoke/sim/mrpl/seed=0/DONE"
+    before = marker.stat().st_mtime_ns
+    out = run_cli(cli_args(root, *GRID))
+    assert out.returncode == 0, out.stderr
+    assert "6 of 6 cells already complete" in out.stderr
+    assert marker.stat().st_mtime_ns == before
+    assert snapshot(root / "smoke") == files
+
+
+def test_corrupt_and_partial_cells_are_recomputed_to_the_same_bytes(finished):
+    root, files = finished
+    profile = root / "smoke"
+    train = profile / "sim/mrpl/seed=0/train.csv"
+    train.write_bytes(train.read_bytes()[:-25])                  # a truncated metrics file
+    (profile / "pegs14/he-ng/seed=0/DONE").unlink()              # a missing marker
+    (profile / "sim/mrpl-nodemo/seed=0/adapt.csv").write_text("task,label\n1,2\n")  # garbage
+    assert store.inspect_cell(profile / "sim/mrpl/seed=0").state == "corrupt"
+    out = run_cli(cli_args(root, *GRID))
+    assert out.returncode == 0, out.stderr
+    assert "sim/mrpl/seed=0: train.csv is truncated" in out.stderr
+    assert "recomputing" in out.stderr
+    assert "3 of 6 cells already complete" in out.stderr
+    assert snapshot(profile) == files
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--methods", "mrpl", "nosuch"], "unknown method 'nosuch'"),
+    (["--suites", "sim", "moon"], "unknown suite 'moon'"),
+    (["--seeds", "0", "x1"], "seeds must be integers, got 'x1'"),
+    (["--seeds", "1.5"], "seeds must be integers, got '1.5'"),
+    (["--set", "run.iterations=0"], "run.iterations must be a positive integer"),
+    (["--set", "run.adapt_trials=-1"], "run.adapt_trials must be a positive integer"),
+    (["--set", "run.itrations=3"], "unknown field run.itrations"),
+    (["--set", "methods.mrpl.batch_sise=3"], "unknown field methods.mrpl.batch_sise"),
+    (["--set", "methods.mrpl.batch_size=0"], "batch_size must be positive"),
+    (["--set", "methods.mrpl.batch_size=big"], "methods.mrpl.batch_size must be an integer"),
+    (["--set", "methods.nosuch.x=1"], "unknown method 'nosuch'"),
+    (["--set", "run.iterations"], "malformed override"),
+    (["--profile", "huge"], "unknown profile 'huge'"),
+    (["--backend", "cloud"], "unknown backend 'cloud'"),
+    (["--workers", "0"], "--workers must be a positive integer"),
+])
+def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, capsys, extra, words):
+    root = tmp_path / "res"
+    code = main(["run", "--results", str(root), "--profile", "smoke", "--backend", "serial", *extra])
+    err = capsys.readouterr().err
+    assert code != 0
+    assert words in err, err
+    assert err.count("\n") == 1 and err.startswith("error: ")
+    assert not root.exists()
+
+
+def test_results_path_that_is_a_file(tmp_path, capsys):
+    path = tmp_path / "results.txt"
+    path.write_text("keep me")
+    assert main(["run", "--results", str(path), "--profile", "smoke", "--methods", "he-ng"]) != 0
+    err = capsys.readouterr().err
+    assert "is a file, not a folder" in err and err.count("\n") == 1
+    assert path.read_text() == "keep me"
+
+
+def test_cell_with_another_config_is_an_error_and_is_kept(finished, capsys):
+    root, files = finished
+    code = main(cli_args(root, *GRID, sets=[*TINY, "run.iterations=3"]))
+    err = capsys.readouterr().err
+    assert code != 0 and err.count("\n") == 1
+    assert "sim/mrpl/seed=0" in err and "iterations: 2 on disk, 3 requested" in err
+    assert snapshot(root / "smoke") == files
+
+
+def test_status_reports_done_and_remaining(finished, capsys):
+    root, _ = finished
+    args = ["status", *cli_args(root, "--methods", "mrpl", "he-ng", "he-dg", "--seeds", "0")[1:]]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "done      sim/mrpl/seed=0" in out and "remaining sim/he-dg/seed=0" in out
+    assert "4 done, 0 running, 0 failed, 2 remaining of 6 cells" in out
+
+
+def test_run_help_lists_every_run_field(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    assert "run.checkpoint_every: Save a resumable checkpoint" in out
