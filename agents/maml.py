@@ -15,7 +15,18 @@ Meta-training (one ``train_iteration``):
 Adaptation on an unseen task (``adapter``): trial 0 is the meta-learned initial policy; after
 every trial the adapter takes one inner step (``fast_lr``) on the trial's trajectory
 (``adapt_on="latest"``, on-policy, the default) or on all trials so far, importance-weighted
-by the policies that collected them (``adapt_on="all"``). MAML reads no demonstration.
+by the policies that collected them (``adapt_on="all"``). MAML reads no demonstration. Trials
+are sampled from the stochastic policy (the step needs on-policy samples). One trial is a
+single episode, where meta-training steps on ``rollouts_per_task`` of them: the protocol of the
+paper's comparison (one trial per adaptation step), not MAML's own test protocol.
+
+Choices the paper leaves open, and what this follows: the linear feature baseline, GAE with
+the end of an episode (insertion or the 50-step limit) treated as terminal, advantages
+standardised per task, and a policy of 3 -> 100 -> 100 -> 3 with a learned log-std, as in the
+reference MAML-RL code; actions are censored Gaussians (see :mod:`agents.maml_policy`).
+
+Cost: at the defaults a meta-iteration takes 2 x 20 x 20 = 800 episodes (up to 40,000 env
+steps); rollouts dominate its time, the second-order TRPO step is the smaller part.
 
 Modules: policy and units in :mod:`agents.maml_policy`, returns/baseline/GAE in
 :mod:`agents.maml_returns`, the losses in :mod:`agents.maml_objective`, TRPO in :mod:`agents.trpo`.
@@ -129,6 +140,11 @@ def _residual_offset_fn(action_limit: float) -> Callable[[np.ndarray, int], np.n
     return offset
 
 
+def theta_req(theta: Params) -> Params:
+    """Leaf copies of ``theta`` that require grad (the inner step differentiates with respect to them)."""
+    return {n: p.detach().clone().requires_grad_(True) for n, p in theta.items()}
+
+
 class MAMLAgent(Agent):
     """MAML-TRPO behind the project's agent interface (see the module docstring)."""
 
@@ -182,7 +198,7 @@ class MAMLAgent(Agent):
         self.last_timings: dict[str, float] = {}
         """Wall-clock split of the last iteration (sample_s, update_s); kept out of the diagnostics
         so that logs of equal runs stay byte-identical."""
-        self._adapters_made: dict[int, int] = {}
+        self._adapters_made: dict[tuple[int, int], int] = {}
 
     # -- policies -------------------------------------------------------------------------------
 
@@ -239,12 +255,14 @@ class MAMLAgent(Agent):
         current: dict[int | None, Params] = {None: theta}
         inner_batches: list[list[TaskBatch]] = [[] for _ in tasks]
         pre_returns: list[float] = []
+        pre_success: list[bool] = []
         for step in range(cfg.num_inner_steps):
             t0 = time.perf_counter()
             per_task = self._sample(sampler, tasks, current)
             sample_s += time.perf_counter() - t0
             if step == 0:
                 pre_returns = [t.episode_return for trajs in per_task for t in trajs]
+                pre_success = [t.succeeded for trajs in per_task for t in trajs]
             new_current: dict[int | None, Params] = {}
             for i, (task, trajs) in enumerate(zip(tasks, per_task, strict=True)):
                 batch = self.batch(trajs)
@@ -277,6 +295,7 @@ class MAMLAgent(Agent):
         post_trajs = [t for trajs in post for t in trajs]
         return {
             "pre_return": float(np.mean(pre_returns)),
+            "pre_success": float(np.mean(pre_success)),
             "post_return": float(np.mean([t.episode_return for t in post_trajs])),
             "post_success": float(np.mean([t.succeeded for t in post_trajs])),
             "surrogate_before": result.loss_before,
@@ -294,11 +313,14 @@ class MAMLAgent(Agent):
         """A fresh adaptation session on ``task_id``; the demonstration is ignored (MAML uses none).
 
         The session's action noise comes from its own generator, seeded from (agent seed,
-        iteration, task, how many sessions of this task this agent object has opened), so that
-        evaluation never consumes the training generator and repeated sessions differ.
+        iteration, task, how many sessions of this task this agent has opened at this iteration),
+        so that evaluation never consumes the training generator, repeated sessions differ, and an
+        evaluation after a resume draws what it would have drawn without one.
         """
-        count = self._adapters_made.get(int(task_id), 0)
-        self._adapters_made[int(task_id)] = count + 1
+        key = (self.iteration, int(task_id))
+        self._adapters_made = {k: v for k, v in self._adapters_made.items() if k[0] == self.iteration}
+        count = self._adapters_made.get(key, 0)
+        self._adapters_made[key] = count + 1
         entropy = [self.seed, self.iteration, int(task_id), count]
         seed = int(np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
         generator = torch.Generator()
@@ -336,18 +358,16 @@ class MAMLAgent(Agent):
         self.generator.set_state(state["rng"])
         self.iteration = int(state["iteration"])
         self.env_steps = int(state["env_steps"])
+        self.seed = int(state.get("seed", self.seed))  # adaptation sessions are seeded from it
         self._adapters_made = {}
 
 
-def theta_req(theta: Params) -> Params:
-    """Leaf copies of ``theta`` that require grad (the inner step differentiates with respect to them)."""
-    return {n: p.detach().clone().requires_grad_(True) for n, p in theta.items()}
-
-
-@dataclass
+@dataclass(frozen=True)
 class _Trial:
+    """A trial and the log-likelihood of its actions under the policy that collected it."""
+
     trajectory: Trajectory
-    batch_params: Params
+    behaviour_log_probs: torch.Tensor
 
 
 class MAMLAdapter(Adapter):
@@ -369,16 +389,15 @@ class MAMLAdapter(Adapter):
         if trial.task_id != self.task_id:
             raise ValueError(f"adapter of task {self.task_id} got a trial of task {trial.task_id}")
         agent = self._agent
-        self._trials.append(_Trial(trial, self.params))
-        used = self._trials if agent.config.adapt_on == "all" else self._trials[-1:]
-        batch = agent.batch([t.trajectory for t in used])
-        behaviour = None
+        batch = agent.batch([trial])
+        weights = None
         if agent.config.adapt_on == "all":
             with torch.no_grad():
-                behaviour = torch.cat(
-                    [log_probs(agent.module, t.batch_params, agent.batch([t.trajectory])) for t in used]
-                )
+                behaviour = log_probs(agent.module, self.params, batch)
+            self._trials.append(_Trial(trial, behaviour))
+            batch = agent.batch([t.trajectory for t in self._trials])  # one baseline fit over all trials
+            weights = torch.cat([t.behaviour_log_probs for t in self._trials])
         with torch.enable_grad():
             leaf = theta_req(self.params)
-            new = inner_step(agent.module, leaf, batch, agent.config.fast_lr, False, behaviour)
+            new = inner_step(agent.module, leaf, batch, agent.config.fast_lr, False, weights)
         self.params = {n: p.detach() for n, p in new.items()}

@@ -306,6 +306,7 @@ class MRPLAgent(Agent):
         self.updates = 0
         self.env_steps = 0
         self._initialized = False
+        self._episodes: list[tuple[bool, float]] = []
 
     # --- Algorithm 1 -----------------------------------------------------------------------------
 
@@ -338,6 +339,7 @@ class MRPLAgent(Agent):
             if to_context:
                 self.context_buffer.add(traj.task_id, rows)
             steps[traj.task_id] = steps.get(traj.task_id, 0) + len(traj)
+            self._episodes.append((traj.succeeded, traj.episode_return))
         self.env_steps += sum(steps.values())
         return steps
 
@@ -368,6 +370,7 @@ class MRPLAgent(Agent):
         cfg = self.config
         train_ids = [int(t) for t in sampler.task_ids]
         steps_before = self.env_steps
+        self._episodes: list[tuple[bool, float]] = []
         if not self._initialized:
             self._collect(sampler, train_ids, cfg.num_initial_steps, posterior=False, to_context=True)
             self._initialized = True
@@ -399,6 +402,9 @@ class MRPLAgent(Agent):
         n = max(1, cfg.num_train_steps_per_itr) if totals else 1
         stats = {key: float(value) / n for key, value in totals.items()}
         stats["env_steps"] = float(self.env_steps - steps_before)
+        if self._episodes:   # how the exploration rollouts of this iteration went
+            stats["rollout_success"] = float(np.mean([e[0] for e in self._episodes]))
+            stats["rollout_return"] = float(np.mean([e[1] for e in self._episodes]))
         stats["updates"] = float(self.updates)
         self.iteration += 1
         return stats

@@ -27,9 +27,9 @@ import numpy as np
 import torch
 
 from agents.networks import (
+    MLP,
     ContextEncoder,
     EnsembleMLP,
-    MLP,
     TanhGaussianPolicy,
     kl_to_standard_normal,
     product_of_gaussians,
@@ -109,6 +109,7 @@ class MRPLLearner:
             mu_n, var_n = self.encoder(context)
         return product_of_gaussians(mu_n, var_n)
 
+    @torch.no_grad()
     def act(self, obs: torch.Tensor, z: torch.Tensor, noise: torch.Tensor | None) -> torch.Tensor:
         """The policy's action in (-1, 1) units for normalised states (N, 3) and latents (N, L)."""
         with self.autocast():

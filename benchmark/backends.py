@@ -77,11 +77,20 @@ class LocalBackend:
 
     def __init__(self, workers: int | None = None, address: str | None = None):
         self.capacity = workers or os.cpu_count() or 1
-        self.pool = concurrent.futures.ProcessPoolExecutor(
+        self.pool = self._new_pool()
+
+    def _new_pool(self) -> concurrent.futures.ProcessPoolExecutor:
+        return concurrent.futures.ProcessPoolExecutor(
             max_workers=self.capacity, mp_context=multiprocessing.get_context("spawn"))
 
     def submit(self, spec: CellSpec) -> concurrent.futures.Future:
-        return self.pool.submit(_pool_cell, spec)
+        try:
+            return self.pool.submit(_pool_cell, spec)
+        except concurrent.futures.process.BrokenProcessPool:
+            # a worker died (killed, out of memory): its cells fail, the others go on in a new pool
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = self._new_pool()
+            return self.pool.submit(_pool_cell, spec)
 
     def wait(self, handles: Sequence[Any]):
         done, _ = concurrent.futures.wait(handles, return_when=concurrent.futures.FIRST_COMPLETED)

@@ -43,7 +43,11 @@ def load(path: Path) -> dict:
     if not isinstance(data, dict) or not isinstance(data.get("benchmarks"), list):
         raise ValueError(f"benchmark file {path} has no 'benchmarks' list (not pytest-benchmark JSON)")
     for entry in data["benchmarks"]:
-        if not isinstance(entry, dict) or "stats" not in entry or not ("fullname" in entry or "name" in entry):
+        if (
+            not isinstance(entry, dict)
+            or "stats" not in entry
+            or not ("fullname" in entry or "name" in entry)
+        ):
             raise ValueError(f"benchmark file {path} has an entry without a name or stats")
     return data
 
@@ -60,7 +64,9 @@ def values(data: dict, stat: str) -> dict[str, float]:
     return out
 
 
-def compare(baseline: dict, current: dict, stat: str = "median") -> tuple[list[Comparison], list[str], list[str]]:
+def compare(
+    baseline: dict, current: dict, stat: str = "median"
+) -> tuple[list[Comparison], list[str], list[str]]:
     """Comparisons of the benchmarks both runs hold, and the names only one of them holds."""
     if stat not in STATS:
         raise ValueError(f"unknown statistic {stat!r}; choose one of {', '.join(STATS)}")
@@ -86,15 +92,28 @@ def machine_difference(baseline: dict, current: dict) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmark.bench_gate", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmark.bench_gate", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("current", type=Path, help="pytest-benchmark JSON of this run")
-    parser.add_argument("--baseline", type=Path, default=None,
-                        help="pytest-benchmark JSON of the baseline run (default: baseline.json beside CURRENT)")
-    parser.add_argument("--threshold", type=float, default=0.25,
-                        help="allowed slowdown as a fraction (0.25: fail when 25 %% slower)")
+    parser.add_argument(
+        "--baseline",
+        type=Path,
+        default=None,
+        help="pytest-benchmark JSON of the baseline run (default: baseline.json beside CURRENT)",
+    )
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=0.25,
+        help="allowed slowdown as a fraction (0.25: fail when 25 %% slower)",
+    )
     parser.add_argument("--stat", choices=STATS, default="median", help="statistic to compare")
-    parser.add_argument("--write-baseline", action="store_true",
-                        help="store CURRENT as the baseline (after checking it reads) and exit 0")
+    parser.add_argument(
+        "--write-baseline",
+        action="store_true",
+        help="store CURRENT as the baseline (after checking it reads) and exit 0",
+    )
     args = parser.parse_args(argv)
     if args.threshold < 0:
         print(f"bench_gate: --threshold must be non-negative, got {args.threshold}", file=sys.stderr)
@@ -114,8 +133,10 @@ def main(argv: list[str] | None = None) -> int:
         baseline = load(baseline_path)
         other = machine_difference(baseline, current)
         if other is not None:
-            print(f"bench_gate: baseline {baseline_path} was measured on another machine ({other}); "
-                  "skipping the comparison (not a failure)")
+            print(
+                f"bench_gate: baseline {baseline_path} was measured on another machine ({other}); "
+                "skipping the comparison (not a failure)"
+            )
             return 0
         comparisons, dropped, added = compare(baseline, current, args.stat)
     except ValueError as error:
@@ -124,15 +145,18 @@ def main(argv: list[str] | None = None) -> int:
     limit = 1.0 + args.threshold
     regressions = [c for c in comparisons if c.slowdown > limit]
     for c in regressions:
-        print(f"REGRESSION {c.name}: {args.stat} {c.baseline:.6g} -> {c.current:.6g} "
-              f"({c.slowdown:.2f}x slower, limit {limit:.2f}x)")
+        print(
+            f"REGRESSION {c.name}: {args.stat} {c.baseline:.6g} -> {c.current:.6g} "
+            f"({c.slowdown:.2f}x slower, limit {limit:.2f}x)"
+        )
     for name in dropped:
         print(f"note: {name} is in the baseline but not in this run")
     for name in added:
         print(f"note: {name} is new (no baseline)")
     worst = max((c.slowdown for c in comparisons), default=None)
-    summary = (f"{len(comparisons)} compared, {len(regressions)} regressed past {limit:.2f}x"
-               + (f", worst {worst:.2f}x" if worst is not None else ""))
+    summary = f"{len(comparisons)} compared, {len(regressions)} regressed past {limit:.2f}x" + (
+        f", worst {worst:.2f}x" if worst is not None else ""
+    )
     print(f"bench_gate: {summary}")
     return 1 if regressions else 0
 

@@ -221,7 +221,7 @@ class CellRunner:
         agent = make_agent(spec.cell.method, seed, run.device, spec.method_config, None)
         sampler = train_suite.sampler(derive_seed(seed, "train-sampler"), threads=run.sim_threads)
         if run.train_tasks > len(sampler.task_ids):
-            raise ValueError(f"run.train_tasks={run.train_tasks}, but the sim suite has {len(sampler.task_ids)}")
+            raise ValueError(f"run.train_tasks={run.train_tasks}, but sim has only {len(sampler.task_ids)}")
         sampler.task_ids = list(sampler.task_ids)[: run.train_tasks]
         checkpoint = store.load_latest_checkpoint(self.folder, CHECKPOINT_KEYS, self.report)
         if checkpoint is not None:
@@ -289,7 +289,8 @@ class CellRunner:
             label = suite.label(task_id)
             for session, agent in enumerate(agents):
                 trials = run_session(agent, suite, task_id, run.adapt_trials,
-                                     session_seed(spec.seed, task_id, session), demonstration, run.sim_threads)
+                                     session_seed(spec.seed, task_id, session), demonstration,
+                                     run.sim_threads)
                 for trial, (trajectory, steps) in enumerate(trials):
                     rows += trial_rows(task_id, label, session, trial, steps, trajectory)
         return rows

@@ -42,9 +42,9 @@ def _run_fields_epilog() -> str:
 def _grid_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", default="default",
                         help=f"profile name ({', '.join(profile_names())}) or a path to a .toml file")
-    parser.add_argument("--suites", nargs="+", metavar="SUITE", help="suites to run instead of the profile's")
-    parser.add_argument("--methods", nargs="+", metavar="METHOD", help="methods to run instead of the profile's")
-    parser.add_argument("--seeds", nargs="+", metavar="SEED", help="run seeds (integers) instead of the profile's")
+    parser.add_argument("--suites", nargs="+", metavar="SUITE", help="suites instead of the profile's")
+    parser.add_argument("--methods", nargs="+", metavar="METHOD", help="methods instead of the profile's")
+    parser.add_argument("--seeds", nargs="+", metavar="SEED", help="integer seeds instead of the profile's")
     parser.add_argument("--device", help="torch device of the agents: cpu or cuda (sets run.device)")
     parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS,
                         help="results root; cells go to <results>/<profile>/<suite>/<method>/seed=<n>/")
@@ -56,7 +56,7 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     _grid_options(parser)
     parser.add_argument("--backend", default="local", help="serial, local (a process pool; default) or ray")
     parser.add_argument("--workers", type=int, help="parallel cells (default: the number of cores)")
-    parser.add_argument("--address", help="Ray cluster to join (--backend ray); default: a local Ray on loopback")
+    parser.add_argument("--address", help="Ray cluster to join (--backend ray); default: local Ray")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,15 +78,15 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--method", default="mrpl")
     render.add_argument("--seed", default="0", help="run seed of the trained model")
     render.add_argument("--task", default=None, help="test task id or label (default: the first test task)")
-    render.add_argument("--trial", type=int, default=0, help="which adaptation trial to show (0 = zero-trial)")
+    render.add_argument("--trial", type=int, default=0, help="adaptation trial to show (0 = the zero-trial)")
     render.add_argument("--device", default="cpu")
     render.add_argument("--out", type=Path, required=True, help="a .png (snapshot) or .mp4/.gif (video) file")
 
     for name, text in (("figures", "all figures, tables and the claims report from the results"),
-                       ("table", "Table I (and everything else generate_all writes) from the results")):
+                       ("table", "Table I (CSV, Markdown, LaTeX) from the results")):
         sub = commands.add_parser(name, help=text)
         sub.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
-        sub.add_argument("--profile", default=None, help="which profile folder to read (default: the only one)")
+        sub.add_argument("--profile", default=None, help="profile folder to read (default: the only one)")
         sub.add_argument("--out", type=Path, default=DEFAULT_FIGURES)
 
     reproduce = commands.add_parser("reproduce", help="run a profile, then the figures, tables and claims",
@@ -199,22 +199,32 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _generate(results: Path, profile: str | None, out: Path) -> int:
+def _generate(results: Path, profile: str | None, out: Path, only_table: bool = False) -> int:
+    """Figures, tables and claims (or Table I only) from a results folder, by ``benchmark.analysis``."""
     try:
-        from benchmark.analysis import generate_all
+        from benchmark import analysis
     except ImportError as err:
-        raise ConfigError(f"the analysis (benchmark.analysis.generate_all) is not available: {err}") from None
-    folder = Path(results)
-    if profile is not None and (folder / profile).is_dir():
-        folder = folder / profile
-    if not folder.is_dir():
-        raise ConfigError(f"no results in {folder}")
-    generate_all(folder, Path(out))
+        raise ConfigError(f"the analysis (benchmark.analysis) is not available: {err}") from None
+    if not Path(results).is_dir():
+        raise ConfigError(f"no results folder {results}")
+    out = Path(out)
+    if only_table:
+        from benchmark.analysis import table
+
+        out.mkdir(parents=True, exist_ok=True)
+        _, paths = table.write(analysis.load_results(Path(results), profile), out)
+    else:
+        paths = analysis.generate_all(Path(results), out, profile)
+    print(f"wrote {len(paths)} files to {out}", file=sys.stderr)
     return 0
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
     return _generate(args.results, args.profile, args.out)
+
+
+def cmd_table(args: argparse.Namespace) -> int:
+    return _generate(args.results, args.profile, args.out, only_table=True)
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -247,7 +257,7 @@ def cmd_fields(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"run": cmd_run, "status": cmd_status, "render": cmd_render, "figures": cmd_figures,
-            "table": cmd_figures, "reproduce": cmd_reproduce, "fields": cmd_fields}
+            "table": cmd_table, "reproduce": cmd_reproduce, "fields": cmd_fields}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

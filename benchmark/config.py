@@ -51,7 +51,7 @@ class RunConfig:
     eval_every: int = 5
     "Evaluate the recipe on the sim test tasks every this many iterations (and at the first and last)."
     eval_trials: int = 1
-    "Adaptation trials per test task in a periodic evaluation; the last trial's return and success count."
+    "Adaptation trials per test task in a periodic evaluation; the last trial's return and success count"
     eval_tasks: int = 5
     "How many of the sim test tasks a periodic evaluation uses (the first ones)."
     checkpoint_every: int = 5
@@ -72,7 +72,8 @@ class RunConfig:
     "Torch device of the agents: cpu or cuda (cuda:N)."
 
     def __post_init__(self) -> None:
-        positive = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "checkpoint_every",
+        positive = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks",
+                    "checkpoint_every",
                     "adapt_trials", "test_tasks", "sessions", "torch_threads", "sim_threads")
         for name in positive:
             if getattr(self, name) <= 0:

@@ -105,19 +105,19 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         recipe = method.recipe
         trains = recipe is not None and cell.suite == "sim" and cell.method == recipe
         if recipe is not None and not trains and info(recipe).recipe != recipe:
-            raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which is not a method that trains it")
+            raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which no method trains")
         protocols = {}
         if trains:
             protocols = {m: info(m).config for m in registry.names() if info(m).recipe == recipe}
         config = cell_config(cell, run, method.config, recipe, info(recipe).config if recipe else None)
         specs.append(CellSpec(
             cell=cell, profile_dir=str(profile_dir), run=run, method_config=method.config, recipe=recipe,
-            trains=trains, protocols=protocols, owner=None if trains or recipe is None else CellId("sim", recipe, cell.seed),
-            config=config, code=code))
+            trains=trains, protocols=protocols, config=config, code=code,
+            owner=None if trains or recipe is None else CellId("sim", recipe, cell.seed)))
     suite_order = {s: i for i, s in enumerate(("sim", "pegs14"))}
     method_order = {m: i for i, m in enumerate(registry.names())}
-    specs.sort(key=lambda s: (not s.trains, suite_order.get(s.cell.suite, 9), method_order.get(s.cell.method, 99),
-                              s.cell.seed))
+    specs.sort(key=lambda s: (not s.trains, suite_order.get(s.cell.suite, 9),
+                              method_order.get(s.cell.method, 99), s.cell.seed))
     if check_disk:
         for spec in specs:
             store.check_config(spec.folder, spec.config, spec.cell)

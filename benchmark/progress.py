@@ -82,7 +82,8 @@ class Display:
         if error is None:
             self.done += 1
             self.durations[spec.trains].append(seconds)
-            self.line(f"[{self.done + self.failed}/{len(self.specs)}] {spec.cell} done in {format_duration(seconds)}")
+            self.line(f"[{self.done + self.failed}/{len(self.specs)}] {spec.cell} done in "
+                      f"{format_duration(seconds)}")
         else:
             self.failed += 1
             self.line(f"[{self.done + self.failed}/{len(self.specs)}] {spec.cell} FAILED: {error}")
@@ -105,11 +106,13 @@ class Display:
             if info and info.get("state") == "running":
                 running.append((spec, info))
             remaining_estimate += self._estimate(spec, info, now)
-        parts = [f"{self.done}/{len(self.specs)} cells done" + (f", {self.failed} failed" if self.failed else "")]
+        failed = f", {self.failed} failed" if self.failed else ""
+        parts = [f"{self.done}/{len(self.specs)} cells done{failed}"]
         for spec, info in running[:2]:
             text = f"{spec.cell} {info.get('phase', '')}"
-            if info.get("phase") == "train":
-                text += f" it {info.get('iteration')}/{info.get('iterations')} env {info.get('env_steps', 0):,}"
+            if info.get("phase") in ("train", "evaluate") and info.get("iterations"):
+                text += (f" it {info.get('iteration')}/{info.get('iterations')}"
+                         f" env {info.get('env_steps', 0):,}")
             elif info.get("phase") == "adapt":
                 text += f" task {info.get('task')}/{info.get('tasks')}"
             parts.append(text)
@@ -124,7 +127,7 @@ class Display:
     def _estimate(self, spec: CellSpec, info: dict | None, now: float) -> float:
         """Seconds this unfinished cell still needs: from its own iteration rate while it trains,
         else the mean duration of finished cells of its kind."""
-        if info and info.get("phase") == "train" and info.get("iteration", 1) > 1:
+        if info and info.get("iterations") and info.get("iteration", 0) > 1:
             spent = now - info.get("started", now)
             per_iteration = spent / (info["iteration"] - 1)
             return per_iteration * (info["iterations"] - info["iteration"] + 1)

@@ -253,7 +253,8 @@ def from_safe(value: Any) -> Any:
     """The inverse of :func:`to_safe`."""
     if isinstance(value, dict):
         if _NDARRAY in value:
-            array = np.frombuffer(value[_NDARRAY], dtype=np.dtype(value["dtype"])).reshape(value["shape"]).copy()
+            array = np.frombuffer(value[_NDARRAY], dtype=np.dtype(value["dtype"]))
+            array = array.reshape(value["shape"]).copy()
             return array[()] if value["scalar"] else array
         return {k: from_safe(v) for k, v in value.items()}
     if isinstance(value, list):

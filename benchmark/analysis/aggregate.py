@@ -31,7 +31,9 @@ class Matrix:
     n_seeds: int
 
 
-def score_matrix(frame: pd.DataFrame, value: str, run: tuple[str, ...] = ADAPT_RUN, task: str = "task") -> Matrix:
+def score_matrix(
+    frame: pd.DataFrame, value: str, run: tuple[str, ...] = ADAPT_RUN, task: str = "task"
+) -> Matrix:
     """Rows ``run``, columns ``task``, cells the mean of ``value`` over the rest (NaN skipped).
 
     Every run must cover every task (a finished cell always does); a gap means the store mixes
@@ -62,16 +64,23 @@ def pooled(frame: pd.DataFrame, methods: list[str]) -> str:
         parts.add((int(rows["seed"].nunique()), sessions, int(rows["task"].nunique())))
     if not parts:
         return "no runs"
-    return "; ".join(f"{_plural(s, 'seed')} x {_plural(e, 'session')} x {_plural(t, 'task')}"
-                     for s, e, t in sorted(parts))
+    return "; ".join(
+        f"{_plural(s, 'seed')} x {_plural(e, 'session')} x {_plural(t, 'task')}" for s, e, t in sorted(parts)
+    )
 
 
 def _plural(n: int, word: str) -> str:
     return f"{n} {word}{'s' if n != 1 else ''}"
 
 
-def adaptation_curves(trials: pd.DataFrame, suite: str, methods: list[str] | None = None,
-                      metric: str = "return", shift: bool = True) -> pd.DataFrame:
+def adaptation_curves(
+    trials: pd.DataFrame,
+    suite: str,
+    methods: list[str] | None = None,
+    metric: str = "return",
+    shift: bool = True,
+    statistics: tuple[str, ...] = ("mean", "iqm"),
+) -> pd.DataFrame:
     """Per method and trial: mean and IQM of ``metric`` with 95 % CIs (runs = seed x session).
 
     ``x`` is the trial index, plus the demonstrations the method used when ``shift`` (Fig. 3b:
@@ -86,14 +95,16 @@ def adaptation_curves(trials: pd.DataFrame, suite: str, methods: list[str] | Non
         offset = demonstrations_used(method) if shift else 0
         for trial, at_trial in own.groupby("trial", sort=True):
             matrix = score_matrix(at_trial, metric)
-            for name, statistic in STATISTICS.items():
+            for name in statistics:
+                statistic = STATISTICS[name]
                 interval = stats.bootstrap_interval(statistic, matrix.values)
                 out.append(_row(method, interval, matrix, name, trial=int(trial), x=int(trial) + offset))
     return pd.DataFrame(out, columns=_CURVE_COLUMNS + ["trial", "x"])
 
 
-def training_curves(train: pd.DataFrame, suite: str, methods: list[str], metric: str = "eval_return"
-                    ) -> pd.DataFrame:
+def training_curves(
+    train: pd.DataFrame, suite: str, methods: list[str], metric: str = "eval_return"
+) -> pd.DataFrame:
     """Per method and evaluation point: mean and IQM of ``metric`` on the test tasks (runs = seeds)."""
     rows = train[(train["suite"] == suite) & (train["metric"] == metric) & train["task"].notna()]
     out = []
@@ -113,7 +124,13 @@ _CURVE_COLUMNS = ["method", "statistic", "point", "low", "high", "n_runs", "n_se
 
 def _row(method: str, interval: stats.Interval, matrix: Matrix, statistic: str, **where) -> dict:
     return {
-        "method": method, "statistic": statistic, "point": interval.point, "low": interval.low,
-        "high": interval.high, "n_runs": interval.n_runs[0], "n_seeds": matrix.n_seeds,
-        "n_tasks": interval.n_tasks, **where,
+        "method": method,
+        "statistic": statistic,
+        "point": interval.point,
+        "low": interval.low,
+        "high": interval.high,
+        "n_runs": interval.n_runs[0],
+        "n_seeds": matrix.n_seeds,
+        "n_tasks": interval.n_tasks,
+        **where,
     }

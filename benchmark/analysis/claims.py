@@ -5,8 +5,8 @@ the claim is not supported at 95 % confidence, whether reversed or merely unreso
 says which), ``not enough data`` (a method, a suite or a second run is missing). Comparisons use
 rliable's probability of improvement P(X > Y) over tasks with its 95 % stratified-bootstrap CI; a
 comparison claim holds when the CI's lower bound exceeds 0.5. Intervals resample runs (seed x
-session for adaptation, seeds for meta-training) within each task, so at least two runs per method
-are needed: with one, an interval would be a point and claim more than the data can.
+session for adaptation, seeds for meta-training) within each task, so at least ``MIN_RUNS`` runs per
+method are needed: with fewer, an interval is (nearly) a point and claims more than the data can.
 """
 
 from __future__ import annotations
@@ -21,11 +21,13 @@ import pandas as pd
 from benchmark.analysis import stats
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, score_matrix
 from benchmark.analysis.frames import Results
-from benchmark.analysis.methods import PEGS_2MM, PEGS_06MM, PEGS14, demonstrations_used, display_name
+from benchmark.analysis.methods import PEGS14, PEGS_06MM, PEGS_2MM, demonstrations_used, display_name
 from benchmark.analysis.table import ZERO_TRIAL_MARK
 
 HOLDS, FAILS, NO_DATA = "holds", "does not hold", "not enough data"
-MIN_RUNS = 2
+MIN_RUNS = 3
+"""Fewest runs per method for an interval: with two, a bootstrap sees at most three distinct
+resamples per task and reports intervals far narrower than the data justify."""
 ALMOST_ALL_PEGS = 12
 """'Almost all' of the 14 pegs, for MRPL's zero-trial claim: at least this many."""
 
@@ -65,8 +67,9 @@ def _checked(matrix: Matrix, what: str) -> Matrix:
     return matrix
 
 
-def at_trial(results: Results, suite: str, method: str, which: str, metric: str = "return",
-             task: str = "task") -> Matrix:
+def at_trial(
+    results: Results, suite: str, method: str, which: str, metric: str = "return", task: str = "task"
+) -> Matrix:
     """(runs, tasks) of ``metric`` at the zero-trial (``which="first"``), the last trial, or averaged."""
     rows = _trials(results, suite, method)
     if which == "first":
@@ -86,33 +89,46 @@ def same_data(results: Results, suite: str, method: str, other: str) -> tuple[Ma
     common = sorted(set(a["x"]) & set(b["x"]))
     if not common:
         raise NotEnoughData(f"{display_name(method)} and {display_name(other)} share no x range")
-    return tuple(_checked(score_matrix(f[f["x"].isin(common)], "return"), display_name(m))
-                 for f, m in ((a, method), (b, other)))
+    return tuple(
+        _checked(score_matrix(f[f["x"].isin(common)], "return"), display_name(m))
+        for f, m in ((a, method), (b, other))
+    )
 
 
 def training_matrix(results: Results, method: str, which: str, horizon: float | None = None) -> Matrix:
     """(seeds, tasks) of the final eval return, or of its mean over [0, horizon] env steps (``"auc"``)."""
     train = results.train
-    rows = train[(train["suite"] == "sim") & (train["method"] == method) & (train["metric"] == "eval_return")
-                 & train["task"].notna()]
+    rows = train[
+        (train["suite"] == "sim")
+        & (train["method"] == method)
+        & (train["metric"] == "eval_return")
+        & train["task"].notna()
+    ]
     if rows.empty:
         raise NotEnoughData(f"no meta-training evaluations of {display_name(method)} on sim")
     if which == "final":
         last = rows.groupby("seed")["iteration"].transform("max")
-        return _checked(score_matrix(rows[rows["iteration"] == last], "value", run=TRAIN_RUN),
-                        f"{display_name(method)} training")
+        return _checked(
+            score_matrix(rows[rows["iteration"] == last], "value", run=TRAIN_RUN),
+            f"{display_name(method)} training",
+        )
     grid = np.linspace(0.0, float(horizon), 51)
     records = []
     for (seed, task), curve in rows.groupby(["seed", "task"], sort=True):
         curve = curve.sort_values("env_steps")
         value = np.interp(grid, curve["env_steps"].to_numpy(float), curve["value"].to_numpy(float))
         records.append({"seed": seed, "task": task, "value": float(value.mean())})
-    return _checked(score_matrix(pd.DataFrame(records), "value", run=TRAIN_RUN), f"{display_name(method)} training")
+    return _checked(
+        score_matrix(pd.DataFrame(records), "value", run=TRAIN_RUN), f"{display_name(method)} training"
+    )
 
 
 def last_env_steps(results: Results, method: str) -> float:
-    rows = results.train[(results.train["suite"] == "sim") & (results.train["method"] == method)
-                         & (results.train["metric"] == "eval_return")]
+    rows = results.train[
+        (results.train["suite"] == "sim")
+        & (results.train["method"] == method)
+        & (results.train["metric"] == "eval_return")
+    ]
     if rows.empty:
         raise NotEnoughData(f"no meta-training evaluations of {display_name(method)} on sim")
     return float(rows.groupby("seed")["env_steps"].max().min())
@@ -134,11 +150,13 @@ def _poi_text(name_x: str, name_y: str, interval: stats.Interval, what: str) -> 
 
 
 def _pool(interval: stats.Interval) -> str:
-    return f"runs {'/'.join(str(n) for n in interval.n_runs)} x {interval.n_tasks} tasks"
+    runs = " and ".join(str(n) for n in interval.n_runs)
+    return f"{runs} runs x {interval.n_tasks} tasks"
 
 
-def _pairs_hold(pairs: list[tuple[str, str]], matrices: Callable[[str, str], tuple[Matrix, Matrix]],
-                what: str) -> Verdict:
+def _pairs_hold(
+    pairs: list[tuple[str, str]], matrices: Callable[[str, str], tuple[Matrix, Matrix]], what: str
+) -> Verdict:
     texts, ok = [], True
     for x, y in pairs:
         interval = poi(*matrices(x, y))
@@ -163,8 +181,9 @@ def _trains_faster(results: Results) -> Verdict:
         horizon = min(last_env_steps(results, x), last_env_steps(results, y))
         return training_matrix(results, x, "auc", horizon), training_matrix(results, y, "auc", horizon)
 
-    return _pairs_hold([("mrpl", "pearl"), ("mrpl", "maml")], matrices,
-                       "mean eval return over the common env-step range")
+    return _pairs_hold(
+        [("mrpl", "pearl"), ("mrpl", "maml")], matrices, "mean eval return over the common env-step range"
+    )
 
 
 def _converges_higher(results: Results) -> Verdict:
@@ -176,33 +195,46 @@ def _converges_higher(results: Results) -> Verdict:
 
 def _adapts_better(results: Results) -> Verdict:
     others = ["pearl", "maml", "random-search", "he-ng", "he-dg"]
-    return _pairs_hold([("mrpl", o) for o in others], lambda x, y: same_data(results, "sim", x, y),
-                       "mean return at equal episodes of data")
+    return _pairs_hold(
+        [("mrpl", o) for o in others],
+        lambda x, y: same_data(results, "sim", x, y),
+        "mean return at equal episodes of data",
+    )
 
 
 def _starts_high(results: Results) -> Verdict:
     matrix = at_trial(results, "sim", "mrpl", "first", metric="success")
     interval = stats.bootstrap_interval(stats.mean, matrix.values)
     status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
-    return Verdict(status, f"MRPL zero-trial success rate = {interval.format(percent=True)} ({_pool(interval)})")
+    return Verdict(
+        status, f"MRPL zero-trial success rate = {interval.format(percent=True)} ({_pool(interval)})"
+    )
 
 
 def _demo_raises_beginning(results: Results) -> Verdict:
     pairs = _optional_pairs(results, ("mrpl", "mrpl-nodemo"), ("mrpl-noresi", "mrpl-noresi-nodemo"))
-    return _pairs_hold(pairs, lambda x, y: (at_trial(results, "sim", x, "first"), at_trial(results, "sim", y, "first")),
-                       "zero-trial return")
+    return _pairs_hold(
+        pairs,
+        lambda x, y: (at_trial(results, "sim", x, "first"), at_trial(results, "sim", y, "first")),
+        "zero-trial return",
+    )
 
 
 def _residual_raises_convergence(results: Results) -> Verdict:
     pairs = _optional_pairs(results, ("mrpl", "mrpl-noresi"), ("mrpl-nodemo", "mrpl-noresi-nodemo"))
-    return _pairs_hold(pairs, lambda x, y: (at_trial(results, "sim", x, "last"), at_trial(results, "sim", y, "last")),
-                       "last-trial return")
+    return _pairs_hold(
+        pairs,
+        lambda x, y: (at_trial(results, "sim", x, "last"), at_trial(results, "sim", y, "last")),
+        "last-trial return",
+    )
 
 
 def _hand_engineered_poor(results: Results) -> Verdict:
-    return _pairs_hold([("mrpl", "he-ng"), ("mrpl", "he-dg")],
-                       lambda x, y: (at_trial(results, "sim", x, "all"), at_trial(results, "sim", y, "all")),
-                       "return averaged over all trials")
+    return _pairs_hold(
+        [("mrpl", "he-ng"), ("mrpl", "he-dg")],
+        lambda x, y: (at_trial(results, "sim", x, "all"), at_trial(results, "sim", y, "all")),
+        "return averaged over all trials",
+    )
 
 
 def _pegs_success(results: Results) -> Verdict:
@@ -210,8 +242,10 @@ def _pegs_success(results: Results) -> Verdict:
     y = at_trial(results, "pegs14", "pearl", "all", metric="success", task="label")
     interval = stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(x, y))
     status = HOLDS if interval.low >= 0.0 else FAILS
-    return Verdict(status, f"success rate MRPL - PEARL, pegs pooled = {interval.format(percent=True)} "
-                           f"({_pool(interval)})")
+    return Verdict(
+        status,
+        f"success rate MRPL - PEARL, pegs pooled = {interval.format(percent=True)} ({_pool(interval)})",
+    )
 
 
 def _pegs_steps(results: Results) -> Verdict:
@@ -221,8 +255,11 @@ def _pegs_steps(results: Results) -> Verdict:
     if not np.isfinite(interval.point):
         raise NotEnoughData("no successful insertions to count steps of")
     status = HOLDS if interval.high < 0.0 else FAILS
-    return Verdict(status, f"insertion steps MRPL - PEARL (successful trials, pegs pooled) = {interval.format(1)} "
-                           f"({_pool(interval)})")
+    return Verdict(
+        status,
+        f"insertion steps MRPL - PEARL (successful trials, pegs pooled) = {interval.format(1)} "
+        f"({_pool(interval)})",
+    )
 
 
 def _pearl_loses_zero_trial(results: Results) -> Verdict:
@@ -238,8 +275,11 @@ def _pearl_loses_zero_trial(results: Results) -> Verdict:
 
     drop = stats.bootstrap_interval(gap, matrix.values)
     status = HOLDS if at_fine.high < ZERO_TRIAL_MARK and drop.low > 0.0 else FAILS
-    return Verdict(status, f"PEARL zero-trial success at 0.6 mm = {at_fine.format(percent=True)}, "
-                           f"2 mm minus 0.6 mm = {drop.format(percent=True)} ({_pool(at_fine)})")
+    return Verdict(
+        status,
+        f"PEARL zero-trial success at 0.6 mm = {at_fine.format(percent=True)}, "
+        f"2 mm minus 0.6 mm = {drop.format(percent=True)} ({_pool(at_fine)})",
+    )
 
 
 def _mrpl_zero_trial_pegs(results: Results) -> Verdict:
@@ -250,41 +290,97 @@ def _mrpl_zero_trial_pegs(results: Results) -> Verdict:
         raise NotEnoughData(f"MRPL has results on {len(zero)} of {len(PEGS14)} pegs")
     ok = len(marked) >= ALMOST_ALL_PEGS and "USB" in marked
     failing = [p for p in PEGS14 if p not in marked]
-    return Verdict(HOLDS if ok else FAILS, f"zero-trial rate >= {ZERO_TRIAL_MARK:.0%} on {len(marked)} of "
-                                           f"{len(zero)} pegs (not on: {', '.join(failing) or 'none'})")
+    return Verdict(
+        HOLDS if ok else FAILS,
+        f"zero-trial rate >= {ZERO_TRIAL_MARK:.0%} on {len(marked)} of "
+        f"{len(zero)} pegs (not on: {', '.join(failing) or 'none'})",
+    )
 
 
 CLAIMS: tuple[Claim, ...] = (
-    Claim("trains-faster", "MRPL meta-trains faster than PEARL and MAML (sim).",
-          "lower CI bound of P(MRPL > X) > 0.5 for X in PEARL, MAML, on the mean eval return over the env-step "
-          "range both reach (each seed's curve interpolated at 51 points)", "fig3.png", _trains_faster),
-    Claim("converges-higher", "MRPL converges to a higher return than PEARL and MAML (sim).",
-          "lower CI bound of P(MRPL > X) > 0.5 for X in PEARL, MAML, on the final eval return", "fig3.png",
-          _converges_higher),
-    Claim("adapts-better", "MRPL adapts better than every baseline with the same amount of data (sim).",
-          "lower CI bound of P(MRPL > X) > 0.5 for every baseline X, on the mean return over the episodes-of-data "
-          "range (demonstrations + trials) both cover", "fig3.png", _adapts_better),
-    Claim("zero-trial", "MRPL's adaptation starts high: zero-trial success on unseen sim tasks.",
-          f"lower CI bound of MRPL's zero-trial success rate >= {ZERO_TRIAL_MARK:.0%}", "fig3.png", _starts_high),
-    Claim("demo-beginning", "The demonstration raises the beginning value of adaptation (sim).",
-          "lower CI bound of P(with demo > without) > 0.5 on the zero-trial return, for MRPL vs MRPL-NoDemo and, "
-          "when present, MRPL-NoResi vs MRPL-NoResi-NoDemo", "fig4.png", _demo_raises_beginning),
-    Claim("residual-convergence", "The residual raises the converged value of adaptation (sim).",
-          "lower CI bound of P(residual > none) > 0.5 on the last-trial return, for MRPL vs MRPL-NoResi and, "
-          "when present, MRPL-NoDemo vs MRPL-NoResi-NoDemo", "fig4.png", _residual_raises_convergence),
-    Claim("hand-engineered-poor", "Hand-engineered controllers (HE-NG, HE-DG) do poorly (sim).",
-          "lower CI bound of P(MRPL > X) > 0.5 for X in HE-NG, HE-DG, on the return averaged over all trials",
-          "fig3.png", _hand_engineered_poor),
-    Claim("pegs-success", "On the 14 pegs MRPL's success rate is at least PEARL's.",
-          "lower CI bound of mean-over-pegs success rate MRPL - PEARL >= 0", "table1.md", _pegs_success),
-    Claim("pegs-steps", "On the 14 pegs MRPL needs fewer insertion steps than PEARL.",
-          "upper CI bound of mean insertion steps (successful trials) MRPL - PEARL < 0", "table1.md", _pegs_steps),
-    Claim("pearl-0.6mm", "PEARL loses zero-trial insertion at 0.6 mm clearance.",
-          f"upper CI bound of PEARL's zero-trial success on the 0.6 mm pegs < {ZERO_TRIAL_MARK:.0%} and lower CI "
-          "bound of (2 mm rate - 0.6 mm rate) > 0", "table1.md", _pearl_loses_zero_trial),
-    Claim("mrpl-zero-trial-pegs", "MRPL achieves zero-trial insertion on almost all pegs, USB included.",
-          f"zero-trial success rate >= {ZERO_TRIAL_MARK:.0%} on at least {ALMOST_ALL_PEGS} of 14 pegs, USB among them "
-          "(a count, no interval)", "table1.md", _mrpl_zero_trial_pegs),
+    Claim(
+        "trains-faster",
+        "MRPL meta-trains faster than PEARL and MAML (sim).",
+        "lower CI bound of P(MRPL > X) > 0.5 for X in PEARL, MAML, on the mean eval return over the env-step "
+        "range both reach (each seed's curve interpolated at 51 points)",
+        "fig3.png",
+        _trains_faster,
+    ),
+    Claim(
+        "converges-higher",
+        "MRPL converges to a higher return than PEARL and MAML (sim).",
+        "lower CI bound of P(MRPL > X) > 0.5 for X in PEARL, MAML, on the final eval return",
+        "fig3.png",
+        _converges_higher,
+    ),
+    Claim(
+        "adapts-better",
+        "MRPL adapts better than every baseline with the same amount of data (sim).",
+        "lower CI bound of P(MRPL > X) > 0.5 for every baseline X, on the mean return over the "
+        "episodes-of-data range (demonstrations + trials) both cover",
+        "fig3.png",
+        _adapts_better,
+    ),
+    Claim(
+        "zero-trial",
+        "MRPL's adaptation starts high: zero-trial success on unseen sim tasks.",
+        f"lower CI bound of MRPL's zero-trial success rate >= {ZERO_TRIAL_MARK:.0%}",
+        "fig3.png",
+        _starts_high,
+    ),
+    Claim(
+        "demo-beginning",
+        "The demonstration raises the beginning value of adaptation (sim).",
+        "lower CI bound of P(with demo > without) > 0.5 on the zero-trial return, for MRPL vs MRPL-NoDemo "
+        "and, when present, MRPL-NoResi vs MRPL-NoResi-NoDemo",
+        "fig4.png",
+        _demo_raises_beginning,
+    ),
+    Claim(
+        "residual-convergence",
+        "The residual raises the converged value of adaptation (sim).",
+        "lower CI bound of P(residual > none) > 0.5 on the last-trial return, for MRPL vs MRPL-NoResi and, "
+        "when present, MRPL-NoDemo vs MRPL-NoResi-NoDemo",
+        "fig4.png",
+        _residual_raises_convergence,
+    ),
+    Claim(
+        "hand-engineered-poor",
+        "Hand-engineered controllers (HE-NG, HE-DG) do poorly (sim).",
+        "lower CI bound of P(MRPL > X) > 0.5 for X in HE-NG, HE-DG, on the return averaged over all trials",
+        "fig3.png",
+        _hand_engineered_poor,
+    ),
+    Claim(
+        "pegs-success",
+        "On the 14 pegs MRPL's success rate is at least PEARL's.",
+        "lower CI bound of mean-over-pegs success rate MRPL - PEARL >= 0",
+        "table1.md",
+        _pegs_success,
+    ),
+    Claim(
+        "pegs-steps",
+        "On the 14 pegs MRPL needs fewer insertion steps than PEARL.",
+        "upper CI bound of mean insertion steps (successful trials) MRPL - PEARL < 0",
+        "table1.md",
+        _pegs_steps,
+    ),
+    Claim(
+        "pearl-0.6mm",
+        "PEARL loses zero-trial insertion at 0.6 mm clearance.",
+        f"upper CI bound of PEARL's zero-trial success on the 0.6 mm pegs < {ZERO_TRIAL_MARK:.0%} and "
+        "lower CI bound of (2 mm rate - 0.6 mm rate) > 0",
+        "table1.md",
+        _pearl_loses_zero_trial,
+    ),
+    Claim(
+        "mrpl-zero-trial-pegs",
+        "MRPL achieves zero-trial insertion on almost all pegs, USB included.",
+        f"zero-trial success rate >= {ZERO_TRIAL_MARK:.0%} on at least {ALMOST_ALL_PEGS} of 14 pegs, "
+        "USB among them (a count, no interval)",
+        "table1.md",
+        _mrpl_zero_trial_pegs,
+    ),
 )
 
 
@@ -316,11 +412,17 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         "|---|---|---|---|---|",
     ]
     for claim, verdict in verdicts:
-        lines.append(f"| {claim.text} | **{verdict.status}** | {verdict.statistic} | {claim.test} | "
-                     f"[{claim.figure}]({claim.figure}) |")
+        lines.append(
+            f"| {claim.text} | **{verdict.status}** | {verdict.statistic} | {claim.test} | "
+            f"[{claim.figure}]({claim.figure}) |"
+        )
     if results.incomplete:
-        lines += ["", f"{len(results.incomplete)} unfinished cell(s) skipped: "
-                  + ", ".join(f"`{p.relative_to(results.root)}`" for p in results.incomplete) + "."]
+        lines += [
+            "",
+            f"{len(results.incomplete)} unfinished cell(s) skipped: "
+            + ", ".join(f"`{p.relative_to(results.root)}`" for p in results.incomplete)
+            + ".",
+        ]
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "claims.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -38,8 +38,10 @@ RC = {
     "figure.dpi": 100,
     "path.simplify": False,
 }
-BAND = (f"Shaded: 95 % stratified-bootstrap CI of the mean (runs resampled within each task, "
-        f"{REPS} replicates, seed {BOOTSTRAP_SEED})")
+BAND = (
+    f"Shaded: 95 % stratified-bootstrap CI of the mean (runs resampled within each task, "
+    f"{REPS} replicates, seed {BOOTSTRAP_SEED})"
+)
 
 
 @dataclass(frozen=True)
@@ -72,15 +74,39 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean") -> None:
     for method in sort_methods(rows["method"].unique()):
         own = rows[rows["method"] == method].sort_values("x")
         few = len(own) <= 30
-        sns.lineplot(data=own, x="x", y="point", ax=ax, color=color(method), label=display_name(method),
-                     marker="o" if few else None, markersize=4, errorbar=None, estimator=None)
-        ax.fill_between(own["x"].to_numpy(float), own["low"].to_numpy(float), own["high"].to_numpy(float),
-                        color=color(method), alpha=0.2, linewidth=0)
+        sns.lineplot(
+            data=own,
+            x="x",
+            y="point",
+            ax=ax,
+            color=color(method),
+            label=display_name(method),
+            marker="o" if few else None,
+            markersize=4,
+            errorbar=None,
+            estimator=None,
+        )
+        ax.fill_between(
+            own["x"].to_numpy(float),
+            own["low"].to_numpy(float),
+            own["high"].to_numpy(float),
+            color=color(method),
+            alpha=0.2,
+            linewidth=0,
+        )
 
 
 def _no_data(ax, what: str) -> None:
-    ax.text(0.5, 0.5, "\n".join(textwrap.wrap(f"no results for {what}", 40)), ha="center", va="center",
-            transform=ax.transAxes, fontsize=8, color="0.4")
+    ax.text(
+        0.5,
+        0.5,
+        "\n".join(textwrap.wrap(f"no results for {what}", 40)),
+        ha="center",
+        va="center",
+        transform=ax.transAxes,
+        fontsize=8,
+        color="0.4",
+    )
 
 
 def _missing(expected, present) -> list[str]:
@@ -88,7 +114,11 @@ def _missing(expected, present) -> list[str]:
 
 
 def _missing_text(missing: list[str]) -> str:
-    return "Missing (no finished cells): " + ", ".join(display_name(m) for m in missing) + ". " if missing else ""
+    return (
+        "Missing (no finished cells): " + ", ".join(display_name(m) for m in missing) + ". "
+        if missing
+        else ""
+    )
 
 
 def _caption(fig: Figure, text: str, width: int = 150) -> None:
@@ -105,8 +135,10 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
     train = training_curves(results.train, "sim", list(FIG3A_METHODS))
     adapt = adaptation_curves(results.trials, "sim", list(FIG3B_METHODS), shift=True)
-    missing = sorted(set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
-                     key=lambda m: sort_methods(FIG3B_METHODS).index(m))
+    missing = sorted(
+        set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
+        key=lambda m: sort_methods(FIG3B_METHODS).index(m),
+    )
     sim_trials = results.trials[results.trials["suite"] == "sim"]
     sim_train = results.train[(results.train["suite"] == "sim") & results.train["task"].notna()]
     caption = (
@@ -121,18 +153,22 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         if train.empty:
             _no_data(ax_a, "meta-training (train.csv of mrpl, mrpl-noresi, maml)")
         _draw_curves(ax_a, train)
-        ax_a.set(title="(a) meta-training", xlabel="meta-training env steps", ylabel="average return (test tasks)")
+        ax_a.set(
+            title="(a) meta-training", xlabel="meta-training env steps", ylabel="average return (test tasks)"
+        )
         if adapt.empty:
             _no_data(ax_b, "adaptation on sim")
         _draw_curves(ax_b, adapt)
-        ax_b.set(title="(b) adaptation", xlabel="episodes of task data (demonstrations + trials)",
-                 ylabel="return")
+        ax_b.set(
+            title="(b) adaptation", xlabel="episodes of task data (demonstrations + trials)", ylabel="return"
+        )
         _legend(ax_a)
         _legend(ax_b)
         _caption(fig, caption)
         paths = save(fig, out_dir, "fig3")
-    _write_csv(pd.concat([train.assign(panel="a"), adapt.assign(panel="b")], ignore_index=True),
-               out_dir / "fig3.csv")
+    _write_csv(
+        pd.concat([train.assign(panel="a"), adapt.assign(panel="b")], ignore_index=True), out_dir / "fig3.csv"
+    )
     return Drawn("fig3", [*paths, out_dir / "fig3.csv"], caption, missing)
 
 
@@ -172,7 +208,9 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
     aggregate = adaptation_curves(results.trials, "pegs14", present, shift=True)
     per_peg = []
     for label in [p for p in PEGS14 if p in set(trials["label"])]:
-        curves = adaptation_curves(trials[trials["label"] == label], "pegs14", present, shift=True)
+        curves = adaptation_curves(
+            trials[trials["label"] == label], "pegs14", present, shift=True, statistics=("mean",)
+        )
         per_peg.append(curves.assign(label=label))
     per_peg_frame = pd.concat(per_peg, ignore_index=True) if per_peg else aggregate.assign(label="")
     missing = _missing(FIG3B_METHODS + FIG4_METHODS[1:], present)
@@ -191,7 +229,9 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
         if aggregate.empty:
             _no_data(ax, "pegs14")
         _draw_curves(ax, aggregate)
-        ax.set(title="14 pegs pooled", xlabel="episodes of task data (demonstrations + trials)", ylabel="return")
+        ax.set(
+            title="14 pegs pooled", xlabel="episodes of task data (demonstrations + trials)", ylabel="return"
+        )
         _legend(ax)
         axes = right.subplots(2, 7, sharex=True, sharey=True).ravel()
         by_peg = dict(tuple(per_peg_frame.groupby("label", sort=False))) if per_peg else {}
@@ -206,9 +246,11 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
                 ax_peg.get_legend().remove()
         right.supxlabel("episodes of task data", fontsize=8)
         right.supylabel("return", fontsize=8)
-        _caption(fig, caption)
+        _caption(fig, caption, width=260)
         paths = save(fig, out_dir, "fig7")
-    _write_csv(pd.concat([aggregate.assign(label="all"), per_peg_frame], ignore_index=True), out_dir / "fig7.csv")
+    _write_csv(
+        pd.concat([aggregate.assign(label="all"), per_peg_frame], ignore_index=True), out_dir / "fig7.csv"
+    )
     return Drawn("fig7", [*paths, out_dir / "fig7.csv"], caption, missing)
 
 

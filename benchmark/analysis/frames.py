@@ -87,7 +87,9 @@ def find_profile_dir(results_dir: Path, profile: str | None = None) -> Path:
             raise ValueError(f"no profile folder {profile!r} in {results_dir} (found: {_names(found)})")
         return chosen[0]
     if not found:
-        raise ValueError(f"no results in {results_dir}: expected <profile>/<suite>/<method>/seed=<n>/ folders")
+        raise ValueError(
+            f"no results in {results_dir}: expected <profile>/<suite>/<method>/seed=<n>/ folders"
+        )
     if len(found) > 1:
         raise ValueError(f"{results_dir} holds several profiles ({_names(found)}); choose one")
     return found[0]
@@ -119,7 +121,9 @@ def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
     return cells, incomplete
 
 
-def read_csv_checked(path: Path, columns: tuple[str, ...], may_be_empty: dict[str, str | None]) -> pd.DataFrame:
+def read_csv_checked(
+    path: Path, columns: tuple[str, ...], may_be_empty: dict[str, str | None]
+) -> pd.DataFrame:
     """Read one metrics CSV, raising a one-line ValueError naming the file when it is damaged.
 
     Every field is read as text and converted here, so a truncated line, a stray string or an empty
@@ -133,7 +137,9 @@ def read_csv_checked(path: Path, columns: tuple[str, ...], may_be_empty: dict[st
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise ValueError(f"corrupt results file {path}: {str(error).splitlines()[0]}") from None
     if tuple(frame.columns) != columns:
-        raise ValueError(f"corrupt results file {path}: columns {list(frame.columns)}, expected {list(columns)}")
+        raise ValueError(
+            f"corrupt results file {path}: columns {list(frame.columns)}, expected {list(columns)}"
+        )
     for column in columns:
         empty = frame[column].isna() | (frame[column] == "")
         if column in _TEXT_COLUMNS:
@@ -145,7 +151,9 @@ def read_csv_checked(path: Path, columns: tuple[str, ...], may_be_empty: dict[st
             frame[column] = converted
         if bad.any():
             line = int(np.flatnonzero(bad.to_numpy())[0]) + 2
-            raise ValueError(f"corrupt results file {path}: line {line} has a missing or non-numeric {column!r}")
+            raise ValueError(
+                f"corrupt results file {path}: line {line} has a missing or non-numeric {column!r}"
+            )
     return frame
 
 
@@ -187,7 +195,9 @@ def load_results(results_dir: Path, profile: str | None = None) -> Results:
     profile_dir = find_profile_dir(Path(results_dir), profile)
     cells, incomplete = scan_cells(profile_dir)
     for path in incomplete:
-        warnings.warn(f"skipping unfinished cell {path} (no DONE marker)", IncompleteCellWarning, stacklevel=2)
+        warnings.warn(
+            f"skipping unfinished cell {path} (no DONE marker)", IncompleteCellWarning, stacklevel=2
+        )
     trains, adapts = [], []
     for cell in cells:
         train, adapt = _read_cell(cell)
@@ -210,8 +220,8 @@ def pivot_trials(adapt: pd.DataFrame) -> pd.DataFrame:
     if duplicated.any():
         row = adapt[duplicated].iloc[0]
         raise ValueError(
-            f"corrupt results: {row['suite']}/{row['method']}/seed={row['seed']} has two {row['metric']!r} rows "
-            f"for task {row['task']} session {row['session']} trial {row['trial']}"
+            f"corrupt results: {row['suite']}/{row['method']}/seed={row['seed']} has two {row['metric']!r} "
+            f"rows for task {row['task']} session {row['session']} trial {row['trial']}"
         )
     wide = adapt.pivot(index=keys, columns="metric", values="value")
     steps = adapt.groupby(keys, sort=True)["env_steps"].max()

@@ -52,8 +52,20 @@ DEMONSTRATIONS_USED: dict[str, int] = {
 SUITES: tuple[str, ...] = ("sim", "pegs14")
 
 PEGS14: tuple[str, ...] = (
-    "S-2", "S-0.6", "R-2", "R-0.6", "SC-2", "SC-0.6", "T-2", "T-0.6",
-    "H-2", "H-0.6", "G-2", "G-0.6", "USB", "RJ45",
+    "S-2",
+    "S-0.6",
+    "R-2",
+    "R-0.6",
+    "SC-2",
+    "SC-0.6",
+    "T-2",
+    "T-0.6",
+    "H-2",
+    "H-0.6",
+    "G-2",
+    "G-0.6",
+    "USB",
+    "RJ45",
 )
 """The 14 pegs of the paper's Table I, in its column order."""
 

@@ -50,8 +50,7 @@ class Interval:
     def format(self, digits: int = 2, percent: bool = False) -> str:
         scale, unit = (100.0, " %") if percent else (1.0, "")
         d = max(0, digits - 2) if percent else digits
-        return (f"{self.point * scale:.{d}f}{unit} "
-                f"[{self.low * scale:.{d}f}, {self.high * scale:.{d}f}]")
+        return f"{self.point * scale:.{d}f}{unit} [{self.low * scale:.{d}f}, {self.high * scale:.{d}f}]"
 
 
 def iqm(scores: np.ndarray) -> np.ndarray:
@@ -67,8 +66,11 @@ def mean(scores: np.ndarray) -> np.ndarray:
 
 def nanmean(scores: np.ndarray) -> np.ndarray:
     """Mean over all finite values (insertion steps exist only for successful trials)."""
-    with np.errstate(invalid="ignore"):
-        return np.nanmean(scores.reshape(scores.shape[0], -1), axis=1)
+    flat = scores.reshape(scores.shape[0], -1)
+    count = np.isfinite(flat).sum(axis=1)
+    total = np.where(np.isfinite(flat), flat, 0.0).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
 def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -129,7 +131,7 @@ def bootstrap_interval(
     for start in range(0, reps, chunk):
         n = min(chunk, reps - start)
         resampled = [_resample(a, n, rng) for a in arrays]
-        replicates[start:start + n] = statistic(*resampled)
+        replicates[start : start + n] = statistic(*resampled)
     alpha = (1.0 - confidence) / 2.0
     finite = replicates[np.isfinite(replicates)]
     if finite.size == 0:
@@ -148,5 +150,7 @@ def _resample(scores: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarra
 def _as_matrix(scores: np.ndarray) -> np.ndarray:
     array = np.asarray(scores, dtype=float)
     if array.ndim != 2 or array.shape[0] == 0 or array.shape[1] == 0:
-        raise ValueError(f"a score matrix must be (runs, tasks) with at least one of each, got shape {array.shape}")
+        raise ValueError(
+            f"a score matrix must be (runs, tasks) with at least one of each, got shape {array.shape}"
+        )
     return array

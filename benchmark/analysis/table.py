@@ -34,11 +34,13 @@ ZERO_TRIAL_MARK = 0.5
 
 MAIN_METHODS = ("mrpl", "pearl")
 PAPER_COLUMNS = ("peg", "method", "success_rate", "insertion_steps", "zero_trial")
-HOW = ("Success rate: successful trials / all adaptation trials (zero-trial included), pooled over seeds x "
-       "sessions x trials. Insertion steps: mean over successful trials. Zero-trial: check mark when the "
-       f"trial-0 success rate over seeds x sessions is >= {ZERO_TRIAL_MARK:.0%}, the rate beneath it. "
-       "Pegs simulated (Table I's real pegs modelled at their clearances), policy trained on sim, "
-       "no further training; the paper's numbers are from a real robot (3 evaluations per peg).")
+HOW = (
+    "Success rate: successful trials / all adaptation trials (zero-trial included), pooled over seeds x "
+    "sessions x trials. Insertion steps: mean over successful trials. Zero-trial: check mark when the "
+    f"trial-0 success rate over seeds x sessions is >= {ZERO_TRIAL_MARK:.0%}, the rate beneath it. "
+    "Pegs simulated (Table I's real pegs modelled at their clearances), policy trained on sim, "
+    "no further training; the paper's numbers are from a real robot (3 evaluations per peg)."
+)
 
 
 def load_paper_table(path: Path | None = None) -> pd.DataFrame:
@@ -47,13 +49,20 @@ def load_paper_table(path: Path | None = None) -> pd.DataFrame:
         source = resources.files("benchmark").joinpath("data/paper_table1.csv")
         with resources.as_file(source) as file:
             return load_paper_table(Path(file))
-    frame = pd.read_csv(path, comment="#", dtype={"zero_trial": "string"}, keep_default_na=False,
-                        na_values={"success_rate": [""], "insertion_steps": [""]})
+    frame = pd.read_csv(
+        path,
+        comment="#",
+        dtype={"zero_trial": "string"},
+        keep_default_na=False,
+        na_values={"success_rate": [""], "insertion_steps": [""]},
+    )
     if tuple(frame.columns) != PAPER_COLUMNS:
         raise ValueError(f"{path}: columns {list(frame.columns)}, expected {list(PAPER_COLUMNS)}")
     bad = ~frame["zero_trial"].isin(["yes", "no", ""])
     if bad.any():
-        raise ValueError(f"{path}: zero_trial must be yes, no or empty, got {frame.loc[bad, 'zero_trial'].iloc[0]!r}")
+        raise ValueError(
+            f"{path}: zero_trial must be yes, no or empty, got {frame.loc[bad, 'zero_trial'].iloc[0]!r}"
+        )
     frame["zero_trial"] = frame["zero_trial"].map({"yes": True, "no": False, "": pd.NA}).astype("boolean")
     return frame
 
@@ -85,18 +94,44 @@ def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
             records.append(_peg_row(method, peg, own))
     rows = pd.DataFrame(records, columns=_ROW_COLUMNS)
     paper = load_paper_table() if paper is None else paper
-    rows = rows.merge(paper.rename(columns={"peg": "peg", "success_rate": "paper_success_rate",
-                                            "insertion_steps": "paper_insertion_steps",
-                                            "zero_trial": "paper_zero_trial"}),
-                      on=["method", "peg"], how="left")
+    rows = rows.merge(
+        paper.rename(
+            columns={
+                "peg": "peg",
+                "success_rate": "paper_success_rate",
+                "insertion_steps": "paper_insertion_steps",
+                "zero_trial": "paper_zero_trial",
+            }
+        ),
+        on=["method", "peg"],
+        how="left",
+    )
     rows["success_rate_diff"] = rows["success_rate"] - rows["paper_success_rate"]
     rows["insertion_steps_diff"] = rows["insertion_steps"] - rows["paper_insertion_steps"]
-    return TableI(rows, paper, pegs, methods, [m for m in MAIN_METHODS if m not in methods],
-                  [p for p in PEGS14 if p not in labels])
+    return TableI(
+        rows,
+        paper,
+        pegs,
+        methods,
+        [m for m in MAIN_METHODS if m not in methods],
+        [p for p in PEGS14 if p not in labels],
+    )
 
 
-_ROW_COLUMNS = ["method", "peg", "success_rate", "success_low", "success_high", "insertion_steps",
-                "zero_trial_rate", "zero_trial", "n_seeds", "n_runs", "n_trials", "n_successes"]
+_ROW_COLUMNS = [
+    "method",
+    "peg",
+    "success_rate",
+    "success_low",
+    "success_high",
+    "insertion_steps",
+    "zero_trial_rate",
+    "zero_trial",
+    "n_seeds",
+    "n_runs",
+    "n_trials",
+    "n_successes",
+]
 
 
 def _peg_row(method: str, peg: str, own: pd.DataFrame) -> dict:
@@ -106,13 +141,17 @@ def _peg_row(method: str, peg: str, own: pd.DataFrame) -> dict:
     zero = own[own["trial"] == 0]
     zero_rate = float(zero["success"].mean()) if not zero.empty else np.nan
     return {
-        "method": method, "peg": peg,
+        "method": method,
+        "peg": peg,
         "success_rate": 100.0 * float(own["success"].mean()),
-        "success_low": 100.0 * interval.low, "success_high": 100.0 * interval.high,
+        "success_low": 100.0 * interval.low,
+        "success_high": 100.0 * interval.high,
         "insertion_steps": float(successes["insertion_step"].mean()) if not successes.empty else np.nan,
         "zero_trial_rate": 100.0 * zero_rate,
         "zero_trial": bool(zero_rate >= ZERO_TRIAL_MARK) if np.isfinite(zero_rate) else pd.NA,
-        "n_seeds": matrix.n_seeds, "n_runs": len(matrix.runs), "n_trials": len(own),
+        "n_seeds": matrix.n_seeds,
+        "n_runs": len(matrix.runs),
+        "n_trials": len(own),
         "n_successes": len(successes),
     }
 
@@ -149,17 +188,30 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
     """Rows (group, row label, one cell per peg) in the paper's layout."""
     out = []
     newline = r"\\" if latex else "<br>"
-    for group, key, digits in (("Success rate (%)", "success_rate", 0), ("Insertion steps", "insertion_steps", 1)):
+    for group, key, digits in (
+        ("Success rate (%)", "success_rate", 0),
+        ("Insertion steps", "insertion_steps", 1),
+    ):
         for method in methods:
             ours = [_cell(table, method, p) for p in table.pegs]
-            out.append((group, display_name(method), [_number(c[key] if c is not None else None, digits)
-                                                    for c in ours]))
+            out.append(
+                (
+                    group,
+                    display_name(method),
+                    [_number(c[key] if c is not None else None, digits) for c in ours],
+                )
+            )
             if with_paper and method in MAIN_METHODS:
                 paper = [_paper(table, method, p, key) for p in table.pegs]
                 diff = [c[f"{key}_diff"] if c is not None else None for c in ours]
                 out.append((group, f"{display_name(method)} (paper)", [_number(v, digits) for v in paper]))
-                out.append((group, f"{display_name(method)} (ours − paper)",
-                            [_number(v, digits, signed=True) for v in diff]))
+                out.append(
+                    (
+                        group,
+                        f"{display_name(method)} (ours − paper)",
+                        [_number(v, digits, signed=True) for v in diff],
+                    )
+                )
     group = f"Zero-trial insertion (rate ≥ {ZERO_TRIAL_MARK:.0%}; rate %)"
     for method in methods:
         ours = [_cell(table, method, p) for p in table.pegs]
@@ -172,8 +224,13 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
             cells.append(rf"\shortstack{{{text}}}" if latex else text)
         out.append((group, display_name(method), cells))
         if with_paper and method in MAIN_METHODS:
-            out.append((group, f"{display_name(method)} (paper)",
-                        [_mark(_paper(table, method, p, "zero_trial"), latex) for p in table.pegs]))
+            out.append(
+                (
+                    group,
+                    f"{display_name(method)} (paper)",
+                    [_mark(_paper(table, method, p, "zero_trial"), latex) for p in table.pegs],
+                )
+            )
     return out
 
 
@@ -192,21 +249,30 @@ def markdown(table: TableI, methods, with_paper: bool, title: str) -> str:
 def latex(table: TableI, methods, with_paper: bool, title: str) -> str:
     grid = _grid(table, methods, latex=True, with_paper=with_paper)
     spec = "ll" + "c" * len(table.pegs)
-    lines = [r"\begin{table*}", r"\centering", rf"\caption{{{_tex(title)}}}", rf"\begin{{tabular}}{{{spec}}}",
-             r"\hline", " & Peg & " + " & ".join(_tex(p) for p in table.pegs) + r" \\", r"\hline"]
+    lines = [
+        r"\begin{table*}",
+        r"\centering",
+        rf"\caption{{{_tex(title)}}}",
+        rf"\begin{{tabular}}{{{spec}}}",
+        r"\hline",
+        " & Peg & " + " & ".join(_tex(p) for p in table.pegs) + r" \\",
+        r"\hline",
+    ]
     previous = None
     for group, label, cells in grid:
         if previous is not None and group != previous:
             lines.append(r"\hline")
         first = _tex(group) if group != previous else ""
-        lines.append(f"{first} & {_tex(label)} & " + " & ".join(c.replace("−", "$-$") for c in cells) + r" \\")
+        lines.append(
+            f"{first} & {_tex(label)} & " + " & ".join(c.replace("−", "$-$") for c in cells) + r" \\"
+        )
         previous = group
     lines += [r"\hline", r"\end{tabular}", r"\end{table*}"]
     return "\n".join(lines) + "\n"
 
 
 def _tex(text: str) -> str:
-    return (text.replace("%", r"\%").replace("≥", r"$\geq$").replace("−", "$-$").replace("_", r"\_"))
+    return text.replace("%", r"\%").replace("≥", r"$\geq$").replace("−", "$-$").replace("_", r"\_")
 
 
 def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
@@ -216,8 +282,12 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     paths = []
     note = _note(table, results)
     for stem, methods, with_paper, title in (
-        ("table1", list(MAIN_METHODS), True,
-         "Table I (pegs14, simulated): MRPL and PEARL, ours beside the paper's published numbers"),
+        (
+            "table1",
+            list(MAIN_METHODS),
+            True,
+            "Table I (pegs14, simulated): MRPL and PEARL, ours beside the paper's published numbers",
+        ),
         ("table1_extended", table.methods, False, "Table I extended (pegs14, simulated): every method"),
     ):
         chosen = table.rows[table.rows["method"].isin(methods)]
@@ -228,8 +298,13 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
         body = markdown(table, methods, with_paper, title) if methods else f"**{title}**\n\nNo results.\n"
         md.write_text(body + "\n" + note + "\n", encoding="utf-8")
         tex = out_dir / f"{stem}.tex"
-        tex.write_text((latex(table, methods, with_paper, title) if methods else "")
-                       + "% " + note.replace("\n", "\n% ") + "\n", encoding="utf-8")
+        tex.write_text(
+            (latex(table, methods, with_paper, title) if methods else "")
+            + "% "
+            + note.replace("\n", "\n% ")
+            + "\n",
+            encoding="utf-8",
+        )
         paths += [csv, md, tex]
     return table, paths
 
@@ -240,11 +315,18 @@ def _note(table: TableI, results: Results) -> str:
         parts.append("No finished pegs14 cells: nothing to tabulate.")
     else:
         pooled = table.rows.groupby("method")[["n_seeds", "n_runs"]].max()
-        parts.append("Pooled: " + "; ".join(
-            f"{display_name(m)} {int(r.n_seeds)} seed(s), {int(r.n_runs)} runs (seed x session) per peg"
-            for m, r in pooled.loc[table.methods].iterrows()) + ".")
+        parts.append(
+            "Pooled: "
+            + "; ".join(
+                f"{display_name(m)} {int(r.n_seeds)} seed(s), {int(r.n_runs)} runs (seed x session) per peg"
+                for m, r in pooled.loc[table.methods].iterrows()
+            )
+            + "."
+        )
     if table.missing_methods:
-        parts.append("Missing (no finished cells): " + ", ".join(display_name(m) for m in table.missing_methods) + ".")
+        parts.append(
+            "Missing (no finished cells): " + ", ".join(display_name(m) for m in table.missing_methods) + "."
+        )
     if table.missing_pegs and not table.rows.empty:
         parts.append("Pegs missing: " + ", ".join(table.missing_pegs) + ".")
     parts.append("Paper zero-trial marks shown '?' are not legible in the paper's text available here.")

@@ -62,7 +62,7 @@ def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: i
 
 
 def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed: int = 0, episodes: int = 1,
-        eval_every: int = 0, log=None) -> CheckResult:
+        eval_every: int = 0, log=None, save: str | None = None) -> CheckResult:
     torch.set_num_threads(1)
     train = suites.load("sim", "train", suite_seed)
     test = suites.load("sim", "test", suite_seed)
@@ -75,10 +75,16 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
         if eval_every and ((it + 1) % eval_every == 0 or it + 1 == iterations):
             rate = zero_trial_success(agent, test, episodes, seed=1000)
             history.append((it + 1, agent.updates, rate))
+            sampled = agents.make("mrpl", seed=seed, **{**config, "deterministic_adaptation": False})
+            sampled.load_state_dict(agent.state_dict())
+            rate_sampled = zero_trial_success(sampled, test, episodes, seed=1000)
             if log:
                 log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
-                    f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
-                    f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f}")
+                    f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} sampled {rate_sampled:.2f} "
+                    f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f} "
+                    f"rollout_success {stats.get('rollout_success', float('nan')):.2f}")
+            if save:
+                torch.save(agent.state_dict(), save)
     wall = time.perf_counter() - start
     nodemo = agents.make("mrpl-nodemo", seed=seed, **config)
     nodemo.load_state_dict(agent.state_dict())
@@ -96,9 +102,15 @@ def main() -> None:
     parser.add_argument("--eval-every", type=int, default=10)
     parser.add_argument("--episodes", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--set", nargs="*", default=[], help="config overrides key=value (Python literals)")
+    parser.add_argument("--save", default=None, help="write the agent's state here at every evaluation")
     args = parser.parse_args()
-    result = run(args.iterations, REDUCED_MRPL, seed=args.seed, episodes=args.episodes,
-                 eval_every=args.eval_every, log=lambda s: print(s, flush=True))
+    import ast
+
+    config = {**REDUCED_MRPL, **{k: ast.literal_eval(v) for k, v in (kv.split("=", 1) for kv in args.set)}}
+    print(f"config overrides: {config}", flush=True)
+    result = run(args.iterations, config, seed=args.seed, episodes=args.episodes,
+                 eval_every=args.eval_every, log=lambda s: print(s, flush=True), save=args.save)
     print(f"done: {result}", flush=True)
 
 

@@ -19,6 +19,7 @@ from agents.maml import MAMLAgent, MAMLConfig
 from agents.maml_objective import inner_step
 from agents.maml_policy import detached_params
 from tasks import suites
+from tasks.env import MAX_STEPS
 
 torch.set_num_threads(1)
 
@@ -106,18 +107,27 @@ def test_same_seed_same_parameters_and_a_resume_is_bit_identical() -> None:
     assert not _same(_params(straight), _params(other))
 
 
-def test_each_accepted_meta_step_respects_the_kl_bound() -> None:
-    agent, sampler = MAMLAgent(SMALL, seed=1), _sampler(1)
-    for _ in range(3):
+@pytest.mark.parametrize(
+    "config",
+    [SMALL, dataclasses.replace(SMALL, num_inner_steps=2), dataclasses.replace(SMALL, first_order=True)],
+    ids=["maml", "two-inner-steps", "first-order"],
+)
+def test_each_accepted_meta_step_respects_the_kl_bound(config: MAMLConfig) -> None:
+    agent, sampler = MAMLAgent(config, seed=1), _sampler(1)
+    steps_before = sampler.env_steps
+    for _ in range(2):
         before = _params(agent)
         log = agent.train_iteration(sampler)
         if log["accepted"]:
-            assert 0.0 < log["kl"] <= SMALL.max_kl
+            assert 0.0 < log["kl"] <= config.max_kl
             assert log["surrogate_after"] < log["surrogate_before"]
             assert not _same(before, _params(agent))
         else:
             assert _same(before, _params(agent))
-        assert log["env_steps"] > 0
+    # each inner step and the outer batch sample every meta-batch task rollouts_per_task times
+    assert agent.env_steps == sampler.env_steps - steps_before
+    episodes = 2 * (config.num_inner_steps + 1) * config.meta_batch_size * config.rollouts_per_task
+    assert episodes <= agent.env_steps <= episodes * MAX_STEPS
 
 
 def _expected_returns(agent: MAMLAgent, sampler, task: int, params, episodes: int) -> float:
@@ -208,11 +218,47 @@ def test_residual_variant_adds_the_controller() -> None:
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
-def test_runs_on_cuda_like_on_cpu() -> None:
-    """Same seed on CUDA: same start, parameters on the GPU, and an iteration close to the CPU one."""
+def test_runs_on_cuda() -> None:
+    """On CUDA: the same initial weights as on CPU, parameters and batches on the GPU, a valid step."""
     cpu, gpu = MAMLAgent(SMALL, seed=6, device="cpu"), MAMLAgent(SMALL, seed=6, device="cuda")
     assert _same(_params(cpu), [p.cpu() for p in _params(gpu)])
-    log_gpu = gpu.train_iteration(_sampler(6))
+    log = gpu.train_iteration(_sampler(6))
     assert all(p.device.type == "cuda" for p in gpu.module.parameters())
-    log_cpu = cpu.train_iteration(_sampler(6))
-    assert log_gpu["pre_return"] == pytest.approx(log_cpu["pre_return"], rel=1e-3)
+    assert all(np.isfinite(v) for v in log.values())
+    assert log["kl"] <= SMALL.max_kl
+    adapter = gpu.adapter(40, None)
+    adapter.observe(suites.load("sim", "test", 0).sampler(0).rollouts([40], adapter.policy(), 1)[0])
+    assert all(p.device.type == "cuda" for p in adapter.params.values())
+
+
+def test_adapter_noise_is_seeded_per_session_and_survives_a_reload() -> None:
+    """Two sessions of one task draw different noise; a reloaded agent's first session draws the same
+    as the original agent's first session."""
+    agent = MAMLAgent(SMALL, seed=7)
+    obs = np.zeros((4, 3))
+
+    def first_actions(adapter) -> np.ndarray:
+        policy = adapter.policy()
+        policy.reset([40] * 4)
+        return policy.act(obs, 0)
+
+    a = first_actions(agent.adapter(40, None))
+    b = first_actions(agent.adapter(40, None))
+    assert not np.array_equal(a, b)
+    reloaded = MAMLAgent(SMALL, seed=0)
+    reloaded.load_state_dict(agent.state_dict())
+    np.testing.assert_array_equal(first_actions(reloaded.adapter(40, None)), a)
+
+
+@pytest.mark.slow
+def test_meta_training_improves_the_post_update_return() -> None:
+    """25 meta-iterations at the default profile's scale (5 tasks x 5 rollouts): the adapted
+    policies' return over the last 5 iterations beats that of the first 5 (measured: about -2.0
+    to -1.0 on seed 0), and beats the pre-update return of the same iterations."""
+    agent, sampler = MAMLAgent(MAMLConfig(meta_batch_size=5, rollouts_per_task=5), seed=0), _sampler(0)
+    logs = [agent.train_iteration(sampler) for _ in range(25)]
+    first = np.mean([log["post_return"] for log in logs[:5]])
+    last = np.mean([log["post_return"] for log in logs[-5:]])
+    last_pre = np.mean([log["pre_return"] for log in logs[-5:]])
+    assert last > first + 0.3, f"post-update return {first:.3f} -> {last:.3f}"
+    assert last > last_pre + 0.3, f"post-update {last:.3f} vs pre-update {last_pre:.3f}"

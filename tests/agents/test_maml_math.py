@@ -147,11 +147,19 @@ def test_linear_baseline_recovers_a_function_in_its_span() -> None:
 # -- the meta-gradient --------------------------------------------------------------------------
 
 
-def _meta_problem(seed: int = 0) -> tuple[GaussianMLP, Params, list[OuterTask]]:
+def _meta_problem(seed: int = 0, inner_steps: int = 1) -> tuple[GaussianMLP, Params, list[OuterTask]]:
+    """Two tasks, each with ``inner_steps`` fixed inner batches and a fixed outer batch."""
     module = _module(seed)
     theta0 = detached_params(module)
     tasks = [
-        outer_task(module, _leaf(theta0), [_batch(10 * i + 1)], _batch(10 * i + 2), 0.5) for i in range(2)
+        outer_task(
+            module,
+            _leaf(theta0),
+            [_batch(100 * i + 10 * k + 1) for k in range(inner_steps)],
+            _batch(100 * i + 2),
+            0.5,
+        )
+        for i in range(2)
     ]
     return module, theta0, tasks
 
@@ -184,8 +192,9 @@ def _fd_gradient(fn, theta: Params, eps: float = 1e-6) -> torch.Tensor:
     return grad
 
 
-def test_meta_gradient_matches_finite_differences_with_second_order_terms() -> None:
-    module, theta0, tasks = _meta_problem()
+@pytest.mark.parametrize("inner_steps", [1, 2])
+def test_meta_gradient_matches_finite_differences_with_second_order_terms(inner_steps: int) -> None:
+    module, theta0, tasks = _meta_problem(inner_steps=inner_steps)
     # Evaluate away from the point where the old policy was frozen, so the ratio is not 1.
     theta = {
         k: v + 0.05 * torch.randn(v.shape, generator=torch.Generator().manual_seed(7), dtype=F64)

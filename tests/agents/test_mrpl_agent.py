@@ -124,18 +124,18 @@ def test_pearl_explores_with_the_prior_for_the_configured_trials(test_suite: sui
     adapter = agent.adapter(task, test_suite.demonstration(task))
     raw = _seed_generator(0, _ADAPT_STREAM, task)
     draws = [torch.randn(3, generator=raw) for _ in range(3)]
+    trials = []
     for trial in range(3):
-        z = adapter.latent()
+        policy = adapter.policy()
+        z = policy._z_by_task[task]
         if trial < 2:      # exploration trials: the raw prior draw, whatever the context holds
             assert torch.equal(z, draws[trial])
         else:              # then the posterior of both trials
+            assert len(adapter.context()) == sum(len(t) for t in trials)
             mu, var = agent.learner.posterior(adapter.context())
             assert torch.allclose(z, mu + var.sqrt() * draws[2])
-            assert len(adapter.context()) == sum(len(t) for t in trials)
-        trial_traj = sampler.rollouts([task], adapter.policy(), 1)[0] if trial < 2 else None
-        if trial_traj is not None:
-            adapter.observe(trial_traj)
-            trials = [*locals().get("trials", []), trial_traj]
+        trials.append(sampler.rollouts([task], policy, 1)[0])
+        adapter.observe(trials[-1])
 
 
 def test_every_registered_method_trains_and_adapts_through_the_interface(train_suite, test_suite) -> None:

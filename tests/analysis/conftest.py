@@ -2,8 +2,9 @@
 
 The figures, tables and claims are tested on logs the real runner wrote from the real task suite
 (never on hand-written CSVs). The hand-engineered baselines and random search train nothing, so
-their grid takes seconds; it is widened to every peg and two sessions so that Table I and Fig. 7
-have all 14 pegs. Skips, with the reason, when the runner or the tasks cannot run here.
+their grid takes seconds: ``sim`` with three seeds (the claims' statistics need three runs), then
+``pegs14`` widened to all 14 pegs (two seeds, two trials) so that Table I and Fig. 7 have every
+peg. Skips, with the reason, when the runner or the tasks cannot be imported here.
 """
 
 from __future__ import annotations
@@ -17,28 +18,41 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 CHEAP_METHODS = ("he-ng", "he-dg", "random-search")
-GRID = ["--profile", "smoke", "--methods", *CHEAP_METHODS, "--seeds", "0", "1", "--backend", "serial",
-        "--set", "run.test_tasks=14", "--set", "run.sessions=2"]
+COMMON = ["--profile", "smoke", "--methods", *CHEAP_METHODS, "--backend", "serial"]
+GRIDS = (
+    ["--suites", "sim", "--seeds", "0", "1", "2"],
+    ["--suites", "pegs14", "--seeds", "0", "1", "--set", "run.test_tasks=14", "--set", "run.adapt_trials=2"],
+)
 
 
-def run_grid(results: Path, extra: list[str] | None = None) -> subprocess.CompletedProcess:
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "OMP_NUM_THREADS": "1",
-           "PYTHONHASHSEED": "0"}
-    return subprocess.run([sys.executable, "-m", "benchmark", "run", *GRID, *(extra or []),
-                           "--results", str(results)], cwd=REPO, env=env, capture_output=True, text=True,
-                          timeout=600)
+def run_grid(results: Path, grid: list[str]) -> subprocess.CompletedProcess:
+    env = {
+        **os.environ,
+        "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+        "OMP_NUM_THREADS": "1",
+        "PYTHONHASHSEED": "0",
+    }
+    return subprocess.run(
+        [sys.executable, "-m", "benchmark", "run", *COMMON, *grid, "--results", str(results)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 @pytest.fixture(scope="session")
 def smoke_store(tmp_path_factory) -> Path:
-    """``<tmp>/results`` holding ``smoke/{sim,pegs14}/{he-ng,he-dg,random-search}/seed={0,1}``."""
+    """``<tmp>/results/smoke/{sim,pegs14}/{he-ng,he-dg,random-search}/seed=<n>/``."""
     try:
         import benchmark.cli  # noqa: F401
         import tasks.suites  # noqa: F401
     except ImportError as error:
         pytest.skip(f"the runner or the task suite is not importable yet ({error})")
     results = tmp_path_factory.mktemp("analysis") / "results"
-    done = run_grid(results)
-    if done.returncode != 0:
-        pytest.fail(f"the smoke grid failed (exit {done.returncode}): {done.stderr.strip()[-2000:]}")
+    for grid in GRIDS:
+        done = run_grid(results, grid)
+        if done.returncode != 0:
+            pytest.fail(f"the smoke grid failed (exit {done.returncode}): {done.stderr.strip()[-2000:]}")
     return results

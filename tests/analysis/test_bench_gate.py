@@ -15,9 +15,14 @@ MACHINE = {"node": "box", "processor": "x86_64", "machine": "x86_64", "cpu": {"b
 
 
 def _write(path: Path, medians: dict[str, float], machine: dict | None = None) -> Path:
-    benchmarks = [{"name": name.split("::")[-1], "fullname": name,
-                   "stats": {"median": median, "mean": median, "min": median, "ops": 1.0 / median}}
-                  for name, median in medians.items()]
+    benchmarks = [
+        {
+            "name": name.split("::")[-1],
+            "fullname": name,
+            "stats": {"median": median, "mean": median, "min": median, "ops": 1.0 / median},
+        }
+        for name, median in medians.items()
+    ]
     path.write_text(json.dumps({"machine_info": machine or MACHINE, "benchmarks": benchmarks}))
     return path
 
@@ -43,7 +48,9 @@ def test_ops_and_faster_runs(tmp_path):
     assert bench_gate.main([str(faster), "--baseline", str(base)]) == 0
     slower = _write(tmp_path / "slow.json", {"t::a": 1.5})
     assert bench_gate.main([str(slower), "--baseline", str(base), "--stat", "ops"]) == 1
-    comparisons, _, _ = bench_gate.compare(json.loads(base.read_text()), json.loads(slower.read_text()), "ops")
+    comparisons, _, _ = bench_gate.compare(
+        json.loads(base.read_text()), json.loads(slower.read_text()), "ops"
+    )
     assert comparisons[0].slowdown == pytest.approx(1.5)
 
 
@@ -84,9 +91,23 @@ def test_reads_a_real_pytest_benchmark_file(tmp_path):
     """The gate reads what pytest-benchmark itself writes (a tiny benchmark run in a subprocess)."""
     (tmp_path / "test_tiny.py").write_text("def test_tiny(benchmark):\n    benchmark(sum, range(100))\n")
     out = tmp_path / "current.json"
-    subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path / "test_tiny.py"),
-                    "--benchmark-enable", f"--benchmark-json={out}", "--benchmark-max-time=0.05"],
-                   cwd=tmp_path, check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            str(tmp_path / "test_tiny.py"),
+            "--benchmark-enable",
+            f"--benchmark-json={out}",
+            "--benchmark-max-time=0.05",
+        ],
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+    )
     data = bench_gate.load(out)
     assert list(bench_gate.values(data, "median")) == ["test_tiny.py::test_tiny"]
     assert bench_gate.machine_difference(data, data) is None

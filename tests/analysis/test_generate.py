@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import shutil
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,11 +11,28 @@ import pandas as pd
 import pytest
 
 from benchmark.analysis import claims, frames, generate_all, load_results, stats, table
+from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.methods import PEGS14
 
-EXPECTED = ["fig3.png", "fig3.pdf", "fig3.csv", "fig4.png", "fig4.pdf", "fig4.csv", "fig7.png", "fig7.pdf",
-            "fig7.csv", "table1.csv", "table1.md", "table1.tex", "table1_extended.csv", "table1_extended.md",
-            "table1_extended.tex", "claims.md", "index.md"]
+EXPECTED = [
+    "fig3.png",
+    "fig3.pdf",
+    "fig3.csv",
+    "fig4.png",
+    "fig4.pdf",
+    "fig4.csv",
+    "fig7.png",
+    "fig7.pdf",
+    "fig7.csv",
+    "table1.csv",
+    "table1.md",
+    "table1.tex",
+    "table1_extended.csv",
+    "table1_extended.md",
+    "table1_extended.tex",
+    "claims.md",
+    "index.md",
+]
 
 
 @pytest.fixture(scope="module")
@@ -58,11 +74,13 @@ def test_figures_show_what_exists_and_say_what_is_missing(generated):
     assert (fig3["low"] <= fig3["point"] + 1e-12).all() and (fig3["point"] <= fig3["high"] + 1e-12).all()
     # Fig. 3b shifts HE-DG by its one demonstration, and nothing else
     mean = fig3[fig3["statistic"] == "mean"]
-    assert (mean.loc[mean["method"] == "he-dg", "x"] - mean.loc[mean["method"] == "he-dg", "trial"] == 1).all()
+    assert (
+        mean.loc[mean["method"] == "he-dg", "x"] - mean.loc[mean["method"] == "he-dg", "trial"] == 1
+    ).all()
     assert (mean.loc[mean["method"] == "he-ng", "x"] == mean.loc[mean["method"] == "he-ng", "trial"]).all()
     index = (out / "index.md").read_text()
     assert "Missing (no finished cells): MRPL, PEARL, MAML" in index
-    assert "2 seeds x 1 session x 14 tasks" in index and "2 seeds x 2 sessions x 14 tasks" in index
+    assert "3 seeds x 1 session x 3 tasks" in index and "2 seeds x 1 session x 14 tasks" in index
     fig7 = pd.read_csv(out / "fig7.csv")
     assert set(fig7["label"]) == {"all", *PEGS14}
 
@@ -70,8 +88,12 @@ def test_figures_show_what_exists_and_say_what_is_missing(generated):
 def test_curve_points_are_the_bootstrap_of_the_logged_trials(smoke_store, generated):
     """A Fig. 3b point recomputed from adapt.csv with plain pandas, seeds x tasks."""
     out, _, _ = generated
-    raw = pd.concat([pd.read_csv(p).assign(seed=int(p.parent.name.split("=")[1]))
-                     for p in sorted((smoke_store / "smoke" / "sim" / "he-ng").glob("seed=*/adapt.csv"))])
+    raw = pd.concat(
+        [
+            pd.read_csv(p).assign(seed=int(p.parent.name.split("=")[1]))
+            for p in sorted((smoke_store / "smoke" / "sim" / "he-ng").glob("seed=*/adapt.csv"))
+        ]
+    )
     zero = raw[(raw["metric"] == "return") & (raw["trial"] == 0)]
     matrix = zero.pivot(index="seed", columns="task", values="value").to_numpy()
     expected = stats.bootstrap_interval(stats.mean, matrix)
@@ -85,19 +107,26 @@ def test_table_numbers_match_the_logs(smoke_store, generated):
     out, _, _ = generated
     rows = pd.read_csv(out / "table1_extended.csv")
     assert set(rows["peg"]) == set(PEGS14) and len(rows) == 3 * 14
-    raw = pd.concat([pd.read_csv(p) for p in sorted((smoke_store / "smoke" / "pegs14" / "he-dg").glob("seed=*/adapt.csv"))])
+    raw = pd.concat(
+        [
+            pd.read_csv(p)
+            for p in sorted((smoke_store / "smoke" / "pegs14" / "he-dg").glob("seed=*/adapt.csv"))
+        ]
+    )
     for peg in ("S-2", "USB"):
         own = raw[raw["label"] == peg]
         success = own[own["metric"] == "success"]
         row = rows[(rows["method"] == "he-dg") & (rows["peg"] == peg)].iloc[0]
-        assert row["success_rate"] == pytest.approx(100 * success["value"].mean())
-        assert row["n_trials"] == len(success) == 2 * 2 * 3  # seeds x sessions x trials
+        assert row["success_rate"] == pytest.approx(100 * success["value"].mean(), rel=1e-5)
+        assert row["n_trials"] == len(success) == 2 * 1 * 2  # seeds x sessions x trials
         zero = success[success["trial"] == 0]["value"].mean()
-        assert row["zero_trial_rate"] == pytest.approx(100 * zero)
+        assert row["zero_trial_rate"] == pytest.approx(100 * zero, rel=1e-5)
         assert bool(row["zero_trial"]) == (zero >= table.ZERO_TRIAL_MARK)
         steps = own[own["metric"] == "insertion_step"]["value"].dropna()
-        assert (np.isnan(row["insertion_steps"]) and steps.empty) or row["insertion_steps"] == pytest.approx(
-            steps.mean())
+        if steps.empty:
+            assert np.isnan(row["insertion_steps"])
+        else:  # the CSV holds 6 significant digits
+            assert row["insertion_steps"] == pytest.approx(steps.mean(), rel=1e-5)
     main = (out / "table1.md").read_text()
     assert "MRPL (paper)" in main and "| 100 | 100 | 100 | 100 | 83 | 70 | 97 |" in main  # the paper's row
     tex = (out / "table1.tex").read_text()
@@ -116,12 +145,15 @@ def test_claims_need_the_methods_they_compare(generated):
 def test_claim_statistics_on_real_matrices(smoke_store):
     results = load_results(smoke_store)
     x, y = claims.same_data(results, "sim", "he-dg", "he-ng")
-    assert x.values.shape == y.values.shape == (2, 14)  # runs = 2 seeds x 1 session, 14 tasks
+    assert x.values.shape == y.values.shape == (3, 3)  # runs = 3 seeds x 1 session, 3 tasks
     interval = claims.poi(x, y)
     assert 0.0 <= interval.low <= interval.point <= interval.high <= 1.0
     assert claims.poi(x, x).point == 0.5
-    first = claims.at_trial(results, "pegs14", "he-ng", "first", metric="success", task="label")
-    assert first.values.shape == (4, 14) and set(first.tasks) == set(PEGS14)
+    with pytest.raises(claims.NotEnoughData, match="2 run"):  # two seeds on pegs14: too few for a CI
+        claims.at_trial(results, "pegs14", "he-ng", "first", metric="success", task="label")
+    pegs = results.trials[(results.trials["suite"] == "pegs14") & (results.trials["method"] == "he-ng")]
+    first = score_matrix(pegs[pegs["trial"] == 0], "success", task="label")
+    assert first.values.shape == (2, 14) and set(first.tasks) == set(PEGS14)
 
 
 def test_unfinished_cells_are_skipped_with_a_warning(smoke_store, tmp_path):
@@ -132,11 +164,9 @@ def test_unfinished_cells_are_skipped_with_a_warning(smoke_store, tmp_path):
     with pytest.warns(frames.IncompleteCellWarning, match=r"he-ng.seed=1"):
         results = load_results(copy)
     assert results.incomplete == [unfinished]
-    assert results.seeds("sim", "he-ng") == [0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", frames.IncompleteCellWarning)
-        generate_all(copy, tmp_path / "out")
-    assert "1 unfinished cell(s) skipped: `sim/he-ng/seed=1`" in (tmp_path / "out" / "claims.md").read_text()
+    assert results.seeds("sim", "he-ng") == [0, 2]
+    _, report = claims.write(results, tmp_path / "out")
+    assert "1 unfinished cell(s) skipped: `sim/he-ng/seed=1`" in report.read_text()
 
 
 @pytest.mark.parametrize("damage", ["truncate", "text", "header"])

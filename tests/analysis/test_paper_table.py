@@ -28,21 +28,27 @@ def test_paper_table_matches_the_papers_text():
     """Every number and mark of the transcription against the table rows of the paper's text."""
     lines = PAPER_TEXT.read_text(encoding="utf-8").splitlines()
     start = next(i for i, line in enumerate(lines) if line.strip() == "TABLE I")
-    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in lines[start:start + 12]
-            if line.startswith("|") and not set(line) <= set("|- ")]
+    rows = [
+        [c.strip() for c in line.strip().strip("|").split("|")]
+        for line in lines[start : start + 12]
+        if line.startswith("|") and not set(line) <= set("|- ")
+    ]
     table = {(r[0] or previous, r[1]): r[2:] for r, previous in _with_group(rows)}
     header = table[("", "Peg")]
     assert header == list(methods.PEGS14)
     paper = load_paper_table().set_index(["method", "peg"])
     mark = {r"\checkmark": True, "X": False, "×": False}
-    for group, column in (("Success Rate", "success_rate"), ("Insertion Steps", "insertion_steps"),
-                          ("Zero-trial Insertion", "zero_trial")):
+    for group, column in (
+        ("Success Rate", "success_rate"),
+        ("Insertion Steps", "insertion_steps"),
+        ("Zero-trial Insertion", "zero_trial"),
+    ):
         for method, name in (("mrpl", "MRPL"), ("pearl", "PEARL [7]")):
             cells = table[(group, name)]
             for peg, cell in zip(header, cells, strict=False):
                 expected = mark[cell] if column == "zero_trial" else float(cell)
                 assert paper.loc[(method, peg), column] == expected, (method, peg, column)
-            for peg in header[len(cells):]:  # cells the text does not hold are left empty
+            for peg in header[len(cells) :]:  # cells the text does not hold are left empty
                 assert pd.isna(paper.loc[(method, peg), column]), (method, peg, column)
 
 

@@ -1,4 +1,10 @@
-"""The bootstrap statistics on constructed score matrices whose answers are known."""
+"""The bootstrap statistics on constructed score matrices whose answers are known.
+
+The legacy global-RNG calls (NPY002) are deliberate: they show that our intervals ignore the global
+state, and they are the only way to make rliable's own bootstrap repeatable for the comparison.
+"""
+
+# ruff: noqa: NPY002
 
 from __future__ import annotations
 
@@ -126,12 +132,16 @@ def test_agrees_with_rliables_own_bootstrap():
         )
         np.random.seed(1)
         _, theirs_again = library.get_interval_estimates(
-            {"m": scores}, lambda x: np.array([rl_metrics.aggregate_iqm(x)]), reps=5000,
+            {"m": scores},
+            lambda x: np.array([rl_metrics.aggregate_iqm(x)]),
+            reps=5000,
             random_state=np.random.RandomState(7),
         )
         np.random.seed(2)
         _, theirs_same_state = library.get_interval_estimates(
-            {"m": scores}, lambda x: np.array([rl_metrics.aggregate_iqm(x)]), reps=5000,
+            {"m": scores},
+            lambda x: np.array([rl_metrics.aggregate_iqm(x)]),
+            reps=5000,
             random_state=np.random.RandomState(7),
         )
     finally:

@@ -1,5 +1,5 @@
-"""Kill a run with SIGKILL in the middle of meta-training, rerun the same command, and get final logs
-bit-identical to a run that was never interrupted."""
+"""Kill a run with SIGKILL in the middle of meta-training, damage its newest checkpoint, rerun the
+same command, and get final logs bit-identical to a run that was never interrupted."""
 
 from __future__ import annotations
 
@@ -44,8 +44,13 @@ def test_sigkill_mid_training_then_resume_is_bit_identical(tmp_path):
     assert store.inspect_cell(cell).state == "partial"
     assert not (cell / "train.csv").exists()
 
+    # and the newest checkpoint is damaged too (as if the disk had filled while it was written)
+    newest = store.checkpoint_path(cell, interrupted_at)
+    newest.write_bytes(newest.read_bytes()[:1000])
+
     out = run_cli(cli_args(killed, *GRID, sets=SETS))
     assert out.returncode == 0, out.stderr
+    assert f"iter_{interrupted_at:06d}.pt is unreadable" in out.stderr
     manifest = (cell / "manifest.json").read_text()
-    assert f'"resumed_from_iteration": {interrupted_at}' in manifest
+    assert f'"resumed_from_iteration": {interrupted_at - 1}' in manifest
     assert snapshot(killed / "smoke") == snapshot(reference / "smoke")

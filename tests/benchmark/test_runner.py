@@ -137,3 +137,32 @@ def test_run_help_lists_every_run_field(capsys):
         main(["run", "--help"])
     out = capsys.readouterr().out
     assert "run.checkpoint_every: Save a resumable checkpoint" in out
+
+
+def test_render_snapshot_of_a_trained_policy_after_one_trial(finished, tmp_path):
+    root, _ = finished
+    out = tmp_path / "mrpl.png"
+    assert main(["render", "--profile", "smoke", "--results", str(root), "--method", "mrpl", "--seed", "0",
+                 "--trial", "1", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_render_of_an_unfinished_cell_is_an_error(finished, capsys, tmp_path):
+    root, _ = finished
+    assert main(["render", "--profile", "smoke", "--results", str(root), "--method", "pearl",
+                 "--out", str(tmp_path / "x.png")]) != 0
+    assert "no finished cell" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_fields_lists_a_methods_settings_with_help(capsys):
+    assert main(["fields", "mrpl"]) == 0
+    out = capsys.readouterr().out
+    assert "methods.mrpl.batch_size = 256" in out and "Transitions per task" in out
+    assert main(["fields", "nosuch"]) != 0
+
+
+def test_table_from_the_run(finished, tmp_path):
+    root, _ = finished
+    assert main(["table", "--results", str(root), "--profile", "smoke", "--out", str(tmp_path / "tables")]) == 0
+    assert "mrpl" in (tmp_path / "tables/table1_extended.csv").read_text().lower()

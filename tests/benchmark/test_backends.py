@@ -1,0 +1,43 @@
+"""serial, local (spawn pool) and ray (real Ray, local cluster on loopback) give the same bytes, and
+a failed cell fails only the cells that need it, with a summary and a non-zero exit."""
+
+from __future__ import annotations
+
+import pytest
+from benchmark_helpers import TINY, cli_args, run_cli, snapshot
+
+GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg",
+        "--suites", "sim", "pegs14", "--seeds", "1"]
+SETS = [*TINY, "methods.mrpl-noresi.policy_hidden=[32, 32]", "methods.mrpl-noresi.critic_hidden=[32, 32]",
+        "methods.mrpl-noresi.encoder_hidden=[32, 32]", "methods.maml.hidden_sizes=[16]"]
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    root = tmp_path_factory.mktemp("serial")
+    out = run_cli(cli_args(root, *GRID, "--backend", "serial", sets=SETS))
+    assert out.returncode == 0, out.stderr
+    files = snapshot(root / "smoke")
+    assert len([f for f in files if f.endswith("DONE")]) == 9
+    return files
+
+
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_backend_agrees_with_serial_bit_for_bit(tmp_path, serial, backend):
+    out = run_cli(cli_args(tmp_path, *GRID, "--backend", backend, "--workers", "2", sets=SETS))
+    assert out.returncode == 0, out.stderr
+    assert snapshot(tmp_path / "smoke") == serial
+
+
+def test_failed_cell_is_summarised_and_others_complete(tmp_path):
+    # a real failure: an absurd learning rate drives MRPL's losses to infinity, which stops training
+    grid = ["--methods", "mrpl", "he-ng", "--suites", "sim", "pegs14", "--seeds", "0", "--backend", "serial"]
+    out = run_cli(cli_args(tmp_path, *grid, sets=[*TINY, "methods.mrpl.lr=1e30",
+                                                  "methods.mrpl.num_train_steps_per_itr=20"]))
+    assert out.returncode == 1, out.stderr
+    assert "cell(s) failed:" in out.stderr
+    assert "sim/mrpl/seed=0: NonFiniteLossError" in out.stderr
+    assert "pegs14/mrpl/seed=0: needs the trained model of sim/mrpl/seed=0, which failed" in out.stderr
+    assert (tmp_path / "smoke/sim/he-ng/seed=0/DONE").exists()
+    assert (tmp_path / "smoke/pegs14/he-ng/seed=0/DONE").exists()
+    assert not (tmp_path / "smoke/sim/mrpl/seed=0/DONE").exists()

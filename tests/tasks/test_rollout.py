@@ -1,0 +1,66 @@
+"""RolloutSampler: the Sampler protocol, batched == serial bit for bit, resumable RNG."""
+
+import numpy as np
+import pytest
+
+from agents.interface import Sampler
+from tasks import controllers, suites
+
+
+def _same(a, b):
+    return all(np.array_equal(x.obs, y.obs) and np.array_equal(x.actions, y.actions)
+               and np.array_equal(x.rewards, y.rewards) and np.array_equal(x.info["wrench"], y.info["wrench"])
+               and x.task_id == y.task_id for x, y in zip(a, b, strict=True))
+
+
+@pytest.mark.parametrize("name", ["sim", "pegs14"])
+def test_batched_stepping_is_bit_identical_to_serial(name):
+    s = suites.load(name, "test")
+    tasks = s.task_ids[:6]
+    serial = s.sampler(4, batched=False).rollouts(tasks, controllers.HandEngineeredPolicy(), 2)
+    batched = s.sampler(4, batched=True, threads=2).rollouts(tasks, controllers.HandEngineeredPolicy(), 2)
+    assert _same(serial, batched)
+
+
+def test_sampler_protocol_task_major_order_and_env_steps():
+    s = suites.load("sim", "train")
+    sampler = s.sampler(0)
+    assert isinstance(sampler, Sampler)
+    trajs = sampler.rollouts([3, 1], controllers.ExpertPolicy(), 3)
+    assert [t.task_id for t in trajs] == [3, 3, 3, 1, 1, 1]
+    assert sampler.env_steps == sum(len(t) for t in trajs)
+    for t in trajs:
+        assert t.success[-1] and t.info["peak_force"].shape == (len(t),)
+        assert t.info["true_rel_pos"].shape == (len(t), 3) and t.info["wrench"].shape == (len(t), 6)
+        assert np.all(np.abs(t.actions) <= controllers.ACTION_LIMIT)
+        assert np.array_equal(t.obs[1:], t.next_obs[:-1])
+
+
+def test_state_dict_resumes_bit_identically():
+    s = suites.load("sim", "train")
+    a = s.sampler(7)
+    a.rollouts([0, 1], controllers.HandEngineeredPolicy(), 1)
+    state = a.state_dict()
+    first = a.rollouts([0, 1], controllers.HandEngineeredPolicy(), 1)
+    b = s.sampler(99)
+    b.load_state_dict(state)
+    assert _same(first, b.rollouts([0, 1], controllers.HandEngineeredPolicy(), 1))
+    assert b.env_steps == a.env_steps
+
+
+def test_bad_rollout_requests_are_refused():
+    sampler = suites.load("sim", "train").sampler(0)
+    with pytest.raises(KeyError, match="unknown task ids"):
+        sampler.rollouts([1000], controllers.HandEngineeredPolicy())
+    with pytest.raises(ValueError, match="episodes"):
+        sampler.rollouts([0], controllers.HandEngineeredPolicy(), 0)
+
+    class Bad:
+        def reset(self, task_ids):
+            pass
+
+        def act(self, obs, step):
+            return np.zeros((len(obs), 2))
+
+    with pytest.raises(ValueError, match="shape"):
+        sampler.rollouts([0], Bad())

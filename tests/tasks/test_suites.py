@@ -1,0 +1,90 @@
+"""Suites: registry, splits, labels, demonstrations, controller success rates, bad input."""
+
+import numpy as np
+import pytest
+
+from tasks import controllers, pegs, suites
+
+PEGS14 = ["S-2", "S-0.6", "R-2", "R-0.6", "SC-2", "SC-0.6", "T-2", "T-0.6", "H-2", "H-0.6", "G-2", "G-0.6",
+          "USB", "RJ45"]
+
+
+def test_pegs14_has_one_task_per_peg_in_table_order():
+    s = suites.load("pegs14", "test", seed=0)
+    assert s.task_ids == list(range(14))
+    assert [s.label(t) for t in s.task_ids] == PEGS14
+
+
+def test_sim_splits_are_disjoint_draws_of_the_paper_distribution():
+    train, test = suites.load("sim", "train", 5), suites.load("sim", "test", 5)
+    assert len(train.task_ids) == 40 and len(test.task_ids) == 20
+    assert not set(train.task_ids) & set(test.task_ids)
+    labels = {train.label(t) for t in train.task_ids} | {test.label(t) for t in test.task_ids}
+    assert labels == {"sim-circle", "sim-square"}
+    for s in (train, test):
+        for t in s.task_ids:
+            spec = s.spec(t)
+            assert 1e-3 - 1e-12 <= spec.peg.clearance <= 2e-3 + 1e-12  # 17 mm hole, 15-16 mm peg
+            assert np.all(np.abs(spec.hole_error) <= 2e-3)
+    assert suites.load("sim", "train", 6).spec(0).hole_error != train.spec(0).hole_error
+
+
+def test_demonstration_is_the_same_every_call_and_succeeds():
+    s = suites.load("sim", "test", 2)
+    a = s.demonstration(45)
+    b = suites.load("sim", "test", 2).demonstration(45)
+    assert np.array_equal(a.obs, b.obs) and np.array_equal(a.actions, b.actions)
+    assert a.succeeded and a.success[-1] and not a.success[:-1].any()
+
+
+def test_bad_names_and_splits_are_clear_errors():
+    with pytest.raises(KeyError, match="unknown suite 'nope'"):
+        suites.load("nope")
+    with pytest.raises(KeyError, match="only split 'test'"):
+        suites.load("pegs14", "train")
+    with pytest.raises(KeyError, match="splits 'train' and 'test'"):
+        suites.load("sim", "val")
+    with pytest.raises(KeyError, match="no task 99"):
+        suites.load("pegs14").env(99)
+    with pytest.raises(KeyError, match="unknown peg 'Q-1'"):
+        pegs.peg("Q-1")
+    with pytest.raises(ValueError, match="seed"):
+        suites.load("sim", "test", seed="x")
+
+
+def _rates(suite, task_ids, policy_for, episodes, seed=0):
+    sampler = suite.sampler(seed)
+    return {t: np.mean([tr.succeeded for tr in sampler.rollouts([t], policy_for(t), episodes)]) for t in task_ids}
+
+
+def _report(suite, episodes):
+    expert = _rates(suite, suite.task_ids, lambda t: controllers.ExpertPolicy(), episodes)
+    ng = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(), episodes)
+    dg = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(
+        {t: suite.demonstration(t).next_obs[-1]}), episodes)
+    for t in suite.task_ids:
+        print(f"{suite.label(t):>10} expert {expert[t]:.2f}  HE-NG {ng[t]:.2f}  HE-DG {dg[t]:.2f}")
+    return expert, ng, dg
+
+
+@pytest.mark.parametrize("episodes", [pytest.param(20, id="fast"),
+                                      pytest.param(100, id="full", marks=pytest.mark.slow)])
+def test_expert_solves_every_peg_and_hand_engineered_controllers_are_poor(episodes):
+    s = suites.load("pegs14")
+    expert, ng, dg = _report(s, episodes)
+    assert all(v >= 0.95 for v in expert.values()), expert
+    # The paper finds the hand-engineered controllers poor: far below the expert on the 0.6 mm pegs.
+    tight = [t for t in s.task_ids if s.label(t).endswith("-0.6") or s.label(t) in ("USB", "RJ45")]
+    assert np.mean([ng[t] for t in tight]) < 0.5 and np.mean([dg[t] for t in tight]) < 0.5
+
+
+@pytest.mark.parametrize("episodes", [pytest.param(2, id="fast"),
+                                      pytest.param(10, id="full", marks=pytest.mark.slow)])
+def test_expert_solves_the_sim_suite(episodes):
+    s = suites.load("sim", "test")
+    sampler = s.sampler(0)
+    trajs = sampler.rollouts(s.task_ids, controllers.ExpertPolicy(), episodes)
+    assert np.mean([t.succeeded for t in trajs]) >= 0.95
+    he = sampler.rollouts(s.task_ids, controllers.HandEngineeredPolicy(), episodes)
+    print("sim HE-NG success", np.mean([t.succeeded for t in he]))
+    assert np.mean([t.succeeded for t in he]) < 0.6
