@@ -152,7 +152,8 @@ class RandomSearchPolicy:
         progressed = obs[:, 2] < self._lowest - cfg.progress
         self._lowest = np.where(self._descending, np.minimum(self._lowest, obs[:, 2]), self._lowest)
         self._stalled = np.where(self._descending & ~progressed, self._stalled + 1, 0)
-        failed = self._descending & (self._stalled >= cfg.stall_steps) & (self._attempt < cfg.max_attempts - 1)
+        more_left = self._attempt < cfg.max_attempts - 1
+        failed = self._descending & (self._stalled >= cfg.stall_steps) & more_left
         self._attempt = np.where(failed, self._attempt + 1, self._attempt)
         self._hold_z = np.where(failed, obs[:, 2] + cfg.lift, self._hold_z)
         self._descending &= ~failed

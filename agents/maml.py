@@ -84,7 +84,8 @@ class MAMLConfig:
     """GAE lambda (1.0: Monte-Carlo returns minus the baseline)."""
     reward_scale: float = 100.0
     """Multiplies rewards before returns are taken: -0.01..-0.05 m a step becomes -1..-5 (cm), the
-    magnitude the baseline's ridge and the reference step sizes were tuned for."""
+    order of the reference tasks' rewards. With normalised advantages only the baseline's ridge
+    term sees this scale; without them it also scales the inner step."""
     normalize_advantages: bool = True
     """Standardise advantages per task (as the reference does) before each policy-gradient loss."""
     baseline_reg: float = 1e-5

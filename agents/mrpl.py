@@ -135,7 +135,8 @@ class MRPLConfig:
         for name in ("policy_hidden", "critic_hidden", "encoder_hidden"):
             sizes = getattr(self, name)
             if not sizes or any(int(k) <= 0 for k in sizes):
-                raise ValueError(f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, got {sizes!r}")
+                raise ValueError(f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, "
+                                 f"got {sizes!r}")
 
 
 @dataclass(frozen=True)
@@ -276,8 +277,8 @@ class MRPLAdapter(Adapter):
 class MRPLAgent(Agent):
     """MRPL-family agent: Algorithm 1 in ``train_iteration``, Algorithm 2 in ``adapter``."""
 
-    def __init__(self, config: MRPLConfig | None = None, *, variant: str | MRPLVariant = "mrpl", seed: int = 0,
-                 device: str | torch.device = "cpu") -> None:
+    def __init__(self, config: MRPLConfig | None = None, *, variant: str | MRPLVariant = "mrpl",
+                 seed: int = 0, device: str | torch.device = "cpu") -> None:
         if isinstance(variant, str):
             if variant not in VARIANTS:
                 raise KeyError(f"unknown MRPL variant '{variant}' (known: {', '.join(VARIANTS)})")
@@ -358,7 +359,8 @@ class MRPLAgent(Agent):
             if not pending:
                 return
             if posterior:
-                policy = TCRPPolicy(self, self._posterior_latents(pending), self._generator, deterministic=False)
+                latents = self._posterior_latents(pending)
+                policy = TCRPPolicy(self, latents, self._generator, deterministic=False)
                 episodes = 1
             else:
                 policy = TCRPPolicy(self, None, self._generator, deterministic=False)
@@ -440,7 +442,8 @@ class MRPLAgent(Agent):
         theirs = state["config"]
         diff = [f for f in net_fields if tuple(np.atleast_1d(mine[f])) != tuple(np.atleast_1d(theirs[f]))]
         if diff:
-            raise ValueError(f"cannot load into '{self.name}': network shape fields differ: {', '.join(diff)}")
+            raise ValueError(f"cannot load into '{self.name}': network shape fields differ: "
+                             f"{', '.join(diff)}")
         self.learner.load_state_dict(state["learner"])
         self.rl_buffer.load_state_dict(state["rl_buffer"])
         self.context_buffer.load_state_dict(state["context_buffer"])

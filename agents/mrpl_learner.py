@@ -83,7 +83,8 @@ class MRPLLearner:
         self.scales = scales
         g, d = generator, device
         self.encoder = ContextEncoder(CONTEXT_DIM, encoder_hidden, latent_size, generator=g, device=d)
-        self.policy = TanhGaussianPolicy(OBS_DIM + latent_size, policy_hidden, ACTION_DIM, generator=g, device=d)
+        self.policy = TanhGaussianPolicy(OBS_DIM + latent_size, policy_hidden, ACTION_DIM, generator=g,
+                                         device=d)
         self.qf = EnsembleMLP(2, OBS_DIM + ACTION_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
         self.vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
         self.target_vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
@@ -137,7 +138,8 @@ class MRPLLearner:
         a_noise = torch.randn(tasks * batch, ACTION_DIM, generator=generator).to(self.device)
         losses, extras = self.losses(rl_rows, context_rows, z_noise, a_noise)
         if not bool(torch.isfinite(losses).all()):
-            bad = [f"{n}={v:.4g}" for n, v in zip(LOSS_NAMES, losses.tolist(), strict=True) if not np.isfinite(v)]
+            values = zip(LOSS_NAMES, losses.tolist(), strict=True)
+            bad = [f"{n}={v:.4g}" for n, v in values if not np.isfinite(v)]
             raise NonFiniteLossError(", ".join(bad))
         self.optimizer.zero_grad(set_to_none=True)
         losses.sum().backward()

@@ -28,7 +28,8 @@ LAST_LAYER_INIT = 3e-3
 """Half-width of the uniform init of output layers (SAC/PEARL): outputs start near zero."""
 
 
-def _uniform(shape: Sequence[int], bound: float, generator: torch.Generator, device: torch.device) -> torch.Tensor:
+def _uniform(shape: Sequence[int], bound: float, generator: torch.Generator,
+             device: torch.device) -> torch.Tensor:
     """U(-bound, bound) drawn on CPU from ``generator`` (bit-identical on every device), then moved."""
     values = torch.empty(*shape, dtype=torch.float32).uniform_(-bound, bound, generator=generator)
     return values.to(device)

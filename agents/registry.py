@@ -41,7 +41,8 @@ def _resolve(ref: Any, name: str, what: str) -> Any:
     try:
         return getattr(importlib.import_module(module), attr)
     except Exception as err:  # the method's own import failure, reported as such
-        raise ImportError(f"method '{name}': cannot import its {what} {ref} ({type(err).__name__}: {err})") from err
+        raise ImportError(f"method '{name}': cannot import its {what} {ref} "
+                          f"({type(err).__name__}: {err})") from err
 
 
 def register(name: str, factory: Factory | str, config_cls: type | str, recipe: str | None = None, *,
@@ -158,7 +159,8 @@ def make(name: str, seed: int = 0, device: str = "cpu", **config: Any) -> Agent:
     if not isinstance(agent, Agent):
         raise TypeError(f"method '{name}': factory returned {type(agent).__name__}, not an agents.Agent")
     if getattr(agent, "recipe", entry.recipe) != entry.recipe:
-        raise ValueError(f"method '{name}': agent says recipe '{agent.recipe}', registry says '{entry.recipe}'")
+        raise ValueError(f"method '{name}': agent says recipe '{agent.recipe}', "
+                         f"registry says '{entry.recipe}'")
     agent.name = name
     agent.recipe = entry.recipe
     return agent

@@ -16,6 +16,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from benchmark.cell import CellSpec, run_cell
@@ -177,6 +178,8 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
             if blocked:
                 pending.remove(spec)
                 failed[spec.cell] = f"needs the trained model of {blocked[0]}, which failed"
+                store.write_progress(Path(spec.profile_dir), spec.cell, state="failed",
+                                     error=failed[spec.cell])
                 display.finished(spec, 0.0, failed[spec.cell])
             elif all(d in complete for d in spec.deps) and len(running) < backend.capacity:
                 pending.remove(spec)

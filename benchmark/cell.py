@@ -175,9 +175,10 @@ class CellRunner:
         if state.state == "done":
             return self.folder
         store.check_config(self.folder, spec.config, spec.cell)
-        if state.state == "corrupt":
-            self.report(f"cell {spec.cell}: {state.reason}; recomputing from its last good checkpoint")
         if state.state in ("corrupt", "partial"):
+            start = "the start" if state.checkpoint_iteration is None else \
+                f"its last good checkpoint (at most iteration {state.checkpoint_iteration})"
+            self.report(f"cell {spec.cell}: {state.reason}; recomputing from {start}")
             store.clear_results(self.folder)
         self.progress(phase="starting")
         store.write_atomic(self.folder / "config.json", store.canonical_json(spec.config))
@@ -189,7 +190,9 @@ class CellRunner:
         if spec.trains:
             train_rows, trained_state = self.train(suites)
             store.write_atomic(self.folder / "train.csv", store.csv_bytes(store.TRAIN_COLUMNS, train_rows))
-            files.append("train.csv")
+            # the final checkpoint is the trained model other cells load: guarded by the marker too
+            final = store.checkpoint_path(self.folder, self.run.iterations)
+            files += ["train.csv", str(final.relative_to(self.folder))]
         elif spec.owner is not None:
             trained_state = self.owner_state()
         adapt_rows = self.adapt(suites, trained_state)

@@ -233,7 +233,14 @@ _NDARRAY = "__ndarray__"
 
 
 def to_safe(value: Any) -> Any:
-    """``value`` with numpy arrays and scalars turned into tagged bytes, so ``weights_only`` loads it."""
+    """``value`` with numpy arrays and scalars turned into tagged bytes, so ``weights_only`` loads it,
+    and tensors copied into storage of their own size: ``torch.save`` writes a view's whole storage,
+    which would make the bytes of a checkpoint depend on how its tensors came to be, not only on
+    their values (the completion marker holds the final checkpoint's hash)."""
+    import torch
+
+    if isinstance(value, torch.Tensor):
+        return value.detach().clone(memory_format=torch.contiguous_format)
     if isinstance(value, np.ndarray | np.generic):
         array = np.asarray(value)
         if array.dtype.hasobject:

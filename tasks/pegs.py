@@ -116,7 +116,7 @@ def _as_pieces(name: str, polygons: object) -> tuple[np.ndarray, ...]:
 
 # --- cross-sections ---------------------------------------------------------------------------
 
-ROUND_SIDES = 64
+ROUND_SIDES = 32
 
 
 def square(side: float) -> list[np.ndarray]:
@@ -148,7 +148,7 @@ def hexagon(across_flats: float) -> list[np.ndarray]:
 
 def gear(root_diameter: float, teeth: int, tooth_width: float, tooth_height: float) -> list[np.ndarray]:
     r = root_diameter / 2
-    core = geometry.regular_polygon(32, r / np.cos(np.pi / 32), phase=np.pi / 32)
+    core = geometry.regular_polygon(16, r / np.cos(np.pi / 16), phase=np.pi / 16)
     out = [core]
     for k in range(teeth):
         a = 2 * np.pi * k / teeth

@@ -18,10 +18,11 @@ import matplotlib
 import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from benchmark.analysis.aggregate import adaptation_curves, pooled, training_curves
 from benchmark.analysis.frames import Results
-from benchmark.analysis.methods import PEGS14, color, display_name, sort_methods
+from benchmark.analysis.methods import PEGS14, color, display_name, marker, sort_methods
 from benchmark.analysis.stats import BOOTSTRAP_SEED, REPS
 
 FIG3A_METHODS = ("mrpl", "pearl", "maml")
@@ -39,8 +40,8 @@ RC = {
     "path.simplify": False,
 }
 BAND = (
-    f"Shaded: 95 % stratified-bootstrap CI of the mean (runs resampled within each task, "
-    f"{REPS} replicates, seed {BOOTSTRAP_SEED})"
+    f"Lines: mean; shaded: its 95 % stratified-bootstrap CI (runs resampled within each task, "
+    f"{REPS} replicates, seed {BOOTSTRAP_SEED}); the CSV beside the figure adds the IQM and its CI"
 )
 
 
@@ -69,7 +70,8 @@ def save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
     return [png, pdf]
 
 
-def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean") -> None:
+def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: bool = True) -> None:
+    """One line per method (the point estimate) over its CI band; x is trials unless ``integer_x``."""
     rows = curves[curves["statistic"] == statistic]
     for method in sort_methods(rows["method"].unique()):
         own = rows[rows["method"] == method].sort_values("x")
@@ -81,8 +83,9 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean") -> None:
             ax=ax,
             color=color(method),
             label=display_name(method),
-            marker="o" if few else None,
+            marker=marker(method) if few else None,
             markersize=4,
+            markeredgewidth=0,
             errorbar=None,
             estimator=None,
         )
@@ -94,6 +97,8 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean") -> None:
             alpha=0.2,
             linewidth=0,
         )
+    if integer_x:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
 
 
 def _no_data(ax, what: str) -> None:
@@ -152,7 +157,7 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         ax_a, ax_b = fig.subplots(1, 2)
         if train.empty:
             _no_data(ax_a, "meta-training (train.csv of mrpl, mrpl-noresi, maml)")
-        _draw_curves(ax_a, train)
+        _draw_curves(ax_a, train, integer_x=False)
         ax_a.set(
             title="(a) meta-training", xlabel="meta-training env steps", ylabel="average return (test tasks)"
         )
@@ -230,7 +235,7 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
             _no_data(ax, "pegs14")
         _draw_curves(ax, aggregate)
         ax.set(
-            title="14 pegs pooled", xlabel="episodes of task data (demonstrations + trials)", ylabel="return"
+            title=f"{len(per_peg)} of {len(PEGS14)} pegs pooled", xlabel="episodes of task data (demonstrations + trials)", ylabel="return"
         )
         _legend(ax)
         axes = right.subplots(2, 7, sharex=True, sharey=True).ravel()

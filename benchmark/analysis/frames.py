@@ -91,7 +91,7 @@ def find_profile_dir(results_dir: Path, profile: str | None = None) -> Path:
             f"no results in {results_dir}: expected <profile>/<suite>/<method>/seed=<n>/ folders"
         )
     if len(found) > 1:
-        raise ValueError(f"{results_dir} holds several profiles ({_names(found)}); choose one")
+        raise ValueError(f"{results_dir} holds several profiles ({_names(found)}); name one (--profile)")
     return found[0]
 
 

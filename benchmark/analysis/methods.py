@@ -72,8 +72,16 @@ PEGS14: tuple[str, ...] = (
 PEGS_2MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-2"))
 PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
 
-_PALETTE = sns.color_palette("colorblind", len(METHODS))
-COLORS: dict[str, tuple[float, float, float]] = dict(zip(METHODS, _PALETTE, strict=True))
+_PALETTE = sns.color_palette("colorblind", 10)
+_PALETTE_INDEX = {
+    "mrpl": 0, "mrpl-noresi": 2, "mrpl-nodemo": 9, "mrpl-noresi-nodemo": 1, "pearl": 3, "maml": 4,
+    "random-search": 5, "he-ng": 7, "he-dg": 6,
+}  # fmt: skip
+COLORS: dict[str, tuple[float, float, float]] = {m: _PALETTE[i] for m, i in _PALETTE_INDEX.items()}
+"""A fixed colour per method (colour-blind safe), the same in every figure."""
+
+MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vPX*h", strict=True))
+"""A marker per method too, so curves stay apart in greyscale print."""
 
 
 def display_name(method: str) -> str:
@@ -87,6 +95,10 @@ def color(method: str) -> tuple[float, float, float]:
         return COLORS[method]
     extra = sns.color_palette("dark", 10)
     return extra[sum(method.encode()) % len(extra)]
+
+
+def marker(method: str) -> str:
+    return MARKERS.get(method, "o")
 
 
 def demonstrations_used(method: str) -> int:

@@ -39,7 +39,8 @@ HOW = (
     "sessions x trials. Insertion steps: mean over successful trials. Zero-trial: check mark when the "
     f"trial-0 success rate over seeds x sessions is >= {ZERO_TRIAL_MARK:.0%}, the rate beneath it. "
     "Pegs simulated (Table I's real pegs modelled at their clearances), policy trained on sim, "
-    "no further training; the paper's numbers are from a real robot (3 evaluations per peg)."
+    "no further training; the paper's numbers are from a real robot (3 evaluations per peg). "
+    "The CSV adds a 95 % bootstrap CI of each success rate over runs (seed x session)."
 )
 
 
@@ -94,20 +95,19 @@ def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
             records.append(_peg_row(method, peg, own))
     rows = pd.DataFrame(records, columns=_ROW_COLUMNS)
     paper = load_paper_table() if paper is None else paper
-    rows = rows.merge(
-        paper.rename(
-            columns={
-                "peg": "peg",
-                "success_rate": "paper_success_rate",
-                "insertion_steps": "paper_insertion_steps",
-                "zero_trial": "paper_zero_trial",
-            }
-        ),
-        on=["method", "peg"],
-        how="left",
-    )
+    paper_columns = {
+        "success_rate": "paper_success_rate",
+        "insertion_steps": "paper_insertion_steps",
+        "zero_trial": "paper_zero_trial",
+    }
+    rows = rows.merge(paper.rename(columns=paper_columns), on=["method", "peg"], how="outer")
     rows["success_rate_diff"] = rows["success_rate"] - rows["paper_success_rate"]
     rows["insertion_steps_diff"] = rows["insertion_steps"] - rows["paper_insertion_steps"]
+    order = {m: i for i, m in enumerate(sort_methods(rows["method"].unique()))}
+    peg_order = {p: i for i, p in enumerate(pegs)}
+    rows = rows.sort_values(
+        ["method", "peg"], key=lambda c: c.map(order if c.name == "method" else peg_order), ignore_index=True
+    )
     return TableI(
         rows,
         paper,
@@ -175,7 +175,9 @@ def _mark(flag, latex: bool) -> str:
 
 
 def _cell(table: TableI, method: str, peg: str):
-    found = table.rows[(table.rows["method"] == method) & (table.rows["peg"] == peg)]
+    """Our row of ``method`` on ``peg``, or None when the store has none."""
+    rows = table.rows
+    found = rows[(rows["method"] == method) & (rows["peg"] == peg) & rows["n_runs"].notna()]
     return None if found.empty else found.iloc[0]
 
 
@@ -280,7 +282,6 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     table = compute(results)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    note = _note(table, results)
     for stem, methods, with_paper, title in (
         (
             "table1",
@@ -291,11 +292,13 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
         ("table1_extended", table.methods, False, "Table I extended (pegs14, simulated): every method"),
     ):
         chosen = table.rows[table.rows["method"].isin(methods)]
+        if not with_paper:
+            chosen = chosen.loc[chosen["n_runs"].notna(), _ROW_COLUMNS]
         csv = out_dir / f"{stem}.csv"
-        columns = list(chosen.columns) if with_paper else _ROW_COLUMNS
-        chosen[columns].to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
+        chosen.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
         md = out_dir / f"{stem}.md"
         body = markdown(table, methods, with_paper, title) if methods else f"**{title}**\n\nNo results.\n"
+        note = _note(table, results, methods)
         md.write_text(body + "\n" + note + "\n", encoding="utf-8")
         tex = out_dir / f"{stem}.tex"
         tex.write_text(
@@ -309,25 +312,30 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     return table, paths
 
 
-def _note(table: TableI, results: Results) -> str:
+def _note(table: TableI, results: Results, methods: list[str]) -> str:
     parts = [HOW, f"Profile {results.profile}."]
-    if table.rows.empty:
-        parts.append("No finished pegs14 cells: nothing to tabulate.")
+    rows = table.rows[table.rows["method"].isin(methods) & table.rows["n_runs"].notna()]
+    if rows.empty:
+        parts.append("No finished pegs14 cells of these methods: nothing to tabulate.")
     else:
-        pooled = table.rows.groupby("method")[["n_seeds", "n_runs"]].max()
-        parts.append(
-            "Pooled: "
-            + "; ".join(
-                f"{display_name(m)} {int(r.n_seeds)} seed(s), {int(r.n_runs)} runs (seed x session) per peg"
-                for m, r in pooled.loc[table.methods].iterrows()
+        pooled = rows.groupby("method")[["n_seeds", "n_runs"]].max()
+        counts = {(int(r.n_seeds), int(r.n_runs)) for r in pooled.itertuples()}
+        if len(counts) == 1:
+            seeds, runs = counts.pop()
+            parts.append(f"Pooled per peg and method: {seeds} seed(s), {runs} runs (seed x session).")
+        else:
+            parts.append(
+                "Pooled per peg: "
+                + "; ".join(
+                    f"{display_name(m)} {int(r.n_seeds)} seed(s), {int(r.n_runs)} runs (seed x session)"
+                    for m, r in pooled.loc[[m for m in methods if m in pooled.index]].iterrows()
+                )
+                + "."
             )
-            + "."
-        )
-    if table.missing_methods:
-        parts.append(
-            "Missing (no finished cells): " + ", ".join(display_name(m) for m in table.missing_methods) + "."
-        )
-    if table.missing_pegs and not table.rows.empty:
+    missing = [m for m in methods if m not in table.methods]
+    if missing:
+        parts.append("Missing (no finished cells): " + ", ".join(display_name(m) for m in missing) + ".")
+    if table.missing_pegs and not rows.empty:
         parts.append("Pegs missing: " + ", ".join(table.missing_pegs) + ".")
     parts.append("Paper zero-trial marks shown '?' are not legible in the paper's text available here.")
     return " ".join(parts)

@@ -80,7 +80,8 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
             rate_sampled = zero_trial_success(sampled, test, episodes, seed=1000)
             if log:
                 log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
-                    f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} sampled {rate_sampled:.2f} "
+                    f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
+                    f"sampled {rate_sampled:.2f} "
                     f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f} "
                     f"rollout_success {stats.get('rollout_success', float('nan')):.2f}")
             if save:

@@ -76,7 +76,8 @@ def test_random_search_beats_pi_h_on_the_noisy_goal(suite) -> None:
     """Physical sanity: searching around the assumed goal inserts more often than pressing at it."""
     sampler_a, sampler_b = suite.sampler(7, threads=1), suite.sampler(7, threads=1)
     search = agents.make("random-search", seed=0)
-    rs = np.mean([sampler_a.rollouts([t], search.adapter(t, None).policy(), 1)[0].succeeded for t in suite.task_ids])
-    ng = np.mean([t.succeeded for t in sampler_b.rollouts(suite.task_ids, agents.make("he-ng").adapter(0, None)
-                                                          .policy(), 1)])
+    rs = np.mean([sampler_a.rollouts([t], search.adapter(t, None).policy(), 1)[0].succeeded
+                  for t in suite.task_ids])
+    he_ng = agents.make("he-ng").adapter(0, None).policy()
+    ng = np.mean([t.succeeded for t in sampler_b.rollouts(suite.task_ids, he_ng, 1)])
     assert rs > ng

@@ -109,8 +109,13 @@ def test_same_seed_same_parameters_and_a_resume_is_bit_identical() -> None:
 
 @pytest.mark.parametrize(
     "config",
-    [SMALL, dataclasses.replace(SMALL, num_inner_steps=2), dataclasses.replace(SMALL, first_order=True)],
-    ids=["maml", "two-inner-steps", "first-order"],
+    [
+        SMALL,
+        dataclasses.replace(SMALL, num_inner_steps=2),
+        dataclasses.replace(SMALL, first_order=True),
+        dataclasses.replace(SMALL, dtype="float64", activation="tanh", residual=True),
+    ],
+    ids=["maml", "two-inner-steps", "first-order", "float64-tanh-residual"],
 )
 def test_each_accepted_meta_step_respects_the_kl_bound(config: MAMLConfig) -> None:
     agent, sampler = MAMLAgent(config, seed=1), _sampler(1)

@@ -3,6 +3,7 @@ adaptation protocols, recipe sharing, bit-identical resume and the NaN guard."""
 
 from __future__ import annotations
 
+import dataclasses
 import io
 
 import numpy as np
@@ -18,22 +19,35 @@ torch.set_num_threads(1)
 
 TINY = {
     "policy_hidden": (32, 32), "critic_hidden": (32, 32), "encoder_hidden": (32,), "latent_size": 3,
-    "meta_batch": 3, "batch_size": 16, "context_batch_size": 16, "num_initial_steps": 20,
-    "num_tasks_sample": 2, "num_steps_prior": 20, "num_steps_posterior": 20, "num_extra_rl_steps_posterior": 20,
-    "num_train_steps_per_itr": 4,
+    "meta_batch": 3, "batch_size": 16, "context_batch_size": 16, "num_initial_steps": 10, "horizon": 12,
+    "num_tasks_sample": 2, "num_steps_prior": 10, "num_steps_posterior": 10,
+    "num_extra_rl_steps_posterior": 10,
+    "num_train_steps_per_itr": 3,
 }
+"""Small networks and budgets: these tests check the machinery, not learning."""
 
 
-@pytest.fixture(scope="module")
-def train_suite() -> suites.Suite:
-    suite = suites.load("sim", "train", 0)
-    # A few training tasks keep the test quick; the agent only sees what the sampler offers.
-    suite.task_ids = suite.task_ids[:4]
+def _short(suite: suites.Suite, tasks: int | None = None) -> suites.Suite:
+    """The same tasks with 12-step episodes (and optionally only the first few): quick rollouts."""
+    suite.tasks = {t: dataclasses.replace(spec, max_steps=12) for t, spec in suite.tasks.items()}
+    if tasks is not None:
+        suite.task_ids = suite.task_ids[:tasks]
+        suite.tasks = {t: suite.tasks[t] for t in suite.task_ids}
     return suite
 
 
 @pytest.fixture(scope="module")
+def train_suite() -> suites.Suite:
+    return _short(suites.load("sim", "train", 0), tasks=3)
+
+
+@pytest.fixture(scope="module")
 def test_suite() -> suites.Suite:
+    return _short(suites.load("sim", "test", 0))
+
+
+@pytest.fixture(scope="module")
+def full_test_suite() -> suites.Suite:
     return suites.load("sim", "test", 0)
 
 
@@ -65,9 +79,9 @@ def test_residual_policy_adds_pi_h(test_suite: suites.Suite) -> None:
         assert np.abs(net).max() < ACTION_LIMIT
 
 
-def test_demonstration_preprocessing_subtracts_pi_h(test_suite: suites.Suite) -> None:
-    task = test_suite.task_ids[0]
-    demo = test_suite.demonstration(task)
+def test_demonstration_preprocessing_subtracts_pi_h(full_test_suite: suites.Suite) -> None:
+    task = full_test_suite.task_ids[0]
+    demo = full_test_suite.demonstration(task)
     base = base_actions(demo)
     assert np.all(base[:3, 2] == 0) and np.any(base[3:, 2] != 0)   # pi_H aligns first, then inserts
     for name, expected in (("mrpl", demo.actions - base), ("mrpl-noresi", demo.actions)):
@@ -152,7 +166,9 @@ def test_every_registered_method_trains_and_adapts_through_the_interface(train_s
                                            "ls_max_steps": 3}.items()
                          if k in fields}
     for name in names:
-        overrides = TINY if agents.recipe_of(name).startswith("mrpl") else (maml_tiny if name == "maml" else {})
+        overrides = maml_tiny if name == "maml" else {}
+        if agents.recipe_of(name).startswith("mrpl"):
+            overrides = TINY
         agent = agents.make(name, seed=0, **overrides)
         assert agent.recipe == agents.recipe_of(name)
         sampler = _sampler(train_suite)
@@ -225,12 +241,11 @@ def _equal(a: list, b: list) -> bool:
 def test_resume_is_bit_identical(train_suite, name: str) -> None:
     """N iterations in one go == N/2, save, load into fresh objects, N/2 (parameters, buffers, RNG)."""
     whole, sampler = agents.make(name, seed=1, **TINY), _sampler(train_suite, 1)
-    for _ in range(4):
+    for _ in range(3):
         whole.train_iteration(sampler)
 
     first, s1 = agents.make(name, seed=1, **TINY), _sampler(train_suite, 1)
-    for _ in range(2):
-        first.train_iteration(s1)
+    first.train_iteration(s1)
     agent_state, sampler_state = _save_load(first.state_dict()), _save_load(s1.state_dict())
     second, s2 = agents.make(name, seed=1, **TINY), _sampler(train_suite, 1)
     second.load_state_dict(agent_state)

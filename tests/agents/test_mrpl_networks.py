@@ -51,8 +51,10 @@ def test_product_of_gaussians_is_batched_over_tasks() -> None:
 
 def test_kl_term_matches_torch_distributions() -> None:
     g = _gen(3)
-    mu, var = torch.randn(4, 5, generator=g, dtype=torch.float64), torch.rand(4, 5, generator=g, dtype=torch.float64) + 0.01
-    expected = kl_divergence(Normal(mu, var.sqrt()), Normal(torch.zeros_like(mu), torch.ones_like(var))).sum(-1)
+    mu = torch.randn(4, 5, generator=g, dtype=torch.float64)
+    var = torch.rand(4, 5, generator=g, dtype=torch.float64) + 0.01
+    prior = Normal(torch.zeros_like(mu), torch.ones_like(var))
+    expected = kl_divergence(Normal(mu, var.sqrt()), prior).sum(-1)
     assert torch.allclose(kl_to_standard_normal(mu, var), expected)
     assert torch.all(kl_to_standard_normal(torch.zeros(2, 5), torch.ones(2, 5)) == 0)
 

@@ -13,7 +13,8 @@ torch.set_num_threads(1)
 
 def _learner(amp: bool = False, clip_aware: bool = True) -> MRPLLearner:
     return MRPLLearner(latent_size=3, policy_hidden=(32, 32), critic_hidden=(32, 32), encoder_hidden=(24, 24),
-                       lr=3e-4, gamma=0.99, tau=0.005, kl_weight=0.1, policy_mean_reg=1e-3, policy_std_reg=1e-3,
+                       lr=3e-4, gamma=0.99, tau=0.005, kl_weight=0.1, policy_mean_reg=1e-3,
+                       policy_std_reg=1e-3,
                        clip_aware_critic=clip_aware, amp_bf16=amp, scales=Scales(100.0, 0.002, 100.0),
                        generator=torch.Generator().manual_seed(0), device=torch.device("cpu"))
 
@@ -42,7 +43,8 @@ def _grads(learner: MRPLLearner, loss: torch.Tensor) -> dict[str, list[torch.Ten
 
 
 def test_one_backward_gives_each_network_its_own_objective() -> None:
-    """Summed losses + one backward == J_q (eq. 4) for TEN, J_Q for the critics, J_V for V, J_pi for the actor."""
+    """Summed losses + one backward == J_q (eq. 4) for TEN, J_Q for the critics, J_V for V, J_pi for
+    the actor."""
     learner = _learner()
     rl, ctx = _rows(3, 16, 0), _rows(3, 12, 1)
     losses, _ = learner.losses(rl, ctx, *_noise(3, 16))
@@ -72,7 +74,8 @@ def test_meta_batch_is_one_pass_equal_to_the_per_task_loop() -> None:
     names = list(LOSS_NAMES)
     for k in ("qf_loss", "vf_loss", "policy_loss"):   # means over rows: the mean of per-task means
         assert torch.allclose(batched[names.index(k)], per_task[:, names.index(k)].mean(), atol=1e-5), k
-    assert torch.allclose(batched[names.index("kl_loss")], per_task[:, names.index("kl_loss")].sum(), atol=1e-5)
+    kl = names.index("kl_loss")
+    assert torch.allclose(batched[kl], per_task[:, kl].sum(), atol=1e-5)
 
 
 def test_update_changes_parameters_and_soft_updates_the_target() -> None:

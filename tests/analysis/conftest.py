@@ -2,9 +2,10 @@
 
 The figures, tables and claims are tested on logs the real runner wrote from the real task suite
 (never on hand-written CSVs). The hand-engineered baselines and random search train nothing, so
-their grid takes seconds: ``sim`` with three seeds (the claims' statistics need three runs), then
-``pegs14`` widened to all 14 pegs (two seeds, two trials) so that Table I and Fig. 7 have every
-peg. Skips, with the reason, when the runner or the tasks cannot be imported here.
+their grid takes seconds: ``sim`` with three seeds (the claims' statistics need three runs) and
+MAML meta-trained for one iteration (so that Fig. 3a has a real training curve), then ``pegs14``
+widened to all 14 pegs (two seeds, two trials) so that Table I and Fig. 7 have every peg. Skips,
+with the reason, when the runner or the task suite cannot be imported here.
 """
 
 from __future__ import annotations
@@ -18,10 +19,23 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 CHEAP_METHODS = ("he-ng", "he-dg", "random-search")
-COMMON = ["--profile", "smoke", "--methods", *CHEAP_METHODS, "--backend", "serial"]
+COMMON = ["--profile", "smoke", "--backend", "serial"]
 GRIDS = (
-    ["--suites", "sim", "--seeds", "0", "1", "2"],
-    ["--suites", "pegs14", "--seeds", "0", "1", "--set", "run.test_tasks=14", "--set", "run.adapt_trials=2"],
+    [
+        "--suites",
+        "sim",
+        "--methods",
+        *CHEAP_METHODS,
+        "maml",
+        "--seeds",
+        "0",
+        "1",
+        "2",
+        "--set",
+        "run.iterations=1",
+    ],
+    ["--suites", "pegs14", "--methods", *CHEAP_METHODS, "--seeds", "0", "1"]
+    + ["--set", "run.test_tasks=14", "--set", "run.adapt_trials=2"],
 )
 
 

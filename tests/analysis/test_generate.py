@@ -70,7 +70,8 @@ def test_no_timestamps_or_versions_in_the_files(generated):
 def test_figures_show_what_exists_and_say_what_is_missing(generated):
     out, _, _ = generated
     fig3 = pd.read_csv(out / "fig3.csv")
-    assert set(fig3["method"]) == {"he-ng", "he-dg", "random-search"}
+    assert set(fig3.loc[fig3["panel"] == "a", "method"]) == {"maml"}
+    assert set(fig3.loc[fig3["panel"] == "b", "method"]) == {"maml", "he-ng", "he-dg", "random-search"}
     assert (fig3["low"] <= fig3["point"] + 1e-12).all() and (fig3["point"] <= fig3["high"] + 1e-12).all()
     # Fig. 3b shifts HE-DG by its one demonstration, and nothing else
     mean = fig3[fig3["statistic"] == "mean"]
@@ -79,7 +80,7 @@ def test_figures_show_what_exists_and_say_what_is_missing(generated):
     ).all()
     assert (mean.loc[mean["method"] == "he-ng", "x"] == mean.loc[mean["method"] == "he-ng", "trial"]).all()
     index = (out / "index.md").read_text()
-    assert "Missing (no finished cells): MRPL, PEARL, MAML" in index
+    assert "Missing (no finished cells): MRPL, PEARL." in index
     assert "3 seeds x 1 session x 3 tasks" in index and "2 seeds x 1 session x 14 tasks" in index
     fig7 = pd.read_csv(out / "fig7.csv")
     assert set(fig7["label"]) == {"all", *PEGS14}
@@ -101,6 +102,37 @@ def test_curve_points_are_the_bootstrap_of_the_logged_trials(smoke_store, genera
     row = fig3[(fig3["method"] == "he-ng") & (fig3["trial"] == 0) & (fig3["statistic"] == "mean")].iloc[0]
     assert row["point"] == pytest.approx(zero["value"].mean(), rel=1e-5)
     assert (row["low"], row["high"]) == pytest.approx((expected.low, expected.high), rel=1e-5)
+
+
+def test_training_curve_is_the_logged_evaluation(smoke_store, generated):
+    """Fig. 3a's MAML points are the mean eval return over seeds x eval tasks of train.csv."""
+    out, _, _ = generated
+    raw = pd.concat(
+        [pd.read_csv(p) for p in sorted((smoke_store / "smoke" / "sim" / "maml").glob("seed=*/train.csv"))]
+    )
+    evals = raw[raw["metric"] == "eval_return"]
+    fig3 = pd.read_csv(out / "fig3.csv")
+    curve = fig3[(fig3["panel"] == "a") & (fig3["statistic"] == "mean")].sort_values("iteration")
+    assert list(curve["iteration"]) == sorted(evals["iteration"].unique())
+    for _, point in curve.iterrows():
+        at = evals[evals["iteration"] == point["iteration"]]
+        assert point["point"] == pytest.approx(at["value"].mean(), rel=1e-5)
+        assert point["x"] == at["env_steps"].iloc[0]
+        assert point["n_seeds"] == 3 and point["n_tasks"] == at["task"].nunique()
+
+
+def test_training_matrices_for_the_claims(smoke_store):
+    results = load_results(smoke_store)
+    final = claims.training_matrix(results, "maml", "final")
+    horizon = claims.last_env_steps(results, "maml")
+    area = claims.training_matrix(results, "maml", "auc", horizon)
+    evals = results.train[(results.train["method"] == "maml") & (results.train["metric"] == "eval_return")]
+    first = score_matrix(evals[evals["iteration"] == 0], "value", run=("seed",))
+    assert final.values.shape == area.values.shape == first.values.shape == (3, evals["task"].nunique())
+    # two evaluations, at 0 and at the horizon: the mean of the linear interpolation is their average
+    np.testing.assert_allclose(area.values, (first.values + final.values) / 2)
+    with pytest.raises(claims.NotEnoughData, match="no meta-training evaluations of MRPL"):
+        claims.last_env_steps(results, "mrpl")
 
 
 def test_table_numbers_match_the_logs(smoke_store, generated):

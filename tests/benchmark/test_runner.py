@@ -78,6 +78,18 @@ def test_corrupt_and_partial_cells_are_recomputed_to_the_same_bytes(finished):
     assert snapshot(profile) == files
 
 
+def test_damaged_trained_model_is_retrained_from_the_checkpoint_before(finished):
+    root, files = finished
+    final = root / "smoke/sim/mrpl/seed=0/checkpoints/iter_000002.pt"
+    final.write_bytes(final.read_bytes()[:-100])
+    out = run_cli(cli_args(root, *GRID))
+    assert out.returncode == 0, out.stderr
+    assert "checkpoints/iter_000002.pt differs from what was written" in out.stderr
+    assert "iter_000002.pt is unreadable" in out.stderr
+    # the marker holds the checkpoint's hash: the retrained model is byte-identical to the first
+    assert snapshot(root / "smoke") == files
+
+
 @pytest.mark.parametrize("extra, words", [
     (["--methods", "mrpl", "nosuch"], "unknown method 'nosuch'"),
     (["--suites", "sim", "moon"], "unknown suite 'moon'"),
@@ -164,5 +176,6 @@ def test_fields_lists_a_methods_settings_with_help(capsys):
 
 def test_table_from_the_run(finished, tmp_path):
     root, _ = finished
-    assert main(["table", "--results", str(root), "--profile", "smoke", "--out", str(tmp_path / "tables")]) == 0
-    assert "mrpl" in (tmp_path / "tables/table1_extended.csv").read_text().lower()
+    out = tmp_path / "tables"
+    assert main(["table", "--results", str(root), "--profile", "smoke", "--out", str(out)]) == 0
+    assert "mrpl" in (out / "table1_extended.csv").read_text().lower()
