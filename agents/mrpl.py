@@ -109,6 +109,10 @@ class MRPLConfig:
     clip_aware_critic: bool = True
     """Evaluate Q at the residual that acts after the executor clips u' = pi_H + u to the action
     range, i.e. at the quantity the buffers store; False evaluates Q at the raw policy output."""
+    target_entropy: float | None = None
+    """None: entropy temperature fixed at 1 (PEARL and the paper; the reward scale sets the
+    trade-off). A number: learn the temperature so that the policy's entropy tracks it (SAC's later
+    version; -3 = minus the action dimension is the usual choice)."""
     amp_bf16: bool = False
     """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32)."""
     deterministic_adaptation: bool = True
@@ -298,7 +302,7 @@ class MRPLAgent(Agent):
             critic_hidden=tuple(cfg.critic_hidden), encoder_hidden=tuple(cfg.encoder_hidden), lr=cfg.lr,
             gamma=cfg.gamma, tau=cfg.tau, kl_weight=cfg.kl_weight, policy_mean_reg=cfg.policy_mean_reg,
             policy_std_reg=cfg.policy_std_reg, clip_aware_critic=cfg.clip_aware_critic, amp_bf16=cfg.amp_bf16,
-            scales=self.scales, generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
+            target_entropy=cfg.target_entropy, scales=self.scales, generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
         self._rng = np.random.default_rng(np.random.SeedSequence([self.seed, _TRAIN_STREAM]))
         self._generator = _seed_generator(self.seed, _TRAIN_STREAM)
         self.rl_buffer = TaskReplay(cfg.replay_capacity)

@@ -42,7 +42,7 @@ ACTION_DIM = 3
 """Action: displacement (m), +-ACTION_LIMIT per axis."""
 CONTEXT_DIM = 10
 """A context transition (s, u, r, s')."""
-LOSS_NAMES = ("qf_loss", "vf_loss", "policy_loss", "kl_loss")
+LOSS_NAMES = ("qf_loss", "vf_loss", "policy_loss", "kl_loss", "alpha_loss")
 """The losses an update forms, in the order the NaN guard reports them."""
 
 
@@ -73,7 +73,8 @@ class MRPLLearner:
     def __init__(self, *, latent_size: int, policy_hidden: tuple[int, ...], critic_hidden: tuple[int, ...],
                  encoder_hidden: tuple[int, ...], lr: float, gamma: float, tau: float, kl_weight: float,
                  policy_mean_reg: float, policy_std_reg: float, clip_aware_critic: bool, amp_bf16: bool,
-                 scales: Scales, generator: torch.Generator, device: torch.device) -> None:
+                 scales: Scales, generator: torch.Generator, device: torch.device,
+                 target_entropy: float | None = None) -> None:
         self.device = device
         self.latent_size = latent_size
         self.gamma, self.tau, self.kl_weight = gamma, tau, kl_weight
@@ -90,10 +91,20 @@ class MRPLLearner:
         self.target_vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
         self.target_vf.load_state_dict(self.vf.state_dict())
         self.target_vf.requires_grad_(False)
+        # Entropy temperature: fixed at 1 (PEARL, the paper) unless a target entropy is given, in
+        # which case log(alpha) is learned as in SAC's later version.
+        self.target_entropy = target_entropy
+        self.log_alpha = torch.nn.Parameter(torch.zeros((), device=device), requires_grad=target_entropy is not None)
+        groups = [{"params": self.encoder.parameters()}, {"params": self.policy.parameters()},
+                  {"params": self.qf.parameters()}, {"params": self.vf.parameters()}]
+        if target_entropy is not None:
+            groups.append({"params": [self.log_alpha]})
         self.optimizer = torch.optim.Adam(
-            [{"params": self.encoder.parameters()}, {"params": self.policy.parameters()},
-             {"params": self.qf.parameters()}, {"params": self.vf.parameters()}],
+            groups,
             lr=lr,
+            # One fused kernel over all parameters instead of a dozen elementwise passes per tensor
+            # (CPU and CUDA): the update's element-wise work is a visible share at these sizes.
+            fused=True,
         )
 
     # --- inference -----------------------------------------------------------------------------
@@ -191,16 +202,22 @@ class MRPLLearner:
             q_new = self.qf(torch.cat([obs, new_action_q, z_free], -1), self.qf.detached_params()).float()
         min_q_new = q_new.min(dim=0).values                                               # (TB, 1)
         log_pi = log_pi.unsqueeze(-1)
+        alpha = self.log_alpha.detach().exp()
 
         q_target = (reward + not_done * self.gamma * v_next).detach()
         qf_loss = (q_pred - q_target).pow(2).mean(dim=(1, 2)).sum()                    # J_Q1 + J_Q2
-        vf_loss = (v_pred - (min_q_new - log_pi).detach()).pow(2).mean()                # eqs. 7-8
-        policy_loss = (log_pi - min_q_new).mean()                                       # eq. 9
+        vf_loss = (v_pred - (min_q_new - alpha * log_pi).detach()).pow(2).mean()        # eqs. 7-8
+        policy_loss = (alpha * log_pi - min_q_new).mean()                               # eq. 9
         policy_loss = policy_loss + self.policy_mean_reg * pre_mean.pow(2).mean() \
             + self.policy_std_reg * log_std.pow(2).mean()
         kl_loss = self.kl_weight * kl
-        losses = torch.stack([qf_loss, vf_loss, policy_loss, kl_loss])
-        extras = {"kl": kl.detach(), "q_mean": q_pred.detach().mean(), "log_pi_mean": log_pi.detach().mean()}
+        if self.target_entropy is None:
+            alpha_loss = torch.zeros((), device=kl.device)
+        else:
+            alpha_loss = -(self.log_alpha * (log_pi.detach() + self.target_entropy)).mean()
+        losses = torch.stack([qf_loss, vf_loss, policy_loss, kl_loss, alpha_loss])
+        extras = {"kl": kl.detach(), "q_mean": q_pred.detach().mean(), "log_pi_mean": log_pi.detach().mean(),
+                  "alpha": alpha}
         return losses, extras
 
     # --- state -----------------------------------------------------------------------------------
@@ -212,10 +229,13 @@ class MRPLLearner:
             "qf": self.qf.state_dict(),
             "vf": self.vf.state_dict(),
             "target_vf": self.target_vf.state_dict(),
+            "log_alpha": self.log_alpha.detach().clone(),
             "optimizer": self.optimizer.state_dict(),
         }
 
     def load_state_dict(self, state: dict) -> None:
         for name in ("encoder", "policy", "qf", "vf", "target_vf"):
             getattr(self, name).load_state_dict(state[name])
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])
         self.optimizer.load_state_dict(state["optimizer"])

@@ -120,7 +120,7 @@ class RayBackend:
         self.ray = ray
         repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         runtime_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(
-            p for p in (repo, os.environ.get("PYTHONPATH")) if p)}}
+            p for p in (repo, os.getcwd(), os.environ.get("PYTHONPATH")) if p)}}
         if address:
             ray.init(address=address, runtime_env=runtime_env, log_to_driver=True)
         else:
@@ -131,7 +131,9 @@ class RayBackend:
         self.capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
 
     def submit(self, spec: CellSpec):
-        return self.task.remote(spec)
+        # a CUDA cell gets a GPU of its own, so that cells never share one unknowingly
+        gpus = 1 if spec.run.device.startswith("cuda") else 0
+        return self.task.options(num_gpus=gpus).remote(spec)
 
     def wait(self, handles: Sequence[Any]):
         ready, _ = self.ray.wait(list(handles), num_returns=1)
@@ -184,7 +186,11 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
             elif all(d in complete for d in spec.deps) and len(running) < backend.capacity:
                 pending.remove(spec)
                 started = time.time()  # before submit: the serial backend runs the cell inside it
-                running[backend.submit(spec)] = (spec, started)
+                try:
+                    running[backend.submit(spec)] = (spec, started)
+                except Exception as err:  # noqa: BLE001 - e.g. a cluster that refuses the task
+                    failed[spec.cell] = _one_line(err)
+                    display.finished(spec, 0.0, failed[spec.cell])
         if not running:
             for spec in pending:  # only when an owner is missing from the grid
                 failed[spec.cell] = f"needs {spec.deps[0]}, which is not in the grid"

@@ -17,6 +17,7 @@ further training (as the paper deploys its simulated policy).
 from __future__ import annotations
 
 import copy
+import importlib
 import importlib.metadata
 import os
 import platform
@@ -327,6 +328,7 @@ def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str
 
     On failure the cell's progress file records the error (for ``status``) and it is re-raised.
     """
+    import_modules(spec.run.imports)
     runner = CellRunner(spec, report)
     try:
         return str(runner.execute())
@@ -335,6 +337,16 @@ def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str
                              pid=os.getpid(), started=runner.started,
                              error=f"{type(err).__name__}: {err}".splitlines()[0])
         raise
+
+
+def import_modules(names: Sequence[str]) -> None:
+    """Import the run's user modules (which register methods) in this process."""
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except Exception as err:  # noqa: BLE001 - any failure of a user's module is reported as such
+            raise ValueError(f"cannot import module {name!r} of run.imports: "
+                             f"{type(err).__name__}: {err}") from None
 
 
 def package_versions(names: Sequence[str] = PACKAGES) -> dict[str, str | None]:

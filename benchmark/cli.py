@@ -48,6 +48,8 @@ def _grid_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", help="torch device of the agents: cpu or cuda (sets run.device)")
     parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS,
                         help="results root; cells go to <results>/<profile>/<suite>/<method>/seed=<n>/")
+    parser.add_argument("--import", dest="imports", nargs="+", metavar="MODULE",
+                        help="modules to import first, e.g. one that registers your method (run.imports)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a profile field, e.g. run.iterations=3 or methods.mrpl.batch_size=64")
 
@@ -114,7 +116,7 @@ def parse_seeds(values: Sequence[str] | None) -> tuple[int, ...] | None:
 def _profile(args: argparse.Namespace):
     return load_profile(args.profile, args.overrides, suites=tuple(args.suites) if args.suites else None,
                         methods=tuple(args.methods) if args.methods else None, seeds=parse_seeds(args.seeds),
-                        device=args.device)
+                        device=args.device, imports=tuple(args.imports) if args.imports else None)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -128,6 +130,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     profile = _profile(args)
     specs = plan(profile, args.results)
+    if profile.run.device.startswith("cuda") and not args.address:
+        import torch
+
+        if not torch.cuda.is_available():
+            raise ConfigError(f"run.device={profile.run.device}, but torch finds no CUDA device here")
     backend = make_backend(args.backend, args.workers, args.address)
     started = time.time()
     try:

@@ -70,6 +70,8 @@ class RunConfig:
     "MuJoCo threads of each cell's batched rollouts (results do not depend on it; the cores are shared)."
     device: str = "cpu"
     "Torch device of the agents: cpu or cuda (cuda:N)."
+    imports: tuple[str, ...] = ()
+    "Python modules imported before the grid is built and in every worker (e.g. one registering a method)."
 
     def __post_init__(self) -> None:
         positive = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks",

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmark import store
-from benchmark.cell import CellSpec, cell_config
+from benchmark.cell import CellSpec, cell_config, import_modules
 from benchmark.config import ConfigError, Profile, check_names, method_config
 from benchmark.store import CellId
 
@@ -79,6 +79,10 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
     profile_dir = results_root / profile.name
     if profile_dir.exists() and not profile_dir.is_dir():
         raise ConfigError(f"results folder {profile_dir} is a file, not a folder")
+    try:
+        import_modules(profile.run.imports)
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
     suites, methods = check_names(profile)
     run = profile.run
     infos: dict[str, MethodInfo] = {}

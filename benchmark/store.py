@@ -24,6 +24,7 @@ import io
 import json
 import math
 import os
+import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -247,8 +248,12 @@ def to_safe(value: Any) -> Any:
             raise StoreError("a state dict holds a numpy object array, which cannot be checkpointed safely")
         return {_NDARRAY: np.ascontiguousarray(array).tobytes(), "dtype": array.dtype.str,
                 "shape": list(array.shape), "scalar": isinstance(value, np.generic)}
+    if isinstance(value, str):
+        # one object per distinct string: pickle's memo then writes the same bytes whether a string
+        # was created in this run or came back from a checkpoint
+        return sys.intern(value)
     if isinstance(value, dict):
-        return {k: to_safe(v) for k, v in value.items()}
+        return {to_safe(k): to_safe(v) for k, v in value.items()}
     if isinstance(value, list):
         return [to_safe(v) for v in value]
     if isinstance(value, tuple):

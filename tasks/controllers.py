@@ -44,7 +44,9 @@ class HandEngineeredPolicy:
     """pi_H on the assumed goal (HE-NG) or, with ``goals``, on a per-task goal (HE-DG)."""
 
     def __init__(self, goals: Mapping[int, np.ndarray] | None = None) -> None:
-        self.goals = None if goals is None else {int(k): np.asarray(v, float).reshape(3) for k, v in goals.items()}
+        self.goals = None
+        if goals is not None:
+            self.goals = {int(k): np.asarray(v, float).reshape(3) for k, v in goals.items()}
         self._goal: np.ndarray | None = None
 
     def reset(self, task_ids: Sequence[int]) -> None:

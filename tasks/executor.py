@@ -14,7 +14,8 @@ One env step executes one displacement u' (already clipped to +-2 mm per axis):
    without the force guard.
 
 Values: DELTA_T = 75 ms = 150 substeps of 0.5 ms (the paper's 3 s are for a real arm; in
-simulation a 2 mm move settles within DELTA in about 35 ms at the chosen impedance), CHUNK = 10
+simulation a 2 mm move comes within DELTA in about 50 ms at the chosen impedance, so a free
+move ends early, at about 100 substeps, and a blocked one at the guard or at 150), CHUNK = 10
 substeps (5 ms, i.e. 15 checks per step, like the paper's 6 Hz over 3 s), DELTA = 0.1 mm,
 F_TS = 10 N, A_Z = 3 mm, FILTER_ALPHA = 0.5.
 
@@ -27,6 +28,7 @@ bit-identical.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -117,12 +119,21 @@ def execute(stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray, tar
     """Run Algorithm 3 for the displacements ``actions`` (n, 3) on simulations ``ids``.
 
     ``filt`` (n, 6) is the filter state carried across steps (updated in place); ``tare`` (n, 6)
-    the F/T reading of each simulation at rest in free space.
+    the F/T reading of each simulation at rest in free space. A plain ``SerialStepper`` runs each
+    simulation to the end of its step on Python floats (cheapest between chunks); other steppers
+    run all simulations chunk by chunk on arrays. Both evaluate the same expressions in the same
+    order, so they decide identically and return identical numbers.
     """
     n = len(ids)
     peak = np.zeros(n)
     substeps = np.zeros(n, dtype=np.int64)
     guard = np.zeros(n, dtype=bool)
+    lifted = np.zeros(n, dtype=bool)
+    if isinstance(stepper, SerialStepper) and type(stepper).step is SerialStepper.step:
+        for k, i in enumerate(ids):
+            peak[k], substeps[k], guard[k], lifted[k] = _execute_one(
+                stepper.models[i], stepper.datas[i], actions[k], filt[k], tare[k])
+        return StepReport(wrench=filt.copy(), peak_force=peak, substeps=substeps, guard=guard, lifted=lifted)
     goal = stepper.qpos3(ids) + actions
     stepper.set_target(ids, goal)
     _run(stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard=True)
@@ -137,6 +148,10 @@ def execute(stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray, tar
     return StepReport(wrench=filt.copy(), peak_force=peak, substeps=substeps, guard=guard, lifted=lifted)
 
 
+_B = 1 - FILTER_ALPHA
+_D2 = DELTA * DELTA
+
+
 def _run(stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool) -> None:
     active = np.arange(len(ids))
     for _ in range(MAX_CHUNKS):
@@ -144,13 +159,16 @@ def _run(stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool)
         stepper.step(sims, CHUNK)
         substeps[active] += CHUNK
         raw = tare[active] - stepper.sensors(sims)
-        filt[active] = FILTER_ALPHA * raw + (1 - FILTER_ALPHA) * filt[active]
-        peak[active] = np.maximum(peak[active], np.sqrt(np.einsum("ij,ij->i", raw[:, :3], raw[:, :3])))
+        f = FILTER_ALPHA * raw + _B * filt[active]
+        filt[active] = f
+        mag = np.sqrt((raw[:, 0] * raw[:, 0] + raw[:, 1] * raw[:, 1]) + raw[:, 2] * raw[:, 2])
+        peak[active] = np.maximum(peak[active], mag)
         pos = stepper.qpos3(sims)
-        err = pos - goal[active]
-        done = np.einsum("ij,ij->i", err, err) <= DELTA * DELTA
+        e = pos - goal[active]
+        done = (e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]) + e[:, 2] * e[:, 2] <= _D2
         if use_guard:
-            fired = np.max(np.abs(filt[active, :3]), axis=1) > F_TS
+            fired = (np.abs(f[:, 0]) > F_TS) | (np.abs(f[:, 1]) > F_TS) | (np.abs(f[:, 2]) > F_TS)
+            fired &= ~done
             if fired.any():
                 stepper.set_target(sims[fired], pos[fired])
                 guard[active[fired]] = True
@@ -158,3 +176,46 @@ def _run(stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool)
         if done.all():
             return
         active = active[~done]
+
+
+def _execute_one(m, d, action, filt_row, tare_row) -> tuple[float, int, bool, bool]:
+    """Algorithm 3 for one simulation on Python floats (the serial fast path of ``execute``)."""
+    q = d.qpos[:3].tolist()
+    a = action.tolist()
+    goal = [q[0] + a[0], q[1] + a[1], q[2] + a[2]]
+    d.ctrl[:3] = goal
+    f = filt_row.tolist()
+    tare = tare_row.tolist()
+    peak, sub, guard = _run_one(m, d, goal, f, tare, True)
+    lifted = f[2] > F_TS
+    if lifted:
+        q = d.qpos[:3].tolist()
+        goal = [q[0] + 0.0, q[1] + 0.0, q[2] + A_Z]
+        d.ctrl[:3] = goal
+        peak2, sub2, _ = _run_one(m, d, goal, f, tare, False)
+        peak, sub = max(peak, peak2), sub + sub2
+    filt_row[:] = f
+    return peak, sub, guard, lifted
+
+
+def _run_one(m, d, goal, f, tare, use_guard: bool) -> tuple[float, int, bool]:
+    gx, gy, gz = goal
+    peak, sub = 0.0, 0
+    for _ in range(MAX_CHUNKS):
+        mujoco.mj_step(m, d, CHUNK)
+        sub += CHUNK
+        s = d.sensordata[:6].tolist()
+        r = [tare[k] - s[k] for k in range(6)]
+        for k in range(6):
+            f[k] = FILTER_ALPHA * r[k] + _B * f[k]
+        mag = math.sqrt((r[0] * r[0] + r[1] * r[1]) + r[2] * r[2])
+        if mag > peak:
+            peak = mag
+        q = d.qpos[:3].tolist()
+        ex, ey, ez = q[0] - gx, q[1] - gy, q[2] - gz
+        if (ex * ex + ey * ey) + ez * ez <= _D2:
+            return peak, sub, False
+        if use_guard and (abs(f[0]) > F_TS or abs(f[1]) > F_TS or abs(f[2]) > F_TS):
+            d.ctrl[:3] = q
+            return peak, sub, True
+    return peak, sub, False

@@ -157,7 +157,8 @@ def union_outline(polys: Sequence[np.ndarray], center: Sequence[float] = (0.0, 0
     return outline
 
 
-def hole_pieces(outline: np.ndarray, half_extent: float, center: Sequence[float] = (0.0, 0.0)) -> list[np.ndarray]:
+def hole_pieces(outline: np.ndarray, half_extent: float,
+                center: Sequence[float] = (0.0, 0.0)) -> list[np.ndarray]:
     """Convex pieces of the square block [-half_extent, half_extent]^2 minus the cavity ``outline``.
 
     One piece per outline edge (see the module docstring). ``outline`` must be CCW and
@@ -188,6 +189,21 @@ def hole_pieces(outline: np.ndarray, half_extent: float, center: Sequence[float]
         piece = np.array([a, b, on_square(b - c), *reversed(inner), on_square(a - c)])
         pieces.append(as_convex_polygon(piece, f"hole piece {i}"))
     return pieces
+
+
+def clip_halfplane(poly: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """The part of a convex polygon where ``normal . (x - point) >= 0`` (Sutherland-Hodgman)."""
+    out = []
+    side = (poly - point) @ normal
+    n = len(poly)
+    for i in range(n):
+        j = (i + 1) % n
+        if side[i] >= 0:
+            out.append(poly[i])
+        if (side[i] >= 0) != (side[j] >= 0):
+            t = side[i] / (side[i] - side[j])
+            out.append(poly[i] + t * (poly[j] - poly[i]))
+    return np.array(out)
 
 
 def polygon_distance_inside(poly: np.ndarray, point: np.ndarray) -> float:

@@ -7,11 +7,11 @@ sizes chosen here are realistic for 3-D printed pegs of that kind (15-20 mm acro
 label  cross-section                                               total clearance
 =====  ==========================================================  ================
 S-*    square, 16 mm side                                          2 mm / 0.6 mm
-R-*    round, 16 mm diameter (64-gon)                              2 mm / 0.6 mm
+R-*    round, 16 mm diameter (a cylinder; 32-gon hole)             2 mm / 0.6 mm
 SC-*   semicircle, 20 mm diameter (flat side 20 mm, 10 mm deep)    2 mm / 0.6 mm
 T-*    equilateral triangle, 18 mm side                            2 mm / 0.6 mm
 H-*    regular hexagon, 16 mm across flats                         2 mm / 0.6 mm
-G-*    gear: 14 mm root disk (32-gon) + 8 teeth 3 x 2 mm (18 mm tip) 2 mm / 0.6 mm
+G-*    gear: 14 mm root disk (16-gon), 8 teeth 3 x 2 mm, 18 mm tip  2 mm / 0.6 mm
 USB    USB-A plug shell, 12.0 x 4.5 mm                             0.4 mm
 RJ45   RJ45 plug body 11.68 x 6.0 mm with a 4 x 1.5 mm latch        0.3 mm
 =====  ==========================================================  ================
@@ -23,19 +23,25 @@ an RJ45 jack is about 11.9-12.0 mm wide for the 11.68 mm plug, so 0.3 mm total (
 A hole is the peg profile grown by half the nominal clearance on every side (mitred corners, so
 every flank has exactly that per-side clearance). ``define_peg`` builds a ``PegSpec`` from any
 convex polygon or union of convex polygons (star-shaped about the origin) and a clearance.
-Lengths are metres.
+Round shapes are polygons: a 32-gon for round pegs and holes (MuJoCo collides convex pieces, and
+DESIGN.md asks for at least 32 around a round hole; its corners stand out 0.5 % of the radius,
+40 um at 8 mm, well inside the 0.3 mm per-side clearance) and a 16-gon for the gear's root disk
+(the teeth, not the root, decide that fit). Fewer pieces make contact cheaper: a 64-gon halved
+the steps/s of the round tasks. Lengths are metres.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from tasks import geometry
 
 MM = 1e-3
+MAX_CHAMFER = 2 * MM
+"""A chamfer must leave the rim ring (4 mm wide) and the hole wall (15 mm deep) a solid part."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,7 +58,10 @@ class PegSpec:
     clearance: float
     chamfer: float = 0.0
     cavity_pieces: tuple[np.ndarray, ...] | None = None
-    polygon_sides: int = field(default=0, compare=False)
+    round_radius: float = 0.0
+    """When > 0 the peg collides as a cylinder of this radius (inscribed in its single polygon);
+    MuJoCo's analytic cylinder is cheaper than a 32-gon mesh. The hole is still built from the
+    polygon, so its flats keep exactly the per-side clearance."""
 
     @property
     def per_side_clearance(self) -> float:
@@ -77,27 +86,39 @@ class PegSpec:
         """A hashable identity of the geometry (for caching compiled models)."""
         cav = None if self.cavity_pieces is None else tuple(p.round(12).tobytes() for p in self.cavity_pieces)
         return (tuple(p.round(12).tobytes() for p in self.pieces), round(self.clearance, 12),
-                round(self.chamfer, 12), cav)
+                round(self.chamfer, 12), cav, round(self.round_radius, 12))
 
 
 def define_peg(name: str, polygons: object, clearance: float, chamfer: float = 0.0,
-               cavity: object = None) -> PegSpec:
+               cavity: object = None, round_radius: float = 0.0) -> PegSpec:
     """Build a peg from a convex polygon or a list of convex polygons (metres) and a total clearance.
 
-    The union must be star-shaped about the origin (the peg axis). Raises ValueError naming the
-    problem for a clearance of zero or below, a negative chamfer, or a polygon that is not one.
+    The union must be star-shaped about the origin (the peg axis). ``chamfer`` (m, 45 degrees,
+    at most MAX_CHAMFER) is cut into the hole's rim and needs a convex hole outline; ``cavity``
+    replaces the grown peg by other convex pieces (a peg tried in a hole of another shape).
+    Raises ValueError naming the problem for a clearance of zero or below, a bad chamfer, or a
+    polygon that is not one. ``PegInHoleEnv(TaskSpec(define_peg(...), label))`` is its task.
     """
     if not isinstance(name, str) or not name:
         raise ValueError("peg name must be a non-empty string")
     if not np.isfinite(clearance) or clearance <= 0:
         raise ValueError(f"peg {name!r}: clearance must be > 0 m, got {clearance!r}")
-    if not np.isfinite(chamfer) or chamfer < 0:
-        raise ValueError(f"peg {name!r}: chamfer must be >= 0 m, got {chamfer!r}")
+    if not np.isfinite(chamfer) or not 0 <= chamfer <= MAX_CHAMFER:
+        raise ValueError(f"peg {name!r}: chamfer must be in [0, {MAX_CHAMFER}] m, got {chamfer!r}")
     pieces = _as_pieces(name, polygons)
     cav = None if cavity is None else _as_pieces(name + " cavity", cavity)
+    if round_radius:
+        inradius = geometry.polygon_distance_inside(pieces[0], np.zeros(2)) if len(pieces) == 1 else -1.0
+        if not round_radius > 0 or inradius < round_radius * (1 - 1e-9):
+            raise ValueError(f"peg {name!r}: round_radius needs one polygon with inradius >= it")
     spec = PegSpec(name=name, pieces=pieces, clearance=float(clearance), chamfer=float(chamfer),
-                   cavity_pieces=cav)
-    geometry.union_outline(spec.cavity())  # raises if the hole cannot be built
+                   cavity_pieces=cav, round_radius=float(round_radius))
+    outline = geometry.union_outline(spec.cavity())  # raises if the hole cannot be built
+    if chamfer > 0:
+        try:
+            geometry.as_convex_polygon(outline)
+        except ValueError:
+            raise ValueError(f"peg {name!r}: a chamfer needs a convex hole outline") from None
     return spec
 
 
@@ -124,9 +145,9 @@ def square(side: float) -> list[np.ndarray]:
 
 
 def round_(diameter: float, sides: int = ROUND_SIDES) -> list[np.ndarray]:
-    # Circumradius chosen so the polygon's area equals the circle's.
-    r = diameter / 2 * np.sqrt(2 * np.pi / (sides * np.sin(2 * np.pi / sides)))
-    return [geometry.regular_polygon(sides, r, phase=np.pi / sides)]
+    # Circumscribed about the circle: its flats touch the round peg, so the hole grown from it
+    # has exactly the nominal clearance at its flats (and 0.5 % of the radius more at corners).
+    return [geometry.regular_polygon(sides, diameter / 2 / np.cos(np.pi / sides), phase=np.pi / sides)]
 
 
 def triangle(side: float) -> list[np.ndarray]:
@@ -153,7 +174,8 @@ def gear(root_diameter: float, teeth: int, tooth_width: float, tooth_height: flo
     for k in range(teeth):
         a = 2 * np.pi * k / teeth
         # A tooth from well inside the root circle out to the tip radius.
-        tooth = geometry.rectangle(tooth_height + r * 0.3, tooth_width, center=(r + tooth_height / 2 - r * 0.15, 0))
+        tooth = geometry.rectangle(tooth_height + r * 0.3, tooth_width,
+                                   center=(r + tooth_height / 2 - r * 0.15, 0))
         rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
         out.append(tooth @ rot.T)
     return out
@@ -182,16 +204,21 @@ PEGS14_LABELS = ("S-2", "S-0.6", "R-2", "R-0.6", "SC-2", "SC-0.6", "T-2", "T-0.6
                  "G-2", "G-0.6", "USB", "RJ45")
 
 
-def peg(label: str) -> PegSpec:
-    """One of the 14 pegs of Table I by its label (``"S-0.6"``, ``"USB"``, ...)."""
+def peg(label: str, chamfer: float = 0.0) -> PegSpec:
+    """One of the 14 pegs of Table I by its label (``"S-0.6"``, ``"USB"``, ...), optionally chamfered.
+
+    The suites use no chamfer (the paper's printed holes and the connectors' receptacles have
+    sharp edges at this scale); ``chamfer`` (m, 45 degrees) is for users' variants.
+    """
     if label == "USB":
-        return define_peg("USB", usb_a(), 0.4 * MM)
+        return define_peg("USB", usb_a(), 0.4 * MM, chamfer)
     if label == "RJ45":
-        return define_peg("RJ45", rj45(), 0.3 * MM)
+        return define_peg("RJ45", rj45(), 0.3 * MM, chamfer)
     shape, _, clr = label.partition("-")
     if shape not in _SHAPES or clr not in ("2", "0.6"):
         raise KeyError(f"unknown peg {label!r}; known: {', '.join(PEGS14_LABELS)}")
-    return define_peg(label, _SHAPES[shape](), float(clr) * MM)
+    return define_peg(label, _SHAPES[shape](), float(clr) * MM, chamfer,
+                      round_radius=8 * MM if shape == "R" else 0.0)
 
 
 def sim_peg(shape: str, size: float, hole_size: float = 17 * MM) -> PegSpec:
@@ -204,4 +231,5 @@ def sim_peg(shape: str, size: float, hole_size: float = 17 * MM) -> PegSpec:
     if hole_size <= size:
         raise ValueError(f"sim peg: hole size {hole_size} must exceed peg size {size}")
     pieces = round_(size) if shape == "circle" else square(size)
-    return define_peg(f"sim-{shape}", pieces, hole_size - size)
+    return define_peg(f"sim-{shape}", pieces, hole_size - size,
+                      round_radius=size / 2 if shape == "circle" else 0.0)

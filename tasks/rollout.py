@@ -26,8 +26,8 @@ import mujoco.batch
 import numpy as np
 
 from tasks import executor
-from tasks.env import EpisodeBatch, TaskSpec, apply_episode, draw_episode, reset_data
 from tasks.controllers import ACTION_LIMIT
+from tasks.env import EpisodeBatch, TaskSpec, apply_episode, draw_episode, reset_data
 from tasks.policy import Policy
 from tasks.scene import compile_scene
 from tasks.trajectory import Trajectory
@@ -103,8 +103,8 @@ class _Sims:
             groups.setdefault(_layout_key(m), []).append(i)
         self.steppers = []
         for rows in groups.values():
-            batch = mujoco.batch.Batch(models[rows[0]], len(rows), nthread=self.threads_for(threads, len(rows)),
-                                       persistent=True)
+            nthread = max(1, min(threads, len(rows)))
+            batch = mujoco.batch.Batch(models[rows[0]], len(rows), nthread=nthread, persistent=True)
             batch.set_models([models[i] for i in rows])
             batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
             qpos, ctrl = batch.bind("qpos"), batch.bind("ctrl")
@@ -113,10 +113,6 @@ class _Sims:
                 ctrl[k, :3] = inits[i].start
             batch.forward()
             self.steppers.append((np.array(rows), executor.BatchStepper(batch)))
-
-    @staticmethod
-    def threads_for(threads: int, n: int) -> int:
-        return max(1, min(threads, n))
 
 
 def run_episodes(rows: list[int], specs_: list[TaskSpec], inits, policy: Policy, batched: bool = True,

@@ -13,7 +13,9 @@ elliptic cones, ``solref="0.001 1"`` (time constant twice the timestep, the leas
 under a tenth of the tightest per-side clearance here (RJ45: 0.15 mm).
 
 Impedance: translational stiffness 10 kN/m with critical damping (1.05 kg moving mass, so a
-2 mm move settles to 0.1 mm in about 35 ms); rotational 50 N m/rad. At 10 kN/m a 2 mm command
+2 mm move in free space comes within 0.1 mm of its goal in about 50 ms, 100 substeps, inside
+the 75 ms of an env step); rotational 50 N m/rad about a pivot 30 mm above the peg, with
+armature so that the hinges stay stable at 0.5 ms. At 10 kN/m a 2 mm command
 into a rigid surface builds 20 N, so Algorithm 3's 10 N guard fires after 1 mm of deflection;
 at the few kN/m a free-space-only design would pick, the guard could never fire.
 """
@@ -54,6 +56,14 @@ def _prism_vertices(poly: np.ndarray, z0: float, z1: float) -> np.ndarray:
     return np.concatenate([np.c_[poly, np.full(len(poly), z0)], np.c_[poly, np.full(len(poly), z1)]])
 
 
+def _look_at(pos, target) -> tuple:
+    """Camera ``xyaxes`` that look from ``pos`` at ``target`` with z up."""
+    fwd = np.subtract(target, pos) / np.linalg.norm(np.subtract(target, pos))
+    x = np.cross(fwd, (0.0, 0.0, 1.0))
+    x /= np.linalg.norm(x)
+    return (*x, *np.cross(x, fwd))
+
+
 def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
     """The scene of ``peg`` as an MJCF element tree (see the module docstring for frames)."""
     root = mjcf.RootElement(model=f"peg_in_hole_{peg.name}")
@@ -72,10 +82,12 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
 
     wb = root.worldbody
     wb.add("light", pos=(0.1, -0.1, 0.4), dir=(-0.25, 0.25, -1), diffuse=(0.7, 0.7, 0.7))
-    wb.add("camera", name="side", pos=(0.09, -0.09, 0.07), xyaxes=(0.707, 0.707, 0, -0.35, 0.35, 0.87))
-    wb.add("camera", name="top", pos=(0, 0, 0.25), xyaxes=(1, 0, 0, 0, 1, 0))
+    side = (0.085, -0.085, 0.075)
+    wb.add("camera", name="side", pos=side, xyaxes=_look_at(side, (0, 0, 0.025)))
+    wb.add("camera", name="top", pos=(0, 0, 0.11), xyaxes=(1, 0, 0, 0, 1, 0))
     # Table top (and the hole's floor) fills z < 0.
-    wb.add("geom", name="table", type="box", size=(0.2, 0.2, 0.01), pos=(0, 0, -0.01), rgba=(0.55, 0.45, 0.35, 1))
+    wb.add("geom", name="table", type="box", size=(0.2, 0.2, 0.01), pos=(0, 0, -0.01),
+           rgba=(0.55, 0.45, 0.35, 1))
 
     # The block: a ring of convex pieces around the cavity out to a square of half size
     # ``ring``, then four boxes out to BLOCK_HALF. Short pieces have small bounding volumes, so
@@ -84,7 +96,16 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
     ring = float(np.max(np.abs(outline))) + RING_WIDTH
     blue = (0.35, 0.5, 0.75, 1)
     for i, piece in enumerate(geometry.hole_pieces(outline, ring)):
-        root.asset.add("mesh", name=f"hole{i}", vertex=_prism_vertices(piece, 0.0, HOLE_DEPTH).ravel())
+        verts = _prism_vertices(piece, 0.0, HOLE_DEPTH)
+        if peg.chamfer > 0:
+            # A 45-degree chamfer on the rim: the piece cut by a plane through its cavity edge,
+            # ``chamfer`` below the rim, rising outward (prism minus a half-space: still convex).
+            a, b = outline[i], outline[(i + 1) % len(outline)]
+            normal = np.array([b[1] - a[1], a[0] - b[0]]) / np.linalg.norm(b - a)
+            top = geometry.clip_halfplane(piece, a + normal * peg.chamfer, normal)
+            verts = np.concatenate([_prism_vertices(piece, 0.0, HOLE_DEPTH - peg.chamfer),
+                                    np.c_[top, np.full(len(top), HOLE_DEPTH)]])
+        root.asset.add("mesh", name=f"hole{i}", vertex=verts.ravel())
         wb.add("geom", name=f"hole{i}", type="mesh", mesh=f"hole{i}", rgba=blue)
     half_w = (BLOCK_HALF - ring) / 2
     for k, (cx, cy, sx, sy) in enumerate([
@@ -99,20 +120,27 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
     for name, axis in zip(SLIDES, np.eye(3), strict=True):
         wrist.add("joint", name=name, type="slide", axis=axis)
     for name, axis in zip(HINGES, np.eye(3), strict=True):
-        wrist.add("joint", name=name, type="hinge", axis=axis, pos=(0, 0, PIVOT_HEIGHT), armature=ROT_ARMATURE)
+        wrist.add("joint", name=name, type="hinge", axis=axis, pos=(0, 0, PIVOT_HEIGHT),
+                  armature=ROT_ARMATURE)
     pegb = wrist.add("body", name="peg", pos=(0, 0, 0), gravcomp=1)
     pegb.add("inertial", pos=(0, 0, PEG_LENGTH / 2), mass=PEG_MASS, diaginertia=(1e-5, 1e-5, 1e-5))
-    pegb.add("site", name="ft", pos=(0, 0, PEG_LENGTH), size=(0.002,))
+    pegb.add("site", name="ft", pos=(0, 0, PEG_LENGTH), size=(0.002,), group=4)
     orange = (0.85, 0.55, 0.2, 1)
-    for i, piece in enumerate(peg.pieces):
-        # Only the lowest PEG_CONTACT_LENGTH can touch the block (the hole is shallower), so the
-        # colliding prism is that short and a visual-only prism shows the rest of the peg.
-        root.asset.add("mesh", name=f"peg{i}", vertex=_prism_vertices(piece, 0.0, PEG_CONTACT_LENGTH).ravel())
-        pegb.add("geom", name=f"peg{i}", type="mesh", mesh=f"peg{i}", rgba=orange)
-        root.asset.add("mesh", name=f"pegvis{i}",
-                       vertex=_prism_vertices(piece, PEG_CONTACT_LENGTH, PEG_LENGTH).ravel())
-        pegb.add("geom", name=f"pegvis{i}", type="mesh", mesh=f"pegvis{i}", rgba=orange,
-                 contype=0, conaffinity=0, group=1)
+    # Only the lowest PEG_CONTACT_LENGTH can touch the block (the hole is shallower), so the
+    # colliding part is that short and a visual-only part shows the rest of the peg.
+    vis = dict(rgba=orange, contype=0, conaffinity=0, group=1)
+    if peg.round_radius > 0:
+        r, lc, lv = peg.round_radius, PEG_CONTACT_LENGTH / 2, (PEG_LENGTH - PEG_CONTACT_LENGTH) / 2
+        pegb.add("geom", name="peg0", type="cylinder", size=(r, lc), pos=(0, 0, lc), rgba=orange)
+        pegb.add("geom", name="pegvis0", type="cylinder", size=(r, lv), pos=(0, 0, 2 * lc + lv), **vis)
+    else:
+        for i, piece in enumerate(peg.pieces):
+            root.asset.add("mesh", name=f"peg{i}",
+                           vertex=_prism_vertices(piece, 0.0, PEG_CONTACT_LENGTH).ravel())
+            pegb.add("geom", name=f"peg{i}", type="mesh", mesh=f"peg{i}", rgba=orange)
+            root.asset.add("mesh", name=f"pegvis{i}",
+                           vertex=_prism_vertices(piece, PEG_CONTACT_LENGTH, PEG_LENGTH).ravel())
+            pegb.add("geom", name=f"pegvis{i}", type="mesh", mesh=f"pegvis{i}", **vis)
 
     kv = 2 * np.sqrt(STIFFNESS * (WRIST_MASS + PEG_MASS))
     for name in SLIDES:

@@ -54,18 +54,21 @@ def score_matrix(
 
 
 def pooled(frame: pd.DataFrame, methods: list[str]) -> str:
-    """What an interval pooled, for captions: seeds, sessions and tasks per method."""
+    """What an interval pooled, for captions: seeds (x sessions, for adaptation) x tasks per method."""
     parts = set()
     for method in methods:
         rows = frame[frame["method"] == method]
         if rows.empty:
             continue
-        sessions = int(rows.groupby("seed")["session"].nunique().max()) if "session" in rows else 1
+        sessions = int(rows.groupby("seed")["session"].nunique().max()) if "session" in rows else None
         parts.add((int(rows["seed"].nunique()), sessions, int(rows["task"].nunique())))
     if not parts:
-        return "no runs"
+        return "no finished cells"
     return "; ".join(
-        f"{_plural(s, 'seed')} x {_plural(e, 'session')} x {_plural(t, 'task')}" for s, e, t in sorted(parts)
+        " x ".join(
+            [_plural(s, "seed")] + ([_plural(e, "session")] if e is not None else []) + [_plural(t, "task")]
+        )
+        for s, e, t in sorted(parts, key=lambda p: (p[0], p[1] or 0, p[2]))
     )
 
 

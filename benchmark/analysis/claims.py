@@ -2,7 +2,7 @@
 
 Verdicts: ``holds`` (the test passes), ``does not hold`` (the data are there and the test fails:
 the claim is not supported at 95 % confidence, whether reversed or merely unresolved; the statistic
-says which), ``not enough data`` (a method, a suite or a second run is missing). Comparisons use
+says which), ``not enough data`` (a method, a suite or enough runs are missing). Comparisons use
 rliable's probability of improvement P(X > Y) over tasks with its 95 % stratified-bootstrap CI; a
 comparison claim holds when the CI's lower bound exceeds 0.5. Intervals resample runs (seed x
 session for adaptation, seeds for meta-training) within each task, so at least ``MIN_RUNS`` runs per
@@ -237,6 +237,22 @@ def _hand_engineered_poor(results: Results) -> Verdict:
     )
 
 
+PEG_BASELINES = ("pearl", "maml", "random-search", "he-ng", "he-dg")
+
+
+def _pegs_curves(results: Results) -> Verdict:
+    def matrices(which: str):
+        def pair(x: str, y: str):
+            return tuple(at_trial(results, "pegs14", m, which, task="label") for m in (x, y))
+
+        return pair
+
+    first = _pairs_hold([("mrpl", b) for b in PEG_BASELINES], matrices("first"), "zero-trial return")
+    last = _pairs_hold([("mrpl", b) for b in PEG_BASELINES], matrices("last"), "last-trial return")
+    status = HOLDS if first.status == last.status == HOLDS else FAILS
+    return Verdict(status, f"{first.statistic}; {last.statistic}")
+
+
 def _pegs_success(results: Results) -> Verdict:
     x = at_trial(results, "pegs14", "mrpl", "all", metric="success", task="label")
     y = at_trial(results, "pegs14", "pearl", "all", metric="success", task="label")
@@ -350,6 +366,14 @@ CLAIMS: tuple[Claim, ...] = (
         "lower CI bound of P(MRPL > X) > 0.5 for X in HE-NG, HE-DG, on the return averaged over all trials",
         "fig3.png",
         _hand_engineered_poor,
+    ),
+    Claim(
+        "pegs-curves",
+        "On the 14 pegs MRPL has higher beginning and converged values than the baselines.",
+        "lower CI bound of P(MRPL > X) > 0.5 on both the zero-trial and the last-trial return, for X in "
+        "PEARL, MAML, random search, HE-NG, HE-DG (tasks = pegs)",
+        "fig7.png",
+        _pegs_curves,
     ),
     Claim(
         "pegs-success",

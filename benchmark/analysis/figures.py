@@ -40,7 +40,7 @@ RC = {
     "path.simplify": False,
 }
 BAND = (
-    f"Lines: mean; shaded: its 95 % stratified-bootstrap CI (runs resampled within each task, "
+    f"Lines: mean; shaded: its 95\u00a0% stratified-bootstrap CI (runs resampled within each task, "
     f"{REPS} replicates, seed {BOOTSTRAP_SEED}); the CSV beside the figure adds the IQM and its CI"
 )
 
@@ -178,8 +178,7 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
 
 
 def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
-    rows = train[train["metric"] == "eval_return"]
-    return rows.assign(session=0)
+    return train[train["metric"] == "eval_return"]
 
 
 def fig4(results: Results, out_dir: Path) -> Drawn:
@@ -235,7 +234,9 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
             _no_data(ax, "pegs14")
         _draw_curves(ax, aggregate)
         ax.set(
-            title=f"{len(per_peg)} of {len(PEGS14)} pegs pooled", xlabel="episodes of task data (demonstrations + trials)", ylabel="return"
+            title=f"{len(per_peg)} of {len(PEGS14)} pegs pooled",
+            xlabel="episodes of task data (demonstrations + trials)",
+            ylabel="return",
         )
         _legend(ax)
         axes = right.subplots(2, 7, sharex=True, sharey=True).ravel()

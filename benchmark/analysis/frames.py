@@ -8,6 +8,8 @@ cell is an error naming the file, because silently dropping it would bias every 
 
 from __future__ import annotations
 
+import csv
+import io
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -126,22 +128,29 @@ def read_csv_checked(
 ) -> pd.DataFrame:
     """Read one metrics CSV, raising a one-line ValueError naming the file when it is damaged.
 
-    Every field is read as text and converted here, so a truncated line, a stray string or an empty
-    field is caught and named rather than turned into NaN. ``may_be_empty`` maps a numeric column
-    to the metric for which it may be empty (``insertion_step`` of a failed trial), or to None when
-    it may always be empty (the ``task`` of a loss row); text columns are ``method``, ``label`` and
-    ``metric`` and must never be empty.
+    Every field is read as text and converted here, so a cut-off file, a short row, a stray
+    string or an empty field is caught and named rather than turned into NaN. ``may_be_empty`` maps
+    a numeric column to the metric for which it may be empty (``insertion_step`` of a failed trial),
+    or to None when it may always be empty (the ``task`` of a loss row); the text columns
+    ``method``, ``label`` and ``metric`` must never be empty.
     """
     try:
-        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
-        raise ValueError(f"corrupt results file {path}: {str(error).splitlines()[0]}") from None
-    if tuple(frame.columns) != columns:
-        raise ValueError(
-            f"corrupt results file {path}: columns {list(frame.columns)}, expected {list(columns)}"
-        )
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"corrupt results file {path}: unreadable ({error})") from None
+    if not text.endswith("\n"):  # the store ends every file with a newline: without it, cut off
+        raise ValueError(f"corrupt results file {path}: truncated (empty or no final newline)")
+    rows = list(csv.reader(io.StringIO(text)))
+    if tuple(rows[0]) != columns:
+        raise ValueError(f"corrupt results file {path}: columns {rows[0]}, expected {list(columns)}")
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != len(columns):
+            raise ValueError(
+                f"corrupt results file {path}: line {number} has {len(row)} fields, expected {len(columns)}"
+            )
+    frame = pd.DataFrame(rows[1:], columns=list(columns), dtype=str)
     for column in columns:
-        empty = frame[column].isna() | (frame[column] == "")
+        empty = frame[column] == ""
         if column in _TEXT_COLUMNS:
             bad = empty
         else:

@@ -74,8 +74,8 @@ PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
 
 _PALETTE = sns.color_palette("colorblind", 10)
 _PALETTE_INDEX = {
-    "mrpl": 0, "mrpl-noresi": 2, "mrpl-nodemo": 9, "mrpl-noresi-nodemo": 1, "pearl": 3, "maml": 4,
-    "random-search": 5, "he-ng": 7, "he-dg": 6,
+    "mrpl": 0, "mrpl-noresi": 2, "mrpl-nodemo": 9, "mrpl-noresi-nodemo": 6, "pearl": 3, "maml": 4,
+    "random-search": 5, "he-ng": 7, "he-dg": 1,
 }  # fmt: skip
 COLORS: dict[str, tuple[float, float, float]] = {m: _PALETTE[i] for m, i in _PALETTE_INDEX.items()}
 """A fixed colour per method (colour-blind safe), the same in every figure."""

@@ -8,12 +8,14 @@ the aggregate would move if the experiment were repeated with other runs on the 
 Why not call ``rliable.library.get_interval_estimates``: in rliable 1.2.0 its
 ``StratifiedBootstrap.update_indices`` draws the resampling indices with ``np.random.choice``, the
 *global* NumPy generator, and ignores the ``random_state`` it is given (which only reaches arch's
-parent class), so its intervals depend on whatever else touched the global RNG before. The same
-resampling scheme is implemented here driven by a ``numpy.random.Generator`` seeded with
-``BOOTSTRAP_SEED`` afresh for every interval (so an interval does not depend on the order in which
-intervals are computed). The aggregate functions are rliable's definitions (``aggregate_iqm``,
-``aggregate_mean``, ``probability_of_improvement``), vectorised over bootstrap replicates;
-``tests/analysis/test_stats.py`` checks them against rliable's own functions.
+parent class), so its intervals depend on whatever else touched the global RNG before. (In this
+project's environment it does not even import: arch 7.2 fails under pandas 3, and arch 8 no longer
+accepts the ``random_state`` keyword rliable passes.) The same resampling scheme is implemented
+here, driven by a ``numpy.random.Generator`` seeded with ``BOOTSTRAP_SEED`` afresh for every
+interval (so an interval does not depend on the order in which intervals are computed). Point
+estimates come from ``rliable.metrics`` itself (``aggregate_iqm``, ``aggregate_mean``,
+``probability_of_improvement``, which need no arch); the bootstrap replicates use the same
+definitions vectorised over replicates, checked against rliable's in ``tests/analysis/test_stats.py``.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats
+import rliable.metrics as rliable_metrics
 
 BOOTSTRAP_SEED = 20230101
 """The published bootstrap seed: every interval in every figure, table and claim uses it."""
@@ -54,9 +56,14 @@ class Interval:
 
 
 def iqm(scores: np.ndarray) -> np.ndarray:
-    """Interquartile mean over all runs and tasks (rliable's ``aggregate_iqm``), per replicate."""
-    flat = scores.reshape(scores.shape[0], -1)
-    return scipy.stats.trim_mean(flat, proportiontocut=0.25, axis=1)
+    """Interquartile mean over all runs and tasks (rliable's ``aggregate_iqm``), per replicate.
+
+    The same cut as ``scipy.stats.trim_mean(x, 0.25)`` (drop ``int(n / 4)`` values at each end),
+    computed with one sort per replicate, which is several times faster here than trim_mean.
+    """
+    flat = np.sort(scores.reshape(scores.shape[0], -1), axis=1)
+    cut = int(0.25 * flat.shape[1])
+    return flat[:, cut : flat.shape[1] - cut].mean(axis=1)
 
 
 def mean(scores: np.ndarray) -> np.ndarray:
@@ -125,7 +132,8 @@ def bootstrap_interval(
     if any(a.shape[1] != n_tasks for a in arrays):
         raise ValueError(f"score matrices cover different numbers of tasks: {[a.shape for a in arrays]}")
     rng = np.random.default_rng(seed)
-    point = float(statistic(*(a[None] for a in arrays))[0])
+    reference = _RLIABLE.get(statistic)
+    point = float(reference(*arrays) if reference else statistic(*(a[None] for a in arrays))[0])
     replicates = np.empty(reps)
     chunk = max(1, 2_000_000 // max(1, max(a.size for a in arrays)))
     for start in range(0, reps, chunk):
@@ -139,6 +147,14 @@ def bootstrap_interval(
     else:
         low, high = (float(v) for v in np.quantile(finite, [alpha, 1.0 - alpha]))
     return Interval(point, low, high, tuple(a.shape[0] for a in arrays), n_tasks)
+
+
+_RLIABLE: dict[Statistic, Callable[..., float]] = {
+    mean: rliable_metrics.aggregate_mean,
+    iqm: rliable_metrics.aggregate_iqm,
+    probability_of_improvement: rliable_metrics.probability_of_improvement,
+}
+"""Our vectorised statistics whose point estimate rliable.metrics computes directly."""
 
 
 def _resample(scores: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

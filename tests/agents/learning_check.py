@@ -83,7 +83,8 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
                     f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
                     f"sampled {rate_sampled:.2f} "
                     f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f} "
-                    f"rollout_success {stats.get('rollout_success', float('nan')):.2f}")
+                    f"rollout_success {stats.get('rollout_success', float('nan')):.2f} "
+                    f"alpha {stats.get('alpha', 1.0):.3f}")
             if save:
                 torch.save(agent.state_dict(), save)
     wall = time.perf_counter() - start

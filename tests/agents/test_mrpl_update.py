@@ -48,7 +48,7 @@ def test_one_backward_gives_each_network_its_own_objective() -> None:
     learner = _learner()
     rl, ctx = _rows(3, 16, 0), _rows(3, 12, 1)
     losses, _ = learner.losses(rl, ctx, *_noise(3, 16))
-    qf, vf, pol, kl = losses
+    qf, vf, pol, kl, _ = losses
     total = _grads(learner, losses.sum())
     expected = {"encoder": _grads(learner, qf + kl)["encoder"], "policy": _grads(learner, pol)["policy"],
                 "qf": _grads(learner, qf)["qf"], "vf": _grads(learner, vf)["vf"]}
@@ -118,3 +118,21 @@ def test_bf16_autocast_losses_track_float32() -> None:
     bf16, _ = _learner(amp=True).losses(rl, ctx, *noise)
     assert bf16.dtype == torch.float32
     assert torch.allclose(f32, bf16, rtol=0.05, atol=0.05)
+
+
+def test_learned_temperature_tracks_the_target_entropy() -> None:
+    """With a target entropy far below the policy's, alpha falls; without one it stays at 1."""
+    fixed = _learner()
+    learner = MRPLLearner(latent_size=3, policy_hidden=(32, 32), critic_hidden=(32, 32), encoder_hidden=(24, 24),
+                          lr=1e-2, gamma=0.99, tau=0.005, kl_weight=0.1, policy_mean_reg=1e-3,
+                          policy_std_reg=1e-3, clip_aware_critic=True, amp_bf16=False,
+                          scales=Scales(100.0, 0.002, 100.0), generator=torch.Generator().manual_seed(0),
+                          device=torch.device("cpu"), target_entropy=-30.0)
+    g = torch.Generator().manual_seed(0)
+    for i in range(5):
+        out = learner.update(_rows(2, 16, 20 + i), _rows(2, 16, 40 + i), g)
+        fixed.update(_rows(2, 16, 20 + i), _rows(2, 16, 40 + i), g)
+    assert out["alpha"] < 1.0 and float(fixed.log_alpha) == 0.0
+    losses, _ = learner.losses(_rows(2, 16, 3), _rows(2, 16, 4), *_noise(2, 16))
+    grads = torch.autograd.grad(losses[LOSS_NAMES.index("alpha_loss")], [learner.log_alpha])
+    assert grads[0] != 0

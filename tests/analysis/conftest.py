@@ -57,6 +57,12 @@ def run_grid(results: Path, grid: list[str]) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="session")
+def grid_runner():
+    """``run_grid(results, grid_args)``: the runner's CLI on the smoke profile, in a subprocess."""
+    return run_grid
+
+
+@pytest.fixture(scope="session")
 def smoke_store(tmp_path_factory) -> Path:
     """``<tmp>/results/smoke/{sim,pegs14}/{he-ng,he-dg,random-search}/seed=<n>/``."""
     try:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -14,6 +17,7 @@ from benchmark.analysis import claims, frames, generate_all, load_results, stats
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.methods import PEGS14
 
+REPO = Path(__file__).resolve().parents[2]
 EXPECTED = [
     "fig3.png",
     "fig3.pdf",
@@ -54,9 +58,16 @@ def test_every_output_is_written(generated):
 
 
 def test_same_results_give_byte_identical_files(smoke_store, generated, tmp_path):
+    """A second generation, in a fresh process through the CLI with another hash seed, is identical."""
     out, paths, _ = generated
-    again = generate_all(smoke_store, tmp_path)
-    for first, second in zip(paths, again, strict=True):
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONHASHSEED"}
+    done = subprocess.run(
+        [sys.executable, "-m", "benchmark", "figures", "--results", str(smoke_store), "--out", str(tmp_path)],
+        cwd=REPO, env={**env, "PYTHONHASHSEED": "12345"}, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    for first in paths:
+        second = tmp_path / first.name
         assert first.read_bytes() == second.read_bytes(), f"{first.name} differs between two runs"
 
 
@@ -201,7 +212,7 @@ def test_unfinished_cells_are_skipped_with_a_warning(smoke_store, tmp_path):
     assert "1 unfinished cell(s) skipped: `sim/he-ng/seed=1`" in report.read_text()
 
 
-@pytest.mark.parametrize("damage", ["truncate", "text", "header"])
+@pytest.mark.parametrize("damage", ["truncate", "lines", "text", "header"])
 def test_a_corrupt_csv_is_one_error_naming_the_file(smoke_store, tmp_path, damage):
     copy = tmp_path / "results"
     shutil.copytree(smoke_store, copy)
@@ -209,6 +220,8 @@ def test_a_corrupt_csv_is_one_error_naming_the_file(smoke_store, tmp_path, damag
     text = target.read_text()
     if damage == "truncate":
         target.write_text(text[: len(text) // 2].rsplit(",", 2)[0])
+    elif damage == "lines":  # cut at a line end: the newline is there, the last row lost a field
+        target.write_text(text[: len(text) // 2].rsplit(",", 1)[0] + "\n")
     elif damage == "text":
         target.write_text(text.replace(",return,", ",return,abc", 1))
     else:

@@ -36,6 +36,17 @@ def test_point_estimates_are_rliables_definitions():
         assert ours == pytest.approx(rl_metrics.probability_of_improvement(x, y))
 
 
+def test_iqm_cuts_like_rliable_for_every_size():
+    rng = np.random.default_rng(6)
+    for runs in range(1, 6):
+        for tasks in range(1, 5):
+            scores = rng.exponential(size=(runs, tasks))
+            assert stats.iqm(scores[None])[0] == pytest.approx(rl_metrics.aggregate_iqm(scores)), (
+                runs,
+                tasks,
+            )
+
+
 def test_probability_of_improvement_known_values():
     low = np.zeros((3, 4))
     high = np.ones((5, 4))

@@ -1,10 +1,15 @@
 """Benchmarks of the tasks: env steps/s, an env step's cost over raw ``mj_step``, batched speed-up.
 
-Reported in ``extra_info`` (and printed), measured in the same run so that the ratios hold on a
-shared, noisy machine: ``env_steps_per_s``; ``overhead`` = time of the env's steps / time of a
-raw ``mj_step(m, d, n)`` loop doing the same substeps from the same states with the same
-set-points (goal <= 1.2); ``speedup`` = serial rollout time / batched rollout time on 2 threads
-(goal >= 1.6). No timed assertion: only that the numbers were measured.
+Reported in ``extra_info`` (and printed), measured in the same run, in alternating rounds whose
+fastest is kept, so that the ratios hold on a shared, noisy machine:
+
+* ``env_steps_per_s`` of one env;
+* ``overhead`` = CPU time of the env's steps / CPU time of a raw ``mj_step(m, d, n)`` loop that
+  replays the same chunks (same set-points and substeps from the same resets: the same
+  trajectory bit for bit); goal <= 1.2;
+* ``speedup`` = wall time of serial rollouts / of batched rollouts on 2 threads; goal >= 1.6.
+
+No timed assertion: only that the numbers were measured.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from tasks.env import PegInHoleEnv
 pytestmark = pytest.mark.bench
 
 EPISODES = 3
+ROUNDS = 3
 CASES = {"sim": ("sim", "test", 41), "R-0.6": ("pegs14", "test", 3), "G-0.6": ("pegs14", "test", 11)}
 
 
@@ -34,6 +40,11 @@ class _Recorder(executor.SerialStepper):
     def step(self, ids, nstep):
         self.episodes[-1].append((self.datas[0].ctrl.copy(), nstep))
         super().step(ids, nstep)
+
+
+def _rounds(benchmark) -> int:
+    """One round when pytest runs with --benchmark-disable (the normal suite), else ROUNDS."""
+    return 1 if getattr(benchmark, "disabled", False) else ROUNDS
 
 
 def _episodes(env: PegInHoleEnv, episodes: int, expert: bool, recorder: _Recorder | None = None) -> int:
@@ -61,21 +72,25 @@ def test_env_steps_per_second_and_overhead_over_raw_mj_step(benchmark, case):
     rec = _Recorder(env.physics.model.ptr, env.physics.data.ptr)
     env._stepper = rec
     _episodes(env, EPISODES, False, rec)
-    env = suite.env(task, seed=1)
-    start = time.perf_counter()
-    n = _episodes(env, EPISODES, False)
-    t_env = time.perf_counter() - start
-    # Replay the same chunks (same set-points, same substeps, from the same resets) on bare mj_step.
-    env2 = suite.env(task, seed=1)
-    m2, d2 = env2.physics.model.ptr, env2.physics.data.ptr
-    t_raw = 0.0
-    for calls in rec.episodes:
-        env2.reset()
-        start = time.perf_counter()
-        for ctrl, nstep in calls:
-            d2.ctrl[:] = ctrl
-            mujoco.mj_step(m2, d2, nstep)
-        t_raw += time.perf_counter() - start
+    t_env, t_raw = [], []
+    for _ in range(_rounds(benchmark)):  # alternate, keep the fastest of each: the machine is shared
+        env = suite.env(task, seed=1)
+        start = time.process_time()
+        n = _episodes(env, EPISODES, False)
+        t_env.append(time.process_time() - start)
+        # Replay the same chunks (same set-points and substeps, from the same resets) on bare mj_step.
+        env2 = suite.env(task, seed=1)
+        m2, d2 = env2.physics.model.ptr, env2.physics.data.ptr
+        total = 0.0
+        for calls in rec.episodes:
+            env2.reset()
+            start = time.process_time()
+            for ctrl, nstep in calls:
+                d2.ctrl[:] = ctrl
+                mujoco.mj_step(m2, d2, nstep)
+            total += time.process_time() - start
+        t_raw.append(total)
+    t_env, t_raw = min(t_env), min(t_raw)
     substeps = sum(c[1] for calls in rec.episodes for c in calls)
     benchmark.extra_info.update(env_steps_per_s=n / t_env, substeps_per_step=substeps / n,
                                 overhead=t_env / t_raw)
@@ -93,12 +108,15 @@ def test_batched_rollouts_speedup_on_two_threads(benchmark):
         return suite.sampler(0, batched=True, threads=2).rollouts(tasks, policy, 2)
 
     trajs = benchmark(batched)
-    start = time.perf_counter()
-    serial = suite.sampler(0, batched=False).rollouts(tasks, policy, 2)
-    t_serial = time.perf_counter() - start
-    start = time.perf_counter()
-    again = batched()
-    t_batched = time.perf_counter() - start
+    t_serial, t_batched = [], []
+    for _ in range(_rounds(benchmark)):  # alternate, keep the fastest of each: the machine is shared
+        start = time.perf_counter()
+        serial = suite.sampler(0, batched=False).rollouts(tasks, policy, 2)
+        t_serial.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        again = batched()
+        t_batched.append(time.perf_counter() - start)
+    t_serial, t_batched = min(t_serial), min(t_batched)
     steps = sum(len(t) for t in serial)
     benchmark.extra_info.update(speedup=t_serial / t_batched, serial_steps_per_s=steps / t_serial,
                                 batched_steps_per_s=steps / t_batched)

@@ -25,10 +25,10 @@ def cli_args(results: Path, *extra: str, sets: list[str] = TINY, profile: str = 
     return args + list(extra)
 
 
-def run_cli(args: list[str], timeout: float = 600) -> subprocess.CompletedProcess:
-    """``python -m benchmark ...`` in a fresh process, one torch thread, from the repository root."""
+def run_cli(args: list[str], timeout: float = 600, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    """``python -m benchmark ...`` in a fresh process with one torch thread (from ``cwd``)."""
     env = dict(os.environ, OMP_NUM_THREADS="1", MUJOCO_GL="egl", PYTHONPATH=str(REPO))
-    return subprocess.run([sys.executable, "-m", "benchmark", *args], cwd=REPO, env=env,
+    return subprocess.run([sys.executable, "-m", "benchmark", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=timeout)
 
 

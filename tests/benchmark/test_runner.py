@@ -179,3 +179,17 @@ def test_table_from_the_run(finished, tmp_path):
     out = tmp_path / "tables"
     assert main(["table", "--results", str(root), "--profile", "smoke", "--out", str(out)]) == 0
     assert "mrpl" in (out / "table1_extended.csv").read_text().lower()
+
+
+def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_path):
+    (tmp_path / "my_methods.py").write_text(
+        "from agents import registry\n"
+        "registry.register('my-he', 'agents.baselines:HENGAgent', 'agents.baselines:HandEngineeredConfig',\n"
+        "                  recipe='he-ng')\n")
+    env_root = tmp_path / "res"
+    out = run_cli(cli_args(env_root, "--import", "my_methods", "--methods", "my-he", "--suites", "sim",
+                           "--seeds", "0", "--backend", "local", "--workers", "1"), cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert (env_root / "smoke/sim/my-he/seed=0/DONE").exists()
+    out = run_cli(cli_args(env_root, "--import", "no_such_module", "--methods", "he-ng"), cwd=tmp_path)
+    assert out.returncode == 2 and "cannot import module 'no_such_module'" in out.stderr

@@ -28,7 +28,8 @@ def _episode(env, steps=None):
 @pytest.mark.parametrize("suite,split,task", ALL_TASKS)
 def test_same_seed_same_observations_different_seed_differs(suite, split, task):
     s = suites.load(suite, split, seed=3)
-    a, b, c = _episode(s.env(task, seed=1), 4), _episode(s.env(task, seed=1), 4), _episode(s.env(task, seed=2), 4)
+    a, b = _episode(s.env(task, seed=1), 4), _episode(s.env(task, seed=1), 4)
+    c = _episode(s.env(task, seed=2), 4)
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
 

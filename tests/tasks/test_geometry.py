@@ -17,7 +17,8 @@ def test_offset_moves_every_edge_by_the_distance():
     tri = pegs.triangle(18 * MM)[0]
     g = geometry.offset_polygon(tri, 0.5 * MM)
     # Inradius of an equilateral triangle is side / (2 sqrt 3); it grows by the distance.
-    assert -geometry.polygon_distance_inside(g, np.zeros(2)) == pytest.approx(-(18 * MM / (2 * np.sqrt(3)) + 0.5 * MM))
+    inradius = 18 * MM / (2 * np.sqrt(3))
+    assert geometry.polygon_distance_inside(g, np.zeros(2)) == pytest.approx(inradius + 0.5 * MM)
 
 
 @pytest.mark.parametrize("label", pegs.PEGS14_LABELS)
@@ -30,13 +31,15 @@ def test_hole_pieces_are_convex_and_tile_the_ring(label):
     assert area == pytest.approx((2 * half) ** 2 - geometry.signed_area(outline), rel=1e-9)
     for p in pieces:
         geometry.as_convex_polygon(p)  # raises if not convex
-    # The cavity contains the peg with the per-side clearance everywhere on the peg's vertices.
-    rng = np.random.default_rng(0)
+    # The peg grown by 90 % of its per-side clearance still touches no piece of the block.
+    grown = np.concatenate([geometry.offset_polygon(p, 0.9 * peg.per_side_clearance) for p in peg.pieces])
     for piece in pieces:
-        for v in np.concatenate(peg.pieces):
-            assert geometry.polygon_distance_inside(piece, v) < -peg.per_side_clearance * 0.99 + 1e-12 or True
-        pts = rng.uniform(-half, half, size=(50, 2))
-        del pts
+        assert max(geometry.polygon_distance_inside(piece, v) for v in grown) <= 1e-12
+    # Grown by 110 %, a convex peg reaches into the block on every side.
+    if len(peg.pieces) == 1:
+        over = geometry.offset_polygon(peg.pieces[0], 1.1 * peg.per_side_clearance)
+        mids = 0.5 * (over + np.roll(over, -1, axis=0))
+        assert all(max(geometry.polygon_distance_inside(p, m) for p in pieces) > 0 for m in mids)
 
 
 def test_round_holes_have_at_least_32_pieces():
@@ -66,6 +69,13 @@ def test_define_peg_builds_a_task_from_a_users_polygons():
 def test_bad_polygons_are_clear_errors(bad, match):
     with pytest.raises(ValueError, match=match):
         pegs.define_peg("bad", bad, 0.5 * MM)
+
+
+def test_chamfer_is_checked():
+    with pytest.raises(ValueError, match="chamfer must be in"):
+        pegs.peg("S-2", chamfer=-1e-3)
+    with pytest.raises(ValueError, match="convex hole outline"):
+        pegs.peg("G-2", chamfer=0.5 * MM)
 
 
 @pytest.mark.parametrize("clearance", [0.0, -1e-3, float("nan")])

@@ -38,7 +38,8 @@ def _setup(peg, xy, height):
     scene = compile_scene(peg)
     model = scene.new_model()
     data = mujoco.MjData(model)
-    init = EpisodeInit(noise=np.zeros(3), grasp=np.zeros(3), start=np.array([xy[0], xy[1], HOLE_DEPTH + height]))
+    start = np.array([xy[0], xy[1], HOLE_DEPTH + height])
+    init = EpisodeInit(noise=np.zeros(3), grasp=np.zeros(3), start=start)
     reset_data(model, data, init)
     return model, data, _PenetrationStepper(model, data), scene.tare[None]
 
@@ -62,6 +63,11 @@ def _press(stepper, data, surface_z, force, ramp=0.1, hold=0.2):
     return lowest
 
 
+def _penetration_message(label, peg, stepper):
+    return (f"{label}: penetration {stepper.deepest * 1e6:.1f} um >= 10 % of the "
+            f"{peg.per_side_clearance * 1e3:.2f} mm per-side clearance")
+
+
 def _contact_force(data, tare):
     return -(data.sensordata[2] - tare[0, 2])
 
@@ -77,8 +83,7 @@ def test_aligned_peg_reaches_full_depth_without_deep_penetration(label):
     _press(stepper, data, 0.0, 40.0)
     assert abs(data.qpos[2]) < 0.05 * MM, f"{label}: tip at {data.qpos[2] * 1e3:.3f} mm, not at full depth"
     assert _contact_force(data, tare) > 35.0
-    assert stepper.deepest < 0.1 * peg.per_side_clearance, (
-        f"{label}: penetration {stepper.deepest * 1e6:.1f} um >= 10 % of {peg.per_side_clearance * 1e3:.2f} mm")
+    assert stepper.deepest < 0.1 * peg.per_side_clearance, _penetration_message(label, peg, stepper)
 
 
 @pytest.mark.parametrize("label", sorted(GEOMETRIES))
@@ -88,10 +93,9 @@ def test_offset_peg_is_blocked_at_the_rim_and_a_40N_press_does_not_tunnel(label)
     reps = _move(stepper, tare, -2 * MM, 3)
     assert any(r.guard[0] for r in reps), f"{label}: the force guard never fired on the rim"
     lowest = _press(stepper, data, HOLE_DEPTH, 40.0)
-    assert lowest > HOLE_DEPTH - 0.05 * MM, f"{label}: offset peg went {(HOLE_DEPTH - lowest) * 1e3:.3f} mm in"
+    assert lowest > HOLE_DEPTH - 0.05 * MM, f"{label}: offset peg went {(HOLE_DEPTH - lowest) * 1e3:.3f} mm"
     assert _contact_force(data, tare) > 35.0, "the press did not load the rim"
-    assert stepper.deepest < 0.1 * peg.per_side_clearance, (
-        f"{label}: penetration {stepper.deepest * 1e6:.1f} um >= 10 % of {peg.per_side_clearance * 1e3:.2f} mm")
+    assert stepper.deepest < 0.1 * peg.per_side_clearance, _penetration_message(label, peg, stepper)
 
 
 def test_square_peg_does_not_enter_a_triangular_hole_of_the_same_size():
@@ -105,6 +109,17 @@ def test_square_peg_does_not_enter_a_triangular_hole_of_the_same_size():
             assert lowest < 0.05 * MM
         else:
             assert lowest > HOLE_DEPTH - 0.05 * MM
+
+
+@pytest.mark.parametrize("label", ["S-0.6", "R-0.6", "H-0.6", "USB"])
+def test_a_chamfer_guides_a_peg_that_a_sharp_rim_blocks(label):
+    offset = pegs.peg(label).per_side_clearance + 0.5 * MM
+    for chamfer, enters in ((0.0, False), (1.0 * MM, True)):
+        peg = pegs.peg(label, chamfer=chamfer)
+        model, data, stepper, tare = _setup(peg, (offset, 0.0), 0.01 * MM)
+        lowest = _press(stepper, data, 0.0, 40.0, ramp=0.2, hold=0.3)
+        assert (lowest < 1 * MM) == enters, f"{label} chamfer {chamfer}: tip at {lowest * 1e3:.2f} mm"
+        assert stepper.deepest < 0.1 * peg.per_side_clearance, _penetration_message(label, peg, stepper)
 
 
 def test_force_guard_stops_and_lifts_a_misaligned_peg():

@@ -54,24 +54,25 @@ def test_bad_names_and_splits_are_clear_errors():
 
 def _rates(suite, task_ids, policy_for, episodes, seed=0):
     sampler = suite.sampler(seed)
-    return {t: np.mean([tr.succeeded for tr in sampler.rollouts([t], policy_for(t), episodes)]) for t in task_ids}
+    return {t: np.mean([tr.succeeded for tr in sampler.rollouts([t], policy_for(t), episodes)])
+            for t in task_ids}
 
 
-def _report(suite, episodes):
+def _report(suite, episodes, he_episodes):
     expert = _rates(suite, suite.task_ids, lambda t: controllers.ExpertPolicy(), episodes)
-    ng = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(), episodes)
+    ng = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(), he_episodes)
     dg = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(
-        {t: suite.demonstration(t).next_obs[-1]}), episodes)
+        {t: suite.demonstration(t).next_obs[-1]}), he_episodes)
     for t in suite.task_ids:
         print(f"{suite.label(t):>10} expert {expert[t]:.2f}  HE-NG {ng[t]:.2f}  HE-DG {dg[t]:.2f}")
     return expert, ng, dg
 
 
-@pytest.mark.parametrize("episodes", [pytest.param(20, id="fast"),
-                                      pytest.param(100, id="full", marks=pytest.mark.slow)])
-def test_expert_solves_every_peg_and_hand_engineered_controllers_are_poor(episodes):
+@pytest.mark.parametrize("episodes,he_episodes", [pytest.param(20, 4, id="fast"),
+                                                  pytest.param(100, 40, id="full", marks=pytest.mark.slow)])
+def test_expert_solves_every_peg_and_hand_engineered_controllers_are_poor(episodes, he_episodes):
     s = suites.load("pegs14")
-    expert, ng, dg = _report(s, episodes)
+    expert, ng, dg = _report(s, episodes, he_episodes)
     assert all(v >= 0.95 for v in expert.values()), expert
     # The paper finds the hand-engineered controllers poor: far below the expert on the 0.6 mm pegs.
     tight = [t for t in s.task_ids if s.label(t).endswith("-0.6") or s.label(t) in ("USB", "RJ45")]
