@@ -302,7 +302,8 @@ class MRPLAgent(Agent):
             critic_hidden=tuple(cfg.critic_hidden), encoder_hidden=tuple(cfg.encoder_hidden), lr=cfg.lr,
             gamma=cfg.gamma, tau=cfg.tau, kl_weight=cfg.kl_weight, policy_mean_reg=cfg.policy_mean_reg,
             policy_std_reg=cfg.policy_std_reg, clip_aware_critic=cfg.clip_aware_critic, amp_bf16=cfg.amp_bf16,
-            target_entropy=cfg.target_entropy, scales=self.scales, generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
+            target_entropy=cfg.target_entropy, scales=self.scales,
+            generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
         self._rng = np.random.default_rng(np.random.SeedSequence([self.seed, _TRAIN_STREAM]))
         self._generator = _seed_generator(self.seed, _TRAIN_STREAM)
         self.rl_buffer = TaskReplay(cfg.replay_capacity)
@@ -317,23 +318,15 @@ class MRPLAgent(Agent):
 
     def _posterior_latents(self, task_ids: Sequence[int]) -> dict[int, torch.Tensor]:
         """z ~ q(z | c) per task, c a fresh ``context_batch_size`` sample of its B_c (prior if empty)."""
-        latents: dict[int, torch.Tensor] = {}
         eps = torch.randn(len(task_ids), self.config.latent_size, generator=self._generator)
+        latents = {t: eps[i] for i, t in enumerate(task_ids)}
         with_context = [t for t in task_ids if self.context_buffer.size(t) > 0]
         if with_context:
             rows = self.context_buffer.sample(with_context, self.config.context_batch_size, self._rng)
             with torch.no_grad():
-                ctx = self.scales.context(torch.from_numpy(rows).to(self.device))
-                mu, var = self.learner.posterior(ctx)
-            post = dict(zip(with_context, zip(mu.cpu(), var.cpu(), strict=True), strict=True))
-        for i, t in enumerate(task_ids):
-            if t in latents:
-                continue
-            if t in with_context:
-                mu_t, var_t = post[t]
-                latents[t] = mu_t + var_t.sqrt() * eps[i]
-            else:
-                latents[t] = eps[i]
+                mu, var = self.learner.posterior(self.scales.context(torch.from_numpy(rows).to(self.device)))
+            for t, mu_t, var_t in zip(with_context, mu.cpu(), var.cpu(), strict=True):
+                latents[t] = mu_t + var_t.sqrt() * latents[t]
         return latents
 
     def _store(self, trajectories: list[Trajectory], to_context: bool) -> dict[int, int]:

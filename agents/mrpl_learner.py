@@ -94,7 +94,8 @@ class MRPLLearner:
         # Entropy temperature: fixed at 1 (PEARL, the paper) unless a target entropy is given, in
         # which case log(alpha) is learned as in SAC's later version.
         self.target_entropy = target_entropy
-        self.log_alpha = torch.nn.Parameter(torch.zeros((), device=device), requires_grad=target_entropy is not None)
+        self.log_alpha = torch.nn.Parameter(torch.zeros((), device=device),
+                                            requires_grad=target_entropy is not None)
         groups = [{"params": self.encoder.parameters()}, {"params": self.policy.parameters()},
                   {"params": self.qf.parameters()}, {"params": self.vf.parameters()}]
         if target_entropy is not None:

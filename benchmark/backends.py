@@ -203,5 +203,8 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
                 display.finished(spec, time.time() - started)
             else:
                 failed[spec.cell] = _one_line(err)
+                # recorded here too: a worker that died could not say so itself
+                store.write_progress(Path(spec.profile_dir), spec.cell, state="failed",
+                                     error=failed[spec.cell])
                 display.finished(spec, time.time() - started, failed[spec.cell])
     return [Failure(cell, error) for cell, error in failed.items()]

@@ -7,6 +7,7 @@ non-zero exit, before anything is written.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import socket
 import sys
@@ -124,6 +125,7 @@ def _profile(args: argparse.Namespace):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """Plan the grid (every check before any write), run it on the backend, summarise failures."""
     from benchmark.backends import execute, make_backend
     from benchmark.grid import plan
     from benchmark.progress import Display
@@ -154,6 +156,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
+    """Each cell of the grid: done (and how long it took), running (for how long), failed, remaining."""
     from benchmark.grid import plan
     from benchmark.progress import format_duration
 
@@ -166,6 +169,11 @@ def cmd_status(args: argparse.Namespace) -> int:
         info = store.read_progress(Path(spec.profile_dir), spec.cell)
         if state.state == "done":
             kind, detail = "done", ""
+            try:
+                wall = json.loads((spec.folder / store.MANIFEST).read_text())["wall_s"]
+                detail = f"took {format_duration(wall)}"
+            except (OSError, ValueError, KeyError, TypeError):
+                pass
         elif info and info.get("state") == "running" and _alive(info):
             kind = "running"
             detail = f"{info.get('phase', '')} elapsed {format_duration(now - info.get('started', now))}"
@@ -251,10 +259,11 @@ def cmd_fields(args: argparse.Namespace) -> int:
         if args.method not in registry.names():
             raise ConfigError(f"unknown method {args.method!r} (known: {', '.join(registry.names())})")
         cls, prefix = registry.config_class(args.method), f"methods.{args.method}"
-        if cls is None:
-            print(f"{args.method} has no settings")
-            return 0
     import dataclasses
+
+    if cls is None or not dataclasses.fields(cls):
+        print(f"{args.method} has no settings")
+        return 0
 
     defaults = {f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
                 for f in dataclasses.fields(cls)}

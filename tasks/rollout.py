@@ -74,8 +74,9 @@ class RolloutSampler:
 
 
 def _layout_key(model: mujoco.MjModel) -> tuple:
-    return (model.nq, model.nv, model.nu, model.na, model.nbody, model.ngeom, model.nsite,
-            model.nsensordata, model.nmesh, model.nconmax if hasattr(model, "nconmax") else 0)
+    """Models with equal sizes give MjData the same layout and can share one Batch."""
+    return (model.nq, model.nv, model.nu, model.na, model.nbody, model.njnt, model.ngeom, model.nsite,
+            model.nsensor, model.nsensordata, model.nmesh)
 
 
 class _Sims:

@@ -43,7 +43,7 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
     ]
     for item in drawn:
         lines += [
-            f"## {item.name}",
+            f"## Fig. {item.name.removeprefix('fig')}",
             "",
             f"![{item.name}]({item.name}.png)",
             "",

@@ -98,6 +98,29 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
     return CheckResult(iterations, agent.updates, sampler.env_steps, wall, success, history)
 
 
+def compare_precisions(iterations: int, config: dict[str, object], seed: int = 0, log=print) -> dict:
+    """The same training run in float32 and in bf16 autocast: per-iteration losses and rollout
+    success, and the final zero-trial success of each (the bf16 learning-curve check)."""
+    torch.set_num_threads(1)
+    train, test = suites.load("sim", "train", 0), suites.load("sim", "test", 0)
+    curves = {}
+    for amp in (False, True):
+        sampler = train.sampler(seed, threads=1)
+        agent = agents.make("mrpl", seed=seed, **{**config, "amp_bf16": amp})
+        start = time.perf_counter()
+        rows = [agent.train_iteration(sampler) for _ in range(iterations)]
+        wall = time.perf_counter() - start
+        final = zero_trial_success(agent, test, 1, seed=1000)
+        curves["bf16" if amp else "float32"] = (rows, final, wall)
+    for it in range(iterations):
+        cells = [f"{k}: qf {r[it]['qf_loss']:.2f} pi {r[it]['policy_loss']:.2f} "
+                 f"succ {r[it].get('rollout_success', float('nan')):.2f}" for k, (r, _, _) in curves.items()]
+        log(f"it {it + 1} | " + " | ".join(cells))
+    for k, (_, final, wall) in curves.items():
+        log(f"{k}: zero-trial success {final:.2f} after {iterations} iterations, train wall {wall:.0f}s")
+    return curves
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--iterations", type=int, default=60)
@@ -105,12 +128,16 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", nargs="*", default=[], help="config overrides key=value (Python literals)")
+    parser.add_argument("--compare-bf16", action="store_true", help="train in float32 and bf16, compare")
     parser.add_argument("--save", default=None, help="write the agent's state here at every evaluation")
     args = parser.parse_args()
     import ast
 
     config = {**REDUCED_MRPL, **{k: ast.literal_eval(v) for k, v in (kv.split("=", 1) for kv in args.set)}}
     print(f"config overrides: {config}", flush=True)
+    if args.compare_bf16:
+        compare_precisions(args.iterations, config, seed=args.seed, log=lambda s: print(s, flush=True))
+        return
     result = run(args.iterations, config, seed=args.seed, episodes=args.episodes,
                  eval_every=args.eval_every, log=lambda s: print(s, flush=True), save=args.save)
     print(f"done: {result}", flush=True)

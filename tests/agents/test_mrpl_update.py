@@ -123,7 +123,8 @@ def test_bf16_autocast_losses_track_float32() -> None:
 def test_learned_temperature_tracks_the_target_entropy() -> None:
     """With a target entropy far below the policy's, alpha falls; without one it stays at 1."""
     fixed = _learner()
-    learner = MRPLLearner(latent_size=3, policy_hidden=(32, 32), critic_hidden=(32, 32), encoder_hidden=(24, 24),
+    learner = MRPLLearner(latent_size=3, policy_hidden=(32, 32), critic_hidden=(32, 32),
+                          encoder_hidden=(24, 24),
                           lr=1e-2, gamma=0.99, tau=0.005, kl_weight=0.1, policy_mean_reg=1e-3,
                           policy_std_reg=1e-3, clip_aware_critic=True, amp_bf16=False,
                           scales=Scales(100.0, 0.002, 100.0), generator=torch.Generator().manual_seed(0),

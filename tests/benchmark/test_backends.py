@@ -41,3 +41,9 @@ def test_failed_cell_is_summarised_and_others_complete(tmp_path):
     assert (tmp_path / "smoke/sim/he-ng/seed=0/DONE").exists()
     assert (tmp_path / "smoke/pegs14/he-ng/seed=0/DONE").exists()
     assert not (tmp_path / "smoke/sim/mrpl/seed=0/DONE").exists()
+    status = run_cli(["status", *cli_args(tmp_path, *grid[:-2], sets=[*TINY, "methods.mrpl.lr=1e30",
+                                                                     "methods.mrpl.num_train_steps_per_itr=20"])[1:]])
+    assert status.returncode == 0, status.stderr
+    assert "failed    sim/mrpl/seed=0  NonFiniteLossError" in status.stdout
+    assert "failed    pegs14/mrpl/seed=0  needs the trained model" in status.stdout
+    assert "2 done, 0 running, 2 failed, 0 remaining of 4 cells" in status.stdout

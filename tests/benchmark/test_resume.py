@@ -34,11 +34,15 @@ def test_sigkill_mid_training_then_resume_is_bit_identical(tmp_path):
             assert process.poll() is None, "the run ended before it could be killed"
             assert time.time() < deadline
             time.sleep(0.02)
+        progress = store.read_progress(killed / "smoke", store.CellId("sim", "mrpl", 0))
         os.kill(process.pid, signal.SIGKILL)
         assert process.wait(timeout=60) == -signal.SIGKILL
     finally:
         if process.poll() is None:
             process.kill()
+    # what the live display and `status` read while it ran
+    assert progress["state"] == "running" and progress["pid"] == process.pid
+    assert progress["phase"] in ("train", "evaluate") and progress["iteration"] >= 2
     interrupted_at = store.latest_checkpoint_iteration(cell)
     assert 2 <= interrupted_at < 6
     assert store.inspect_cell(cell).state == "partial"

@@ -140,7 +140,7 @@ def test_status_reports_done_and_remaining(finished, capsys):
     args = ["status", *cli_args(root, "--methods", "mrpl", "he-ng", "he-dg", "--seeds", "0")[1:]]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "done      sim/mrpl/seed=0" in out and "remaining sim/he-dg/seed=0" in out
+    assert "done      sim/mrpl/seed=0  took 0:" in out and "remaining sim/he-dg/seed=0" in out
     assert "4 done, 0 running, 0 failed, 2 remaining of 6 cells" in out
 
 
@@ -193,3 +193,11 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
     assert (env_root / "smoke/sim/my-he/seed=0/DONE").exists()
     out = run_cli(cli_args(env_root, "--import", "no_such_module", "--methods", "he-ng"), cwd=tmp_path)
     assert out.returncode == 2 and "cannot import module 'no_such_module'" in out.stderr
+
+
+def test_reproduce_runs_then_draws(tmp_path):
+    out = run_cli(["reproduce", "--profile", "smoke", "--methods", "he-ng", "he-dg", "--seeds", "0",
+                   "--backend", "serial", "--results", str(tmp_path / "res"), "--out", str(tmp_path / "figs")])
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "res/smoke/pegs14/he-dg/seed=0/DONE").exists()
+    assert (tmp_path / "figs/claims.md").exists() and (tmp_path / "figs/table1.md").exists()
