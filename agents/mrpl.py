@@ -115,9 +115,10 @@ class MRPLConfig:
     version; -3 = minus the action dimension is the usual choice)."""
     amp_bf16: bool = False
     """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32)."""
-    deterministic_adaptation: bool = True
-    """Adaptation trials act with the policy's mean (tanh of it), as PEARL evaluates; z is still
-    sampled from the posterior."""
+    deterministic_adaptation: bool = False
+    """False: adaptation trials sample their actions from pi_phi(u | s, z), as Algorithm 2 (line 9)
+    reads, from a generator seeded by the agent's seed and the task, so a session is still
+    reproducible. True: act with tanh of the policy's mean, as PEARL's evaluation code does."""
     num_exploration_trials: int = 1
     """Protocol ``pearl`` only: trials that use a prior z before the posterior takes over."""
 
@@ -189,7 +190,7 @@ def _seed_generator(*entropy: int) -> torch.Generator:
     return torch.Generator().manual_seed(seed)
 
 
-_TRAIN_STREAM, _INIT_STREAM, _ADAPT_STREAM = 1, 2, 3
+_TRAIN_STREAM, _INIT_STREAM, _ADAPT_STREAM, _ADAPT_ACTION_STREAM = 1, 2, 3, 4
 
 
 class TCRPPolicy:
@@ -238,7 +239,9 @@ class MRPLAdapter(Adapter):
     def __init__(self, agent: MRPLAgent, task_id: int, demonstration: Trajectory | None) -> None:
         self._agent = agent
         self._task_id = int(task_id)
+        # Two streams, so that the z of trial n does not depend on how many actions came before.
         self._generator = _seed_generator(agent.seed, _ADAPT_STREAM, self._task_id)
+        self._action_generator = _seed_generator(agent.seed, _ADAPT_ACTION_STREAM, self._task_id)
         self._context: list[torch.Tensor] = []
         self._trials = 0
         if agent.variant.use_demonstration:
@@ -268,7 +271,7 @@ class MRPLAdapter(Adapter):
 
     def policy(self) -> Policy:
         z = self.latent()
-        return TCRPPolicy(self._agent, {self._task_id: z}, self._generator,
+        return TCRPPolicy(self._agent, {self._task_id: z}, self._action_generator,
                           deterministic=self._agent.config.deterministic_adaptation)
 
     def observe(self, trial: Trajectory) -> None:

@@ -1,6 +1,18 @@
 """Analysis of the results store: tidy frames, bootstrap statistics, Fig. 3/4/7, Table I, claims.
 
-Reads results only and never trains. ``generate_all`` is what ``python -m benchmark figures`` calls.
+Reads results only and never trains. ``generate_all`` is what ``python -m benchmark figures`` calls;
+it writes into the output folder:
+
+- ``fig3``, ``fig4``, ``fig7`` as PNG and PDF, with the numbers behind each curve as CSV
+  (mean and IQM per point, their 95 % CIs, runs, seeds and tasks pooled);
+- ``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper's published Table I and the difference)
+  and ``table1_extended.{csv,md,tex}`` (every method);
+- ``claims.md`` (each claim of the paper: verdict, statistic, test, figure) and ``index.md``
+  (every figure with its caption, and Table I).
+
+Modules: ``frames`` (store -> tidy frames), ``stats`` (seeded stratified bootstrap, rliable's
+aggregates), ``aggregate`` (score matrices and curves), ``figures``, ``table``, ``claims``,
+``methods`` (names, colours, demonstrations used). Same results, same bytes: see ``figures``.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ from matplotlib.ticker import MaxNLocator
 
 from benchmark.analysis.aggregate import adaptation_curves, pooled, training_curves
 from benchmark.analysis.frames import Results
-from benchmark.analysis.methods import PEGS14, color, display_name, marker, sort_methods
+from benchmark.analysis.methods import METHODS, PEGS14, color, display_name, marker, sort_methods
 from benchmark.analysis.stats import BOOTSTRAP_SEED, REPS
 
 FIG3A_METHODS = ("mrpl", "pearl", "maml")
@@ -139,7 +139,8 @@ def _legend(ax) -> None:
 def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
     train = training_curves(results.train, "sim", list(FIG3A_METHODS))
-    adapt = adaptation_curves(results.trials, "sim", list(FIG3B_METHODS), shift=True)
+    shown = list(FIG3B_METHODS) + _user_methods(results, "sim")
+    adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
     missing = sorted(
         set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
         key=lambda m: sort_methods(FIG3B_METHODS).index(m),
@@ -150,7 +151,7 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
         f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(FIG3A_METHODS))}). "
         f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
-        f"(MRPL, HE-DG: 1) ({pooled(sim_trials, list(FIG3B_METHODS))}). {BAND}. {_missing_text(missing)}"
+        f"(MRPL, HE-DG: 1) ({pooled(sim_trials, shown)}). {BAND}. {_missing_text(missing)}"
     )
     with _style():
         fig = Figure(figsize=(10, 4.2), layout="constrained")
@@ -175,6 +176,11 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         pd.concat([train.assign(panel="a"), adapt.assign(panel="b")], ignore_index=True), out_dir / "fig3.csv"
     )
     return Drawn("fig3", [*paths, out_dir / "fig3.csv"], caption, missing)
+
+
+def _user_methods(results: Results, suite: str) -> list[str]:
+    """Methods in the store that the paper does not have (a user's own), shown beside the baselines."""
+    return [m for m in sort_methods(results.methods(suite)) if m not in METHODS]
 
 
 def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:

@@ -67,38 +67,40 @@ class Results:
 
 
 def find_profile_dir(results_dir: Path, profile: str | None = None) -> Path:
-    """The profile folder to read: ``results_dir`` itself, or the single profile folder inside it.
+    """The profile folder to read: ``results_dir`` itself, or the one profile folder below it.
 
-    Accepted layouts: a profile folder (``results/default``, which holds ``sim/`` or ``pegs14/``), or
-    a folder holding profile folders (``results/reference``, holding ``default/``). When it holds
-    several, ``profile`` picks one; without it that is an error listing them.
+    A profile folder holds ``sim/`` or ``pegs14/`` (``results/default``). Below a folder that is
+    none, profile folders are looked for one and two levels down, so ``results/`` finds both
+    ``results/smoke`` and ``results/reference/default``. When there are several, ``profile`` picks
+    one by relative path (``reference/default``) or by name (``default``, if only one has it);
+    otherwise that is an error listing them.
     """
     results_dir = Path(results_dir)
     if not results_dir.is_dir():
         raise ValueError(f"results folder {results_dir} does not exist or is not a folder")
     if _is_profile_dir(results_dir):
-        if profile is not None and results_dir.name != profile:
-            if (results_dir / profile).is_dir() and _is_profile_dir(results_dir / profile):
-                return results_dir / profile
-            raise ValueError(f"{results_dir} is the profile folder {results_dir.name!r}, not {profile!r}")
-        return results_dir
-    found = sorted(p for p in results_dir.iterdir() if p.is_dir() and _is_profile_dir(p))
+        if profile is None or results_dir.name == profile:
+            return results_dir
+        raise ValueError(f"{results_dir} is the profile folder {results_dir.name!r}, not {profile!r}")
+    found = sorted(
+        p for p in [*results_dir.glob("*"), *results_dir.glob("*/*")] if p.is_dir() and _is_profile_dir(p)
+    )
+    names = ", ".join(p.relative_to(results_dir).as_posix() for p in found) or "none"
     if profile is not None:
-        chosen = [p for p in found if p.name == profile]
+        chosen = [p for p in found if p.relative_to(results_dir).as_posix() == profile.strip("/")]
+        chosen = chosen or [p for p in found if p.name == profile]
         if not chosen:
-            raise ValueError(f"no profile folder {profile!r} in {results_dir} (found: {_names(found)})")
+            raise ValueError(f"no profile folder {profile!r} in {results_dir} (found: {names})")
+        if len(chosen) > 1:
+            raise ValueError(f"profile {profile!r} is ambiguous in {results_dir} ({names}); give its path")
         return chosen[0]
     if not found:
         raise ValueError(
             f"no results in {results_dir}: expected <profile>/<suite>/<method>/seed=<n>/ folders"
         )
     if len(found) > 1:
-        raise ValueError(f"{results_dir} holds several profiles ({_names(found)}); name one (--profile)")
+        raise ValueError(f"{results_dir} holds several profiles ({names}); name one (--profile)")
     return found[0]
-
-
-def _names(paths: list[Path]) -> str:
-    return ", ".join(p.name for p in paths) or "none"
 
 
 def _is_profile_dir(path: Path) -> bool:

@@ -40,6 +40,17 @@ REDUCED_MRPL: dict[str, object] = {
 250 updates and 500 env steps per iteration."""
 
 
+TUNED_MRPL: dict[str, object] = {
+    **REDUCED_MRPL,
+    "reward_scale": 300.0,
+    "target_entropy": -3.0,
+}
+"""The reduced MRPL with the two overrides that the tuning runs needed (see the report): a reward
+scale of 300 and a learned entropy temperature. With the fixed temperature of 1 at the paper's
+reward scale of 100, the entropy bonus (up to 3 ln 2 a step) outweighs the cost of a step spent
+stuck on the rim (100 x 0.015 m), so the soft value prefers not to finish the episode."""
+
+
 @dataclass
 class CheckResult:
     iterations: int

@@ -234,12 +234,19 @@ def test_a_corrupt_csv_is_one_error_naming_the_file(smoke_store, tmp_path, damag
 def test_results_folder_layouts(smoke_store, tmp_path):
     assert frames.find_profile_dir(smoke_store) == smoke_store / "smoke"
     assert frames.find_profile_dir(smoke_store / "smoke") == smoke_store / "smoke"
-    shutil.copytree(smoke_store / "smoke" / "sim", tmp_path / "other" / "sim")
+    shutil.copytree(smoke_store / "smoke" / "sim", tmp_path / "reference" / "smoke" / "sim")
+    assert frames.find_profile_dir(tmp_path) == tmp_path / "reference" / "smoke"  # two levels down
     shutil.copytree(smoke_store / "smoke", tmp_path / "smoke")
-    with pytest.raises(ValueError, match="several profiles"):
+    with pytest.raises(ValueError, match=r"several profiles \(reference/smoke, smoke\)"):
         frames.find_profile_dir(tmp_path)
-    assert frames.find_profile_dir(tmp_path, "other") == tmp_path / "other"
+    assert frames.find_profile_dir(tmp_path, "reference/smoke") == tmp_path / "reference" / "smoke"
+    assert frames.find_profile_dir(tmp_path, "smoke/") == tmp_path / "smoke"  # the exact path first
+    shutil.move(tmp_path / "smoke", tmp_path / "mine" / "smoke")
+    with pytest.raises(ValueError, match="ambiguous"):
+        frames.find_profile_dir(tmp_path, "smoke")
+    with pytest.raises(ValueError, match="no profile folder 'paper'"):
+        frames.find_profile_dir(tmp_path, "paper")
     with pytest.raises(ValueError, match="no results"):
-        frames.find_profile_dir(tmp_path / "smoke" / "sim")
+        frames.find_profile_dir(tmp_path / "mine" / "smoke" / "sim")
     with pytest.raises(ValueError, match="does not exist"):
         frames.find_profile_dir(tmp_path / "nowhere")

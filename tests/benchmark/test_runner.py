@@ -197,7 +197,8 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
 
 def test_reproduce_runs_then_draws(tmp_path):
     out = run_cli(["reproduce", "--profile", "smoke", "--methods", "he-ng", "he-dg", "--seeds", "0",
-                   "--backend", "serial", "--results", str(tmp_path / "res"), "--out", str(tmp_path / "figs")])
+                   "--backend", "serial", "--results", str(tmp_path / "res"),
+                   "--out", str(tmp_path / "figs")])
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "res/smoke/pegs14/he-dg/seed=0/DONE").exists()
     assert (tmp_path / "figs/claims.md").exists() and (tmp_path / "figs/table1.md").exists()
