@@ -28,6 +28,18 @@ without one), and every trial samples z from the posterior of all the context so
 and appends its transitions. Protocol ``pearl`` (PEARL's evaluation): z from the prior for the
 first ``num_exploration_trials`` trials, then from the posterior of the trials so far.
 
+Choices the paper leaves open, and deviations (each a config field, defaults = the paper/PEARL):
+
+- Critic at the executed residual (``clip_aware_critic``): the buffers hold u = u' - pi_H with u'
+  the clipped, executed action, so the critics are queried at clip(pi_H + u) - pi_H for fresh
+  policy samples too; otherwise they would be asked about actions they never saw whenever pi_H
+  alone saturates the +-2 mm range (most of the descent, where pi_H's z step is -5 mm).
+- Actions during adaptation are sampled from pi_phi (``deterministic_adaptation=False``), as
+  Algorithm 2's line 9 reads, from a generator seeded by (agent seed, task).
+- The entropy temperature is 1 (PEARL) unless ``target_entropy`` is set; the tuned settings of the
+  learning check (``tests/agents/learning_check.py``) set it, with reward scale 300 and gamma 0.9,
+  because the paper's values let the soft value prefer never finishing an episode.
+
 Latent size: 5 (``latent_size``). The paper's text says the TEN ends in FC_10 and that TCRP takes a
 13-D input, which reads as a 10-D z; but FC_10 is exactly a mean and a variance of a 5-D z, the
 authors' released configuration uses 5, and with 5 the networks here have 822k parameters, the

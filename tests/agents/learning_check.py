@@ -44,11 +44,19 @@ TUNED_MRPL: dict[str, object] = {
     **REDUCED_MRPL,
     "reward_scale": 300.0,
     "target_entropy": -3.0,
+    "gamma": 0.9,
+    "batch_size": 256,
+    "context_batch_size": 128,
 }
-"""The reduced MRPL with the two overrides that the tuning runs needed (see the report): a reward
-scale of 300 and a learned entropy temperature. With the fixed temperature of 1 at the paper's
-reward scale of 100, the entropy bonus (up to 3 ln 2 a step) outweighs the cost of a step spent
-stuck on the rim (100 x 0.015 m), so the soft value prefers not to finish the episode."""
+"""The reduced MRPL with the overrides the tuning runs needed (see the report): reward scale 300, a
+learned entropy temperature (target -3), gamma 0.9, and 256 transitions (128 context) per task.
+With the paper's fixed temperature of 1 at reward scale 100, the entropy bonus (up to 3 ln 2 a
+step) outweighs the cost of a step spent on the rim (100 x 0.015 m), so the soft value prefers not
+to finish the episode; at gamma 0.99 the critics overestimate the states just above full depth and
+the policy learns to hover there."""
+
+FAST_MRPL: dict[str, object] = {**TUNED_MRPL, "batch_size": 32, "context_batch_size": 32}
+"""The CI variant: the tuned settings with the reduced MRPL's 32-transition batches (8x cheaper)."""
 
 
 @dataclass

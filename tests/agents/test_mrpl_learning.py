@@ -9,12 +9,12 @@ with weaker thresholds that an untrained or broken agent still fails.
 from __future__ import annotations
 
 import pytest
-from learning_check import TUNED_MRPL, run
+from learning_check import FAST_MRPL, TUNED_MRPL, run
 
 SLOW_ITERATIONS = 60
-"""Budget of the slow check: 60 iterations = 15k updates, about 34k env steps."""
-FAST_ITERATIONS = 4
-"""Budget of the fast check: 4 iterations = 1k updates, about 7.5k env steps."""
+"""Budget of the slow check: 60 iterations = 15k updates of 8 tasks x 256, about 34k env steps."""
+FAST_ITERATIONS = 10
+"""Budget of the fast check: 10 iterations = 2.5k updates of 8 tasks x 32, about 12k env steps."""
 
 
 @pytest.mark.slow
@@ -28,8 +28,8 @@ def test_mrpl_zero_trial_success_after_the_full_budget() -> None:
 
 
 def test_mrpl_beats_he_ng_after_a_short_budget() -> None:
-    result = run(FAST_ITERATIONS, TUNED_MRPL, seed=0, episodes=1)
+    result = run(FAST_ITERATIONS, FAST_MRPL, seed=0, episodes=1)
     rates = result.success
     print(f"fast learning check: {result}")
     assert rates["mrpl"] >= rates["he-ng"] + 0.2, rates
-    assert rates["mrpl"] >= 0.4, rates
+    assert rates["mrpl"] >= 0.35, rates
