@@ -152,7 +152,8 @@ def main() -> None:
     args = parser.parse_args()
     import ast
 
-    config = {**REDUCED_MRPL, **{k: ast.literal_eval(v) for k, v in (kv.split("=", 1) for kv in args.set)}}
+    base = FAST_MRPL if args.compare_bf16 else REDUCED_MRPL
+    config = {**base, **{k: ast.literal_eval(v) for k, v in (kv.split("=", 1) for kv in args.set)}}
     print(f"config overrides: {config}", flush=True)
     if args.compare_bf16:
         compare_precisions(args.iterations, config, seed=args.seed, log=lambda s: print(s, flush=True))

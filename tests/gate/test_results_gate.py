@@ -1,0 +1,112 @@
+"""Results gate: the smoke profile, run end to end with fixed seeds, reproduces committed metrics.
+
+This is the fast end-to-end path of CI: every method of the smoke profile meta-trains (tiny
+budgets), adapts on both suites and writes its logs through the real runner; the per-cell
+aggregates below are compared with ``tests/expected/smoke_metrics.csv``, which a real run of the
+same command wrote.
+
+Exactness: CI runs on a machine of the same kind as the one that wrote the file, where the runner
+is bit-deterministic (one torch thread per cell, seeded everything), so the comparison is exact.
+On another platform (a different CPU model or library versions, recorded in
+``tests/expected/smoke_platform.json``) floating-point kernels may differ; then the physics-only
+methods (he-ng, he-dg, random-search) must still agree within 1e-9 and the learners, whose
+training amplifies any last-bit difference, are reported but not compared.
+
+After an intended change of results, rewrite the expected files with
+``MRPL_UPDATE_EXPECTED=1 pytest tests/gate`` and commit them with the change that caused them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+REPO = Path(__file__).resolve().parents[2]
+EXPECTED = REPO / "tests" / "expected" / "smoke_metrics.csv"
+PLATFORM = REPO / "tests" / "expected" / "smoke_platform.json"
+PHYSICS_ONLY = {"he-ng", "he-dg", "random-search"}
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def platform_fingerprint() -> dict[str, str]:
+    """What decides whether two machines give bit-identical floating point here."""
+    return {"cpu": _cpu_model(), "machine": platform.machine(), "torch": torch.__version__,
+            "mujoco": mujoco.__version__, "numpy": np.__version__}
+
+
+def cell_metrics(results: Path) -> pd.DataFrame:
+    """One row per (suite, method, seed, metric): aggregates of the cell's adapt.csv and train.csv."""
+    rows = []
+    for cell in sorted((results / "smoke").glob("*/*/seed=*")):
+        if not (cell / "DONE").exists():
+            raise AssertionError(f"{cell} has no DONE marker")
+        suite, method, seed = cell.parts[-3], cell.parts[-2], cell.name.split("=", 1)[1]
+        adapt = pd.read_csv(cell / "adapt.csv")
+        for metric in ("return", "success"):
+            values = adapt.loc[adapt.metric == metric, "value"]
+            rows.append((suite, method, int(seed), f"adapt_mean_{metric}", float(values.mean())))
+        if (cell / "train.csv").exists():
+            train = pd.read_csv(cell / "train.csv")
+            evals = train[train.metric == "eval_return"]
+            last = evals[evals.iteration == evals.iteration.max()]
+            for protocol, group in last.groupby("method"):
+                rows.append((suite, method, int(seed), f"final_eval_return[{protocol}]",
+                             float(group.value.mean())))
+    return pd.DataFrame(rows, columns=["suite", "method", "seed", "metric", "value"])
+
+
+@pytest.fixture(scope="module")
+def smoke_results(tmp_path_factory) -> Path:
+    results = tmp_path_factory.mktemp("gate") / "results"
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONHASHSEED": "0"}
+    done = subprocess.run(
+        [sys.executable, "-m", "benchmark", "run", "--profile", "smoke", "--backend", "local",
+         "--workers", "2", "--results", str(results)],
+        cwd=REPO, env=env, capture_output=True, text=True, timeout=900,
+    )
+    assert done.returncode == 0, f"smoke profile failed (exit {done.returncode}): {done.stderr[-3000:]}"
+    return results
+
+
+def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None:
+    measured = cell_metrics(smoke_results)
+    assert len(measured) > 0
+    assert set(measured.method) >= {"mrpl", "pearl", "maml", "he-ng"}, "smoke profile lost methods"
+    if os.environ.get("MRPL_UPDATE_EXPECTED") == "1":
+        EXPECTED.parent.mkdir(parents=True, exist_ok=True)
+        measured.to_csv(EXPECTED, index=False, float_format="%.17g")
+        PLATFORM.write_text(json.dumps(platform_fingerprint(), indent=1, sort_keys=True) + "\n")
+        pytest.skip("expected metrics rewritten; commit tests/expected/")
+    expected = pd.read_csv(EXPECTED)
+    key = ["suite", "method", "seed", "metric"]
+    merged = expected.merge(measured, on=key, how="outer", suffixes=("_expected", "_measured"),
+                            indicator=True)
+    missing = merged[merged._merge != "both"]
+    assert missing.empty, f"cells or metrics differ from the expected set:\n{missing[key + ['_merge']]}"
+    same_platform = json.loads(PLATFORM.read_text()) == platform_fingerprint()
+    compared = merged if same_platform else merged[merged.method.isin(PHYSICS_ONLY)]
+    tol = 0.0 if same_platform else 1e-9
+    diff = (compared.value_expected - compared.value_measured).abs()
+    both_nan = compared.value_expected.isna() & compared.value_measured.isna()
+    bad = compared[~both_nan & ~(diff <= tol)]
+    assert bad.empty, (f"{len(bad)} smoke metrics moved (tolerance {tol}, same platform: {same_platform}):\n"
+                       f"{bad[key + ['value_expected', 'value_measured']].to_string()}")
