@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import types
 import typing
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from agents.interface import Agent
+from agents.typecheck import checked
 
 Factory = Callable[..., Agent]
 """``factory(config, *, seed: int, device: str) -> Agent``."""
@@ -88,53 +88,6 @@ def config_class(name: str) -> type:
     return _resolve(_entry(name).config_cls, name, "config class")
 
 
-def _check_value(cls: type, field: str, hint: Any, value: Any) -> Any:
-    """``value`` converted to the field's declared type, or a one-line error naming the field."""
-    where = f"{cls.__name__}.{field}"
-    origin = typing.get_origin(hint)
-    if origin is typing.Literal:
-        if value not in typing.get_args(hint):
-            raise ValueError(f"{where} must be one of {list(typing.get_args(hint))}, got {value!r}")
-        return value
-    if origin in (typing.Union, types.UnionType):
-        for option in typing.get_args(hint):
-            if option is type(None) and value is None:
-                return None
-            try:
-                return _check_value(cls, field, option, value)
-            except (TypeError, ValueError):
-                continue
-        raise TypeError(f"{where} expects {hint}, got {value!r}")
-    if origin is tuple:
-        args = typing.get_args(hint)
-        if not isinstance(value, (tuple, list)):
-            raise TypeError(f"{where} expects a sequence, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_check_value(cls, field, args[0], v) for v in value)
-        if len(args) != len(value):
-            raise TypeError(f"{where} expects {len(args)} items, got {value!r}")
-        return tuple(_check_value(cls, field, a, v) for a, v in zip(args, value, strict=True))
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise TypeError(f"{where} expects true/false, got {value!r}")
-        return value
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise TypeError(f"{where} expects an integer, got {value!r}")
-        return value
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise TypeError(f"{where} expects a number, got {value!r}")
-        return float(value)
-    if hint is str:
-        if not isinstance(value, str):
-            raise TypeError(f"{where} expects a string, got {value!r}")
-        return value
-    if isinstance(hint, type) and not isinstance(value, hint):
-        raise TypeError(f"{where} expects {hint.__name__}, got {value!r}")
-    return value
-
-
 def build_config(name: str, **overrides: Any) -> Any:
     """The config of ``name`` with ``overrides`` applied, each checked against its field's type."""
     cls = config_class(name)
@@ -144,8 +97,9 @@ def build_config(name: str, **overrides: Any) -> Any:
         raise KeyError(f"unknown config field(s) {', '.join(unknown)} for method '{name}' "
                        f"(fields: {', '.join(fields) or 'none'})")
     hints = typing.get_type_hints(cls)
-    checked = {key: _check_value(cls, key, hints[key], value) for key, value in overrides.items()}
-    return cls(**checked)
+    checked_values = {key: checked(value, hints[key], f"{cls.__name__}.{key}")
+                      for key, value in overrides.items()}
+    return cls(**checked_values)
 
 
 def make(name: str, seed: int = 0, device: str = "cpu", **config: Any) -> Agent:

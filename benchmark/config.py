@@ -16,13 +16,13 @@ import inspect
 import json
 import textwrap
 import tomllib
-import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.typecheck import checked
 from benchmark.seeds import PUBLISHED_SEEDS
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
@@ -141,60 +141,8 @@ def _type_hints(cls: type) -> dict[str, Any]:
 
 
 def coerce(value: Any, hint: Any, where: str) -> Any:
-    """``value`` checked against type ``hint`` (int, float, bool, str, tuples, lists, optionals).
-
-    Integers are accepted where floats are expected; nothing else is converted, so that a string
-    "3" for an integer field, or 2.5 for one, is an error naming ``where``.
-    """
-    origin = typing.get_origin(hint)
-    if origin is typing.Literal:
-        if value not in typing.get_args(hint):
-            raise ConfigError(f"{where} must be one of {list(typing.get_args(hint))}, got {value!r}")
-        return value
-    if origin in (typing.Union, types.UnionType):
-        options = [a for a in typing.get_args(hint) if a is not type(None)]
-        if value is None and len(options) < len(typing.get_args(hint)):
-            return None
-        errors = []
-        for option in options:
-            try:
-                return coerce(value, option, where)
-            except ConfigError as err:
-                errors.append(err)
-        raise errors[0] if errors else ConfigError(f"{where}: unsupported type {hint}")
-    if origin in (tuple, list, Sequence):
-        if not isinstance(value, list | tuple):
-            raise ConfigError(f"{where} must be a list, got {value!r}")
-        args = typing.get_args(hint)
-        if origin is tuple and args and args[-1] is not Ellipsis:
-            if len(args) != len(value):
-                raise ConfigError(f"{where} must have {len(args)} entries, got {len(value)}")
-            items = [coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True))]
-        else:
-            inner = args[0] if args else Any
-            items = [coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value)]
-        return tuple(items) if origin is not list else items
-    if hint is Any:
-        return value
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where} must be true or false, got {value!r}")
-        return value
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} must be an integer, got {value!r}")
-        return value
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{where} must be a number, got {value!r}")
-        return float(value)
-    if hint is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where} must be a string, got {value!r}")
-        return value
-    if isinstance(hint, type) and isinstance(value, hint):
-        return value
-    raise ConfigError(f"{where} has a type the runner cannot set ({hint}), got {value!r}")
+    """``value`` checked against type ``hint`` (``agents.typecheck``), a ``ConfigError`` naming ``where``."""
+    return checked(value, hint, where, ConfigError)
 
 
 def parse_value(text: str) -> Any:

@@ -48,12 +48,12 @@ def test_unknown_names_and_fields_fail_in_one_line() -> None:
 
 
 @pytest.mark.parametrize(("field", "value", "error", "pattern"), [
-    ("batch_size", "256", TypeError, "MRPLConfig.batch_size expects an integer"),
+    ("batch_size", "256", TypeError, "MRPLConfig.batch_size must be an integer"),
     ("batch_size", 2.5, TypeError, "integer"),
     ("batch_size", True, TypeError, "integer"),
-    ("amp_bf16", 1, TypeError, "true/false"),
+    ("amp_bf16", 1, TypeError, "true or false"),
     ("lr", "fast", TypeError, "number"),
-    ("policy_hidden", 300, TypeError, "sequence"),
+    ("policy_hidden", 300, TypeError, "must be a list"),
     ("policy_hidden", (300, "x"), TypeError, "integer"),
     ("batch_size", 0, ValueError, "must be positive"),
     ("gamma", 1.5, ValueError, r"\[0, 1\]"),
