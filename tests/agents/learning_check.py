@@ -94,13 +94,14 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
         if eval_every and ((it + 1) % eval_every == 0 or it + 1 == iterations):
             rate = zero_trial_success(agent, test, episodes, seed=1000)
             history.append((it + 1, agent.updates, rate))
-            sampled = agents.make("mrpl", seed=seed, **{**config, "deterministic_adaptation": False})
-            sampled.load_state_dict(agent.state_dict())
-            rate_sampled = zero_trial_success(sampled, test, episodes, seed=1000)
+            # The same model acting with its mean action: how much of the success is sampling noise.
+            mean_action = agents.make("mrpl", seed=seed, **{**config, "deterministic_adaptation": True})
+            mean_action.load_state_dict(agent.state_dict())
+            rate_mean = zero_trial_success(mean_action, test, episodes, seed=1000)
             if log:
                 log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
                     f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
-                    f"sampled {rate_sampled:.2f} "
+                    f"mean_action {rate_mean:.2f} "
                     f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f} "
                     f"rollout_success {stats.get('rollout_success', float('nan')):.2f} "
                     f"alpha {stats.get('alpha', 1.0):.3f}")
