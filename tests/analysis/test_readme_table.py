@@ -1,0 +1,28 @@
+"""The README's inline Table I is the generated one, not a hand-typed or stale copy."""
+
+from pathlib import Path
+
+import pytest
+
+from benchmark.analysis import readme
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_readme_table_is_the_generated_table() -> None:
+    generated = (REPO / "paper_figures" / "table1.md").read_text(encoding="utf-8").strip()
+    shown = readme.embedded((REPO / "README.md").read_text(encoding="utf-8")).strip()
+    assert shown == generated, "README's Table I differs: run python -m benchmark.analysis.readme"
+
+
+def test_embed_replaces_only_the_block(tmp_path: Path) -> None:
+    doc = tmp_path / "README.md"
+    doc.write_text(f"intro\n{readme.BEGIN}\nold\n{readme.END}\noutro\n", encoding="utf-8")
+    table = tmp_path / "t.md"
+    table.write_text("| a |\n", encoding="utf-8")
+    assert readme.embed(doc, table) is True
+    assert doc.read_text(encoding="utf-8") == f"intro\n{readme.BEGIN}\n| a |\n{readme.END}\noutro\n"
+    assert readme.embed(doc, table) is False
+    doc.write_text("no markers\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="no <!-- table1:begin -->"):
+        readme.embed(doc, table)
