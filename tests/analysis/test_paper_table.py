@@ -11,7 +11,8 @@ import pytest
 from benchmark.analysis import methods
 from benchmark.analysis.table import load_paper_table
 
-PAPER_TEXT = Path("/work/shared/paper/000_2562b57620349d7b.txt")
+# The paper's text lies in the workspace's shared/ folder, beside the repository (not shipped in it).
+PAPER_TEXT = Path(__file__).resolve().parents[3] / "shared" / "paper" / "000_2562b57620349d7b.txt"
 
 
 def test_paper_table_has_every_peg_for_both_methods():
