@@ -80,6 +80,35 @@ def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: i
     return float(np.mean(wins))
 
 
+def demo_posterior(agent: Agent, suite: suites.Suite) -> tuple[float, float, float]:
+    """How much the demonstration's posterior q(z | demo) says about each task, over the suite's tasks.
+
+    Returns (R^2 x, R^2 y, snr): the R^2 of a linear read-out of the task's hole error from the
+    posterior mean (in-sample, latent_size + 1 coefficients; chance is about 0.3 on 20 tasks), and
+    the spread of the posterior means across tasks over the mean posterior standard deviation.
+    A decodable mean is not enough: a trial draws z = mu + sigma * eps, so with snr << 1 the z it
+    acts on is mostly noise, and MRPL cannot beat MRPL-NoDemo (seen here: R^2 about 0.9 already at
+    initialisation and after training, snr far below 1, posterior std close to the prior's).
+    """
+    means, stds, errors = [], [], []
+    for task in suite.task_ids:
+        context = agent.adapter(task, suite.demonstration(task)).context()
+        with torch.no_grad():
+            mu, var = agent.learner.posterior(context.to(agent.device))
+        means.append(mu.cpu().numpy().reshape(-1))
+        stds.append(var.sqrt().cpu().numpy().reshape(-1))
+        errors.append(suite.spec(task).hole_error)
+    means_arr = np.array(means)
+    features = np.c_[means_arr, np.ones(len(means))]
+    targets = np.array(errors)
+    r2 = []
+    for k in range(2):
+        coef, *_ = np.linalg.lstsq(features, targets[:, k], rcond=None)
+        r2.append(float(1 - np.var(targets[:, k] - features @ coef) / np.var(targets[:, k])))
+    snr = float(means_arr.std(axis=0).mean() / np.array(stds).mean())
+    return r2[0], r2[1], snr
+
+
 def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed: int = 0, episodes: int = 1,
         eval_every: int = 0, log=None, save: str | None = None) -> CheckResult:
     torch.set_num_threads(1)
@@ -98,10 +127,11 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
             mean_action = agents.make("mrpl", seed=seed, **{**config, "deterministic_adaptation": True})
             mean_action.load_state_dict(agent.state_dict())
             rate_mean = zero_trial_success(mean_action, test, episodes, seed=1000)
+            r2x, r2y, snr = demo_posterior(agent, test)
             if log:
                 log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
                     f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
-                    f"mean_action {rate_mean:.2f} "
+                    f"mean_action {rate_mean:.2f} demo_R2 {r2x:.2f}/{r2y:.2f} demo_snr {snr:.3f} "
                     f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f} "
                     f"rollout_success {stats.get('rollout_success', float('nan')):.2f} "
                     f"alpha {stats.get('alpha', 1.0):.3f}")
