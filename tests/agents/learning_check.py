@@ -6,6 +6,10 @@ first trial (z from the prior) and HE-NG's success, all on the same number of ep
 Run it by hand (it prints a progress log) with::
 
     PYTHONPATH=. python tests/agents/learning_check.py --iterations 60 --eval-every 10
+
+``--oracle`` runs the same check with the task encoder replaced by the true hole error
+(``OracleLatents``): it measures what the residual SAC does once it is told the task, which
+separates a shortfall of the RL from one of the task inference.
 """
 
 from __future__ import annotations
@@ -69,11 +73,81 @@ class CheckResult:
     history: list[tuple[int, int, float]] = field(default_factory=list)
 
 
-def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: int) -> float:
+class OracleLatents:
+    """Diagnostic: replace MRPL's task inference by the truth, to separate RL from task inference.
+
+    Installed on one agent, it makes every posterior q(z | c) a point mass at the task's hole-position
+    error (mm, in the first two latent dimensions, the rest zero): in the updates, in the
+    posterior-z rollouts and in adaptation. ``blur`` adds U(-blur, blur) m per axis at every call
+    (what a demonstration knows: the hole up to its own reset's state noise), and ``estimates``
+    replaces the truth of given tasks (e.g. by the hole that a demonstration's last state implies).
+    Prior draws stay prior draws. The task of a posterior call is the one whose B_c was sampled
+    last (the agent samples B_c right before it infers z), or the one set with ``use_task`` for
+    adaptation. If MRPL with oracle latents reaches the target
+    and MRPL does not, the residual SAC can solve the tasks and the encoder is what falls short.
+    """
+
+    def __init__(self, agent: Agent, *task_suites: suites.Suite, blur: float = 0.0, seed: int = 0) -> None:
+        self._agent = agent
+        self._specs = {t: s.spec(t) for s in task_suites for t in s.task_ids}
+        self._tasks: list[int] = []
+        self.blur = blur
+        self._rng = np.random.default_rng(seed)
+        self.estimates: dict[int, tuple[float, float]] = {}
+        sample = agent.context_buffer.sample
+
+        def recording_sample(task_ids, n, rng):
+            self._tasks = [int(t) for t in task_ids]
+            return sample(task_ids, n, rng)
+
+        agent.context_buffer.sample = recording_sample
+        agent.learner.posterior = self.posterior
+
+    def use_task(self, task_id: int) -> None:
+        self._tasks = [int(task_id)]
+
+    def posterior(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mu = torch.zeros(len(self._tasks), self._agent.config.latent_size)
+        for i, t in enumerate(self._tasks):
+            hole = self.estimates.get(t, self._specs[t].hole_error)
+            blur = self._rng.uniform(-self.blur, self.blur, size=2) if self.blur else 0.0
+            mu[i, :2] = torch.tensor(np.asarray(hole) + blur, dtype=torch.float32) * 1000.0
+        mu = mu[0] if context.dim() == 2 else mu
+        return mu.to(context.device), torch.full_like(mu, 1e-8).to(context.device)
+
+
+def critic_loss_given_latents(agent: Agent, oracle: OracleLatents, task_ids: list[int], *, shuffle: bool,
+                              batches: int = 20, meta_batch: int = 16, seed: int = 5) -> float:
+    """Mean twin-Q loss of the agent's critics on its own replay, with every task's true latent or with
+    the latents of the same tasks shuffled among the rows' tasks (the same batches for both calls).
+
+    With oracle latents this is what the critic loss gains from knowing the task, the only signal
+    that trains MRPL's encoder (eq. 4); the KL term it has to beat is beta * KL per task.
+    """
+    rng = np.random.default_rng(seed)
+    values = []
+    for _ in range(batches):
+        tasks = [task_ids[i] for i in rng.integers(0, len(task_ids), meta_batch)]
+        rl = torch.from_numpy(agent.rl_buffer.sample(tasks, agent.config.batch_size, rng))
+        ctx = torch.from_numpy(agent.context_buffer.sample(tasks, agent.config.context_batch_size, rng))
+        order = rng.permutation(meta_batch)
+        oracle._tasks = [tasks[i] for i in order] if shuffle else tasks
+        z_noise = torch.zeros(meta_batch, agent.config.latent_size)
+        a_noise = torch.from_numpy(rng.standard_normal((meta_batch * agent.config.batch_size, 3))).float()
+        with torch.no_grad():
+            losses, _ = agent.learner.losses(rl, ctx, z_noise, a_noise)
+        values.append(float(losses[0]))
+    return float(np.mean(values))
+
+
+def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: int,
+                       oracle: OracleLatents | None = None) -> float:
     """Mean success of the first trial on every task of ``suite`` (``episodes`` resets each)."""
     sampler = suite.sampler(seed, threads=1)
     wins = []
     for task in suite.task_ids:
+        if oracle is not None:
+            oracle.use_task(task)
         demo = suite.demonstration(task) if agent.uses_demonstration else None
         policy = agent.adapter(task, demo).policy()
         wins += [t.succeeded for t in sampler.rollouts([task], policy, episodes)]
@@ -110,24 +184,27 @@ def demo_posterior(agent: Agent, suite: suites.Suite) -> tuple[float, float, flo
 
 
 def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed: int = 0, episodes: int = 1,
-        eval_every: int = 0, log=None, save: str | None = None) -> CheckResult:
+        eval_every: int = 0, log=None, save: str | None = None, oracle: bool = False,
+        oracle_blur: float = 0.0) -> CheckResult:
     torch.set_num_threads(1)
     train = suites.load("sim", "train", suite_seed)
     test = suites.load("sim", "test", suite_seed)
     sampler = train.sampler(seed, threads=1)
     agent = agents.make("mrpl", seed=seed, **config)
+    oracle_latents = OracleLatents(agent, train, test, blur=oracle_blur, seed=seed) if oracle else None
     start = time.perf_counter()
     history = []
     for it in range(iterations):
         stats = agent.train_iteration(sampler)
         if eval_every and ((it + 1) % eval_every == 0 or it + 1 == iterations):
-            rate = zero_trial_success(agent, test, episodes, seed=1000)
+            rate = zero_trial_success(agent, test, episodes, seed=1000, oracle=oracle_latents)
             history.append((it + 1, agent.updates, rate))
             # The same model acting with its mean action: how much of the success is sampling noise.
             mean_action = agents.make("mrpl", seed=seed, **{**config, "deterministic_adaptation": True})
             mean_action.load_state_dict(agent.state_dict())
-            rate_mean = zero_trial_success(mean_action, test, episodes, seed=1000)
-            r2x, r2y, snr = demo_posterior(agent, test)
+            mean_oracle = OracleLatents(mean_action, train, test) if oracle else None
+            rate_mean = zero_trial_success(mean_action, test, episodes, seed=1000, oracle=mean_oracle)
+            r2x, r2y, snr = (float("nan"),) * 3 if oracle else demo_posterior(agent, test)
             if log:
                 log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
                     f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
@@ -140,11 +217,24 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
     wall = time.perf_counter() - start
     nodemo = agents.make("mrpl-nodemo", seed=seed, **config)
     nodemo.load_state_dict(agent.state_dict())
+    if oracle_latents is not None:
+        oracle_latents.blur = 0.0
     success = {
-        "mrpl": zero_trial_success(agent, test, episodes, seed=1000),
+        "mrpl": zero_trial_success(agent, test, episodes, seed=1000, oracle=oracle_latents),
         "mrpl-nodemo": zero_trial_success(nodemo, test, episodes, seed=1000),
         "he-ng": zero_trial_success(agents.make("he-ng"), test, episodes, seed=1000),
     }
+    if oracle_latents is not None:
+        # What one demonstration tells: the hole its last state implies (its own reset's noise in it).
+        oracle_latents.estimates = {t: tuple(-test.demonstration(t).next_obs[-1][:2]) for t in test.task_ids}
+        success["mrpl-oracle-demo-estimate"] = zero_trial_success(agent, test, episodes, seed=1000,
+                                                                  oracle=oracle_latents)
+        oracle_latents.estimates = {}
+        if log:
+            ids = list(train.task_ids)
+            log(f"critic loss with the true task latents "
+                f"{critic_loss_given_latents(agent, oracle_latents, ids, shuffle=False):.3f}, with shuffled "
+                f"ones {critic_loss_given_latents(agent, oracle_latents, ids, shuffle=True):.3f}")
     return CheckResult(iterations, agent.updates, sampler.env_steps, wall, success, history)
 
 
@@ -180,17 +270,24 @@ def main() -> None:
     parser.add_argument("--set", nargs="*", default=[], help="config overrides key=value (Python literals)")
     parser.add_argument("--compare-bf16", action="store_true", help="train in float32 and bf16, compare")
     parser.add_argument("--save", default=None, help="write the agent's state here at every evaluation")
+    parser.add_argument("--oracle", action="store_true",
+                        help="diagnostic: the true hole error as z in place of the encoder (OracleLatents)")
+    parser.add_argument("--oracle-blur", type=float, default=0.0,
+                        help="with --oracle: train on the hole error + U(-b, b) m per axis")
+    parser.add_argument("--fast", action="store_true",
+                        help="start from FAST_MRPL (the CI and default-profile settings), not REDUCED_MRPL")
     args = parser.parse_args()
     import ast
 
-    base = FAST_MRPL if args.compare_bf16 else REDUCED_MRPL
+    base = FAST_MRPL if args.compare_bf16 or args.fast else REDUCED_MRPL
     config = {**base, **{k: ast.literal_eval(v) for k, v in (kv.split("=", 1) for kv in args.set)}}
     print(f"config overrides: {config}", flush=True)
     if args.compare_bf16:
         compare_precisions(args.iterations, config, seed=args.seed, log=lambda s: print(s, flush=True))
         return
     result = run(args.iterations, config, seed=args.seed, episodes=args.episodes,
-                 eval_every=args.eval_every, log=lambda s: print(s, flush=True), save=args.save)
+                 eval_every=args.eval_every, log=lambda s: print(s, flush=True), save=args.save,
+                 oracle=args.oracle, oracle_blur=args.oracle_blur)
     print(f"done: {result}", flush=True)
 
 
