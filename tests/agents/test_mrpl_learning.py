@@ -26,7 +26,7 @@ ORACLE_ITERATIONS = 20
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 3: MRPL's zero-trial success stays near 0.4 (target 0.8)")
+@pytest.mark.xfail(strict=True, reason="issue 3: MRPL scores 0.20 zero-trial here (target 0.8)")
 def test_mrpl_zero_trial_success_after_the_full_budget() -> None:
     result = run(SLOW_ITERATIONS, TUNED_MRPL, seed=0, episodes=1)
     rates = result.success
