@@ -82,9 +82,9 @@ class OracleLatents:
     (what a demonstration knows: the hole up to its own reset's state noise), and ``estimates``
     replaces the truth of given tasks (e.g. by the hole that a demonstration's last state implies).
     Prior draws stay prior draws. The task of a posterior call is the one whose B_c was sampled
-    last (the agent samples B_c right before it infers z), or the one set with ``use_task`` for
-    adaptation. If MRPL with oracle latents reaches the target
-    and MRPL does not, the residual SAC can solve the tasks and the encoder is what falls short.
+    last (the agent samples B_c right before it infers z), or those set with ``use_tasks`` (for
+    adaptation). If MRPL with oracle latents reaches the target and MRPL does not, the residual
+    SAC can solve the tasks and the encoder is what falls short.
     """
 
     def __init__(self, agent: Agent, *task_suites: suites.Suite, blur: float = 0.0, seed: int = 0) -> None:
@@ -97,14 +97,15 @@ class OracleLatents:
         sample = agent.context_buffer.sample
 
         def recording_sample(task_ids, n, rng):
-            self._tasks = [int(t) for t in task_ids]
+            self.use_tasks(task_ids)
             return sample(task_ids, n, rng)
 
         agent.context_buffer.sample = recording_sample
         agent.learner.posterior = self.posterior
 
-    def use_task(self, task_id: int) -> None:
-        self._tasks = [int(task_id)]
+    def use_tasks(self, task_ids: list[int]) -> None:
+        """The tasks, in order, of the next posterior call's batch."""
+        self._tasks = [int(t) for t in task_ids]
 
     def posterior(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         mu = torch.zeros(len(self._tasks), self._agent.config.latent_size)
@@ -131,7 +132,7 @@ def critic_loss_given_latents(agent: Agent, oracle: OracleLatents, task_ids: lis
         rl = torch.from_numpy(agent.rl_buffer.sample(tasks, agent.config.batch_size, rng))
         ctx = torch.from_numpy(agent.context_buffer.sample(tasks, agent.config.context_batch_size, rng))
         order = rng.permutation(meta_batch)
-        oracle._tasks = [tasks[i] for i in order] if shuffle else tasks
+        oracle.use_tasks([tasks[i] for i in order] if shuffle else tasks)
         z_noise = torch.zeros(meta_batch, agent.config.latent_size)
         a_noise = torch.from_numpy(rng.standard_normal((meta_batch * agent.config.batch_size, 3))).float()
         with torch.no_grad():
@@ -147,7 +148,7 @@ def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: i
     wins = []
     for task in suite.task_ids:
         if oracle is not None:
-            oracle.use_task(task)
+            oracle.use_tasks([task])
         demo = suite.demonstration(task) if agent.uses_demonstration else None
         policy = agent.adapter(task, demo).policy()
         wins += [t.succeeded for t in sampler.rollouts([task], policy, episodes)]
