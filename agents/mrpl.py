@@ -58,6 +58,7 @@ import numpy as np
 import torch
 
 from agents.interface import Adapter, Agent, Sampler
+from agents.precision import resolve_amp
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
 from agents.replay import ROW_DIM, TaskReplay
 from tasks.controllers import ACTION_LIMIT, pi_h
@@ -125,8 +126,10 @@ class MRPLConfig:
     """None: entropy temperature fixed at 1 (PEARL and the paper; the reward scale sets the
     trade-off). A number: learn the temperature so that the policy's entropy tracks it (SAC's later
     version; -3 = minus the action dimension is the usual choice)."""
-    amp_bf16: bool = False
-    """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32)."""
+    amp_bf16: bool | None = None
+    """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32).
+    None: where the device has native bfloat16 (AMX or AVX512-BF16 CPUs, CUDA with bf16), else
+    float32 (``agents.precision``); the runner records the resolved value in config.json."""
     deterministic_adaptation: bool = False
     """False: adaptation trials sample their actions from pi_phi(u | s, z), as Algorithm 2 (line 9)
     reads, from a generator seeded by the agent's seed and the task, so a session is still
@@ -316,7 +319,8 @@ class MRPLAgent(Agent):
             latent_size=cfg.latent_size, policy_hidden=tuple(cfg.policy_hidden),
             critic_hidden=tuple(cfg.critic_hidden), encoder_hidden=tuple(cfg.encoder_hidden), lr=cfg.lr,
             gamma=cfg.gamma, tau=cfg.tau, kl_weight=cfg.kl_weight, policy_mean_reg=cfg.policy_mean_reg,
-            policy_std_reg=cfg.policy_std_reg, clip_aware_critic=cfg.clip_aware_critic, amp_bf16=cfg.amp_bf16,
+            policy_std_reg=cfg.policy_std_reg, clip_aware_critic=cfg.clip_aware_critic,
+            amp_bf16=resolve_amp(cfg.amp_bf16, str(self.device)),
             target_entropy=cfg.target_entropy, scales=self.scales,
             generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
         self._rng = np.random.default_rng(np.random.SeedSequence([self.seed, _TRAIN_STREAM]))
@@ -380,13 +384,24 @@ class MRPLAgent(Agent):
             for t, n in self._store(sampler.rollouts(pending, policy, episodes), to_context).items():
                 collected[t] += n
 
+    def _initial_collection(self, sampler: Sampler, train_ids: list[int]) -> None:
+        """Algorithm 1's first data: prior-z rollouts of every training task into both buffers."""
+        self._collect(sampler, train_ids, self.config.num_initial_steps, posterior=False, to_context=True)
+
+    def _update(self, batch_tasks: list[int]) -> dict[str, torch.Tensor]:
+        """One gradient step on a meta-batch of tasks: B_rl and B_c samples into the learner."""
+        cfg = self.config
+        rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
+        ctx = torch.from_numpy(self.context_buffer.sample(batch_tasks, cfg.context_batch_size, self._rng))
+        return self.learner.update(rl.to(self.device), ctx.to(self.device), self._generator)
+
     def train_iteration(self, sampler: Sampler) -> dict[str, float]:
         cfg = self.config
         train_ids = [int(t) for t in sampler.task_ids]
         steps_before = self.env_steps
         self._episodes: list[tuple[bool, float]] = []
         if not self._initialized:
-            self._collect(sampler, train_ids, cfg.num_initial_steps, posterior=False, to_context=True)
+            self._initial_collection(sampler, train_ids)
             self._initialized = True
         k = min(cfg.num_tasks_sample, len(train_ids))
         sampled = [train_ids[i] for i in self._rng.choice(len(train_ids), size=k, replace=False)]
@@ -402,10 +417,8 @@ class MRPLAgent(Agent):
             if not ready:
                 break
             batch_tasks = [ready[i] for i in self._rng.integers(0, len(ready), size=cfg.meta_batch)]
-            rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
-            ctx = torch.from_numpy(self.context_buffer.sample(batch_tasks, cfg.context_batch_size, self._rng))
             try:
-                out = self.learner.update(rl.to(self.device), ctx.to(self.device), self._generator)
+                out = self._update(batch_tasks)
             except NonFiniteLossError as err:
                 raise NonFiniteLossError(
                     f"MRPL training iteration {self.iteration} (update {self.updates}): non-finite loss {err}"

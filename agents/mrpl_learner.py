@@ -44,6 +44,23 @@ CONTEXT_DIM = 10
 """A context transition (s, u, r, s')."""
 LOSS_NAMES = ("qf_loss", "vf_loss", "policy_loss", "kl_loss", "alpha_loss")
 """The losses an update forms, in the order the NaN guard reports them."""
+TOLD_LOSS_NAMES = ("qf_loss", "vf_loss", "policy_loss", "encoder_nll", "alpha_loss")
+"""The same when the task latents are told (privileged training): the encoder regresses them instead
+of being trained through the critic, so its loss takes the KL term's place."""
+
+
+@dataclass(frozen=True)
+class ToldLatents:
+    """Privileged training: each task's z given outright, and what the encoder should infer.
+
+    ``latents`` (T, L): the z the actor and critics see (the true task latent, perhaps blurred);
+    ``targets`` (T, L): what the encoder regresses from the context (Gaussian likelihood of the
+    product posterior); ``mask`` (T, C): which context rows are real (contexts have varying length).
+    """
+
+    latents: torch.Tensor
+    targets: torch.Tensor
+    mask: torch.Tensor
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -116,11 +133,18 @@ class MRPLLearner:
             return contextlib.nullcontext()
         return torch.autocast(device_type=self.device.type, dtype=torch.bfloat16)
 
-    def posterior(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """q(z | c) for (..., N, 10) normalised context rows: (mu, var), each (..., latent)."""
+    def posterior(self, context: torch.Tensor, mask: torch.Tensor | None = None
+                  ) -> tuple[torch.Tensor, torch.Tensor]:
+        """q(z | c) for (..., N, 10) normalised context rows: (mu, var), each (..., latent).
+
+        ``mask`` (..., N), 1 for real rows and 0 for padding, drops rows from the product."""
         with self.autocast():
             mu_n, var_n = self.encoder(context)
-        return product_of_gaussians(mu_n, var_n)
+        if mask is None:
+            return product_of_gaussians(mu_n, var_n)
+        precision = mask.unsqueeze(-1).to(var_n.dtype) / var_n      # padding rows: zero precision
+        post_var = precision.sum(-2).reciprocal()
+        return post_var * (mu_n * precision).sum(-2), post_var
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, z: torch.Tensor, noise: torch.Tensor | None) -> torch.Tensor:
@@ -136,21 +160,23 @@ class MRPLLearner:
 
     # --- the training step -----------------------------------------------------------------------
 
-    def update(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, generator: torch.Generator
-               ) -> dict[str, torch.Tensor]:
+    def update(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, generator: torch.Generator,
+               told: ToldLatents | None = None) -> dict[str, torch.Tensor]:
         """One gradient step on a meta-batch.
 
         ``rl_rows`` (T, B, ROW_DIM) from each task's B_rl, ``context_rows`` (T, C, ROW_DIM) from its
         B_c, both in metres on ``self.device``. Noise (z and the policy sample) comes from the CPU
         ``generator``, so CPU and CUDA runs draw the same numbers. Returns the losses (detached
         scalars); raises ``NonFiniteLossError`` before touching any parameter if one is not finite.
+        With ``told`` (privileged training) z is given and the encoder regresses it instead.
         """
         tasks, batch, _ = rl_rows.shape
         z_noise = torch.randn(tasks, self.latent_size, generator=generator).to(self.device)
         a_noise = torch.randn(tasks * batch, ACTION_DIM, generator=generator).to(self.device)
-        losses, extras = self.losses(rl_rows, context_rows, z_noise, a_noise)
+        losses, extras = self.losses(rl_rows, context_rows, z_noise, a_noise, told)
+        names = LOSS_NAMES if told is None else TOLD_LOSS_NAMES
         if not bool(torch.isfinite(losses).all()):
-            values = zip(LOSS_NAMES, losses.tolist(), strict=True)
+            values = zip(names, losses.tolist(), strict=True)
             bad = [f"{n}={v:.4g}" for n, v in values if not np.isfinite(v)]
             raise NonFiniteLossError(", ".join(bad))
         self.optimizer.zero_grad(set_to_none=True)
@@ -159,12 +185,13 @@ class MRPLLearner:
         with torch.no_grad():
             target = list(self.target_vf.parameters())
             torch._foreach_lerp_(target, [p.detach() for p in self.vf.parameters()], self.tau)
-        out = dict(zip(LOSS_NAMES, losses.detach(), strict=True))
+        out = dict(zip(names, losses.detach(), strict=True))
         out.update(extras)
         return out
 
     def losses(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, z_noise: torch.Tensor,
-               a_noise: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+               a_noise: torch.Tensor, told: ToldLatents | None = None
+               ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """The four losses of one step (stacked in ``LOSS_NAMES`` order) from one set of forward passes.
 
         ``z_noise`` (T, latent) and ``a_noise`` (T*B, 3) are the standard-normal draws of the
@@ -181,10 +208,20 @@ class MRPLLearner:
         not_done = 1.0 - flat[:, COLUMNS["done"]]
         base = flat[:, COLUMNS["base"]] / s.action_limit
 
-        # Eq. 3 and the reparameterised z ~ q(z|c) of each task; the KL term of eq. 4.
-        mu, var = self.posterior(s.context(context_rows))
-        z_task = mu + var.sqrt() * z_noise
-        kl = kl_to_standard_normal(mu, var).sum()
+        if told is None:
+            # Eq. 3 and the reparameterised z ~ q(z|c) of each task; the KL term of eq. 4.
+            mu, var = self.posterior(s.context(context_rows))
+            z_task = mu + var.sqrt() * z_noise
+            kl = kl_to_standard_normal(mu, var).sum()
+            encoder_term = self.kl_weight * kl
+        else:
+            # Privileged: z is told; the encoder learns to infer it (Gaussian negative log-likelihood
+            # of the target under the product posterior of the task's real context rows).
+            mu, var = self.posterior(s.context(context_rows), told.mask)
+            z_task = told.latents
+            kl = kl_to_standard_normal(mu, var).sum().detach()
+            nll = 0.5 * (var.log() + (told.targets - mu).pow(2) / var + np.log(2 * np.pi)).sum(-1)
+            encoder_term = nll.mean()
         z = z_task.repeat_interleave(batch, dim=0)
         z_free = z.detach()
 
@@ -211,7 +248,7 @@ class MRPLLearner:
         policy_loss = (alpha * log_pi - min_q_new).mean()                               # eq. 9
         policy_loss = policy_loss + self.policy_mean_reg * pre_mean.pow(2).mean() \
             + self.policy_std_reg * log_std.pow(2).mean()
-        kl_loss = self.kl_weight * kl
+        kl_loss = encoder_term
         if self.target_entropy is None:
             alpha_loss = torch.zeros((), device=kl.device)
         else:

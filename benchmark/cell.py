@@ -6,12 +6,14 @@ its folder. The seeds of every draw come from the cell's identity (``benchmark.s
 adaptation session rolls out through its own freshly seeded sampler, so no result depends on
 which process ran the cell, on what ran before it, or on whether it was interrupted.
 
-Recipe owners (``mrpl``, ``mrpl-noresi``, ``maml``) train on the ``sim`` training tasks for
-``iterations`` iterations of Algorithm 1, evaluate every protocol that shares the recipe every
-``eval_every`` iterations, and checkpoint every ``checkpoint_every``; a killed run restarts from
-the newest good checkpoint, whose training rows travel inside it. Every other method loads the
-final checkpoint of its owner's ``sim`` cell, and ``pegs14`` cells load the ``sim`` model without
-further training (as the paper deploys its simulated policy).
+Recipe owners (``mrpl``, ``mrpl-noresi``, ``maml``, ...) train on the training tasks of a suite that
+trains (``sim``, ``sim-tasknoise``) for ``iterations`` iterations of Algorithm 1, evaluate every
+protocol that shares the recipe every ``eval_every`` iterations, and checkpoint every
+``checkpoint_every``; a killed run restarts from the newest good checkpoint, whose training rows
+travel inside it. Every other method loads the final checkpoint of its owner's cell on the suite
+that trains its models, and ``pegs14`` cells load the ``sim`` model without further training (as
+the paper deploys its simulated policy). Privileged methods (``agents.registry``) are handed the
+suites' ``TaskOracle``; no other method ever is.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from benchmark.store import CellId
 
 TRAINING_FIELDS = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "task_seed")
 """Run settings a trained model depends on (part of the config of every cell that uses one)."""
-ADAPTATION_FIELDS = ("adapt_trials", "test_tasks", "task_seed", "torch_threads", "device")
+ADAPTATION_FIELDS = ("adapt_trials", "test_tasks", "sessions", "task_seed", "torch_threads", "device")
 """Run settings every cell's adaptation depends on."""
 CHECKPOINT_KEYS = ("iteration", "env_steps", "agent", "sampler", "rows")
 PACKAGES = ("mrpl-bench", "numpy", "scipy", "torch", "mujoco", "dm-control", "pandas", "ray")
@@ -82,7 +84,7 @@ def cell_config(cell: CellId, run: RunConfig, method_config: dict[str, Any], rec
     """The content of config.json: the cell's identity, the run settings its results depend on,
     its method config and, for a method that loads a trained model, the config that trained it."""
     settings = asdict(run)
-    fields = list(ADAPTATION_FIELDS) + (["sessions"] if cell.suite == "pegs14" else [])
+    fields = list(ADAPTATION_FIELDS)
     if recipe is not None:
         fields += [f for f in TRAINING_FIELDS if f not in fields]
     config: dict[str, Any] = {
@@ -131,11 +133,18 @@ def trial_rows(task_id: int, label: str, session: int, trial: int, env_steps: in
             for name, value in metrics]
 
 
-def make_agent(method: str, seed: int, device: str, config: dict[str, Any], state: dict[str, Any] | None):
-    """A fresh agent of ``method``, with a trained model's state loaded into it when given."""
+def make_agent(method: str, seed: int, device: str, config: dict[str, Any], state: dict[str, Any] | None,
+               task_suites: Sequence[Any] = ()):
+    """A fresh agent of ``method``, with a trained model's state loaded into it when given.
+
+    A method registered as privileged is handed the task oracle of ``task_suites`` (the suites whose
+    tasks it meets); any other method never sees it."""
     from agents import registry
 
     agent = registry.make(method, seed=seed, device=device, **config)
+    if registry.info(method).privileged:
+        oracles = [suite.oracle() for suite in task_suites]
+        agent.attach_oracle(oracles[0].merged(*oracles[1:]))
     if state is not None:
         agent.load_state_dict(copy.deepcopy(state))
     return agent
@@ -220,12 +229,14 @@ class CellRunner:
         """Algorithm 1 for ``iterations`` iterations, resuming from the newest good checkpoint."""
         spec, run = self.spec, self.run
         seed = training_seed(spec.cell.seed, spec.recipe)
-        train_suite = suites.load("sim", "train", run.task_seed)
-        test_suite = suites.load("sim", "test", run.task_seed)
-        agent = make_agent(spec.cell.method, seed, run.device, spec.method_config, None)
+        train_suite = suites.load(spec.cell.suite, "train", run.task_seed)
+        test_suite = suites.load(spec.cell.suite, "test", run.task_seed)
+        agent = make_agent(spec.cell.method, seed, run.device, spec.method_config, None,
+                           (train_suite, test_suite))
         sampler = train_suite.sampler(derive_seed(seed, "train-sampler"), threads=run.sim_threads)
         if run.train_tasks > len(sampler.task_ids):
-            raise ValueError(f"run.train_tasks={run.train_tasks}, but sim has only {len(sampler.task_ids)}")
+            raise ValueError(f"run.train_tasks={run.train_tasks}, but {spec.cell.suite} has only "
+                             f"{len(sampler.task_ids)} training tasks")
         sampler.task_ids = list(sampler.task_ids)[: run.train_tasks]
         checkpoint = store.load_latest_checkpoint(self.folder, CHECKPOINT_KEYS, self.report)
         if checkpoint is not None:
@@ -264,7 +275,7 @@ class CellRunner:
         tasks = list(test_suite.task_ids)[: self.run.eval_tasks]
         for method in sorted(self.spec.protocols):
             evaluator = make_agent(method, derive_seed(seed, "eval", method), self.run.device,
-                                   self.spec.protocols[method], state)
+                                   self.spec.protocols[method], state, (test_suite,))
             for task_id in tasks:
                 session = run_session(evaluator, test_suite, task_id, self.run.eval_trials,
                                       derive_seed(seed, "eval", method, iteration, task_id),
@@ -277,15 +288,15 @@ class CellRunner:
     # -- adaptation ----------------------------------------------------------------------------
 
     def adapt(self, suites, trained_state: dict[str, Any] | None) -> list[tuple]:
-        """Adaptation on the cell's suite's test tasks (and, on pegs14, in every session)."""
+        """Adaptation on the cell's suite's test tasks, ``run.sessions`` independent sessions each."""
         spec, run = self.spec, self.run
         suite = suites.load(spec.cell.suite, "test", run.task_seed)
-        sessions = run.sessions if spec.cell.suite == "pegs14" else 1
+        sessions = run.sessions
         tasks = list(suite.task_ids)[: run.test_tasks]
         # one agent per session, seeded by it: an adapter's own draws (z, exploration) depend on
         # its agent's seed and the task, so sessions are independent and tasks order-free
         agents = [make_agent(spec.cell.method, derive_seed(spec.seed, "agent", session), run.device,
-                             spec.method_config, trained_state) for session in range(sessions)]
+                             spec.method_config, trained_state, (suite,)) for session in range(sessions)]
         rows = []
         for index, task_id in enumerate(tasks):
             self.progress(phase="adapt", task=index + 1, tasks=len(tasks))
@@ -317,6 +328,7 @@ class CellRunner:
             "platform": platform.platform(),
             "torch_threads": torch.get_num_threads(),
             "device": self.run.device,
+            "precision": "bfloat16" if self.spec.method_config.get("amp_bf16") else "float32",
             "start": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(self.started)),
             "wall_s": round(time.time() - self.started, 3),
             "resumed_from_iteration": self.resumed_from,

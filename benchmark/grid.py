@@ -1,15 +1,15 @@
 """From a profile to the ordered list of cells a run must compute, checked before anything is written.
 
-The grid is every (suite, method, seed) the profile asks for, plus the ``sim`` cell of each needed
-recipe's owner (a method that shares a recipe, and every ``pegs14`` cell of a learning method,
-loads that cell's trained model). Owners come first, so every backend can respect the order.
+The grid is every (suite, method, seed) the profile asks for, plus the training cell of each needed
+recipe's owner on the suite that trains the cell's models (``tasks.suites.SuiteInfo.trained_on``: a
+method that shares a recipe, and every ``pegs14`` cell of a learning method, loads that cell's
+trained model). Owners come first, so every backend can respect the order.
 Planning also checks each cell's folder on disk: a cell computed with another config is an error
 naming it, before any work starts.
 """
 
 from __future__ import annotations
 
-import functools
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,19 +33,18 @@ class MethodInfo:
     """None for methods that train nothing (their cells need no trained model)."""
 
 
-@functools.cache
-def _trains(method: str) -> bool:
-    """Whether ``method``'s agent learns anything (read from a default agent's ``trains`` flag)."""
-    from agents import registry
-
-    return bool(registry.make(method, seed=0, device="cpu").trains)
-
-
 def method_info(profile: Profile, method: str) -> MethodInfo:
+    """The method's resolved config and, if its registration says it trains, its recipe."""
     from agents import registry
 
-    recipe = registry.recipe_of(method) if _trains(method) else None
-    return MethodInfo(method, method_config(profile, method), recipe)
+    declared = registry.info(method)
+    config = method_config(profile, method)
+    if "amp_bf16" in config and config["amp_bf16"] is None:
+        # Resolved here, so config.json records the precision the cell runs in (agents.precision).
+        from agents.precision import resolve_amp
+
+        config["amp_bf16"] = resolve_amp(None, profile.run.device)
+    return MethodInfo(method, config, declared.recipe if declared.trains else None)
 
 
 def code_version() -> dict[str, Any]:
@@ -93,13 +92,24 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         return infos[method]
 
     from agents import registry
+    from tasks import suites as task_suites
 
-    wanted: list[CellId] = [CellId(s, m, seed) for s in suites for m in methods for seed in run.seeds]
+    for suite in suites:
+        for method in methods:
+            if registry.info(method).privileged and not task_suites.info(suite).knows_tasks:
+                raise ConfigError(f"method {method} is privileged, but suite {suite} cannot supply the task "
+                                  f"knowledge it needs")
+    pairs = {f"{s}/{m}" for s in suites for m in methods}
+    unknown = [entry for entry in run.skip if entry not in pairs]
+    if unknown:
+        raise ConfigError(f"run.skip names {unknown[0]!r}, which is not a suite/method of this grid")
+    wanted: list[CellId] = [CellId(s, m, seed) for s in suites for m in methods for seed in run.seeds
+                            if f"{s}/{m}" not in run.skip]
     cells: dict[CellId, None] = {}
     for cell in wanted:
         recipe = info(cell.method).recipe
         if recipe is not None:
-            cells.setdefault(CellId("sim", recipe, cell.seed))
+            cells.setdefault(CellId(task_suites.info(cell.suite).trained_on, recipe, cell.seed))
         cells.setdefault(cell)
 
     code = code_version()
@@ -107,7 +117,8 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
     for cell in cells:
         method = info(cell.method)
         recipe = method.recipe
-        trains = recipe is not None and cell.suite == "sim" and cell.method == recipe
+        trained_on = task_suites.info(cell.suite).trained_on
+        trains = recipe is not None and trained_on == cell.suite and cell.method == recipe
         if recipe is not None and not trains and info(recipe).recipe != recipe:
             raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which no method trains")
         protocols = {}
@@ -117,8 +128,8 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         specs.append(CellSpec(
             cell=cell, profile_dir=str(profile_dir), run=run, method_config=method.config, recipe=recipe,
             trains=trains, protocols=protocols, config=config, code=code,
-            owner=None if trains or recipe is None else CellId("sim", recipe, cell.seed)))
-    suite_order = {s: i for i, s in enumerate(("sim", "pegs14"))}
+            owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed)))
+    suite_order = {s: i for i, s in enumerate(task_suites.names())}
     method_order = {m: i for i, m in enumerate(registry.names())}
     specs.sort(key=lambda s: (not s.trains, suite_order.get(s.cell.suite, 9),
                               method_order.get(s.cell.method, 99), s.cell.seed))

@@ -12,14 +12,31 @@ with a hole-position error U(-2, 2) mm drawn from the suite seed (the noisy assu
 in for the vision system) and, at every reset, a grasp pose error of the peg in the gripper
 (horizontal U(-1, 1) mm, yaw U(-1, 1) deg) in place of the state noise.
 
+``sim-tasknoise``: the same 60 tasks as ``sim`` (the same draws), but the state noise is drawn
+once per task (U(-1, 1) mm per horizontal axis, from its own stream) and shared by every reset
+of that task, so a demonstration and every trial see the same offset. That is how the authors'
+released code behaves (its noise is a constant); ``sim`` keeps the per-reset reading of the
+paper's text. Which reading a result used changes what one demonstration can reveal.
+
 Every random stream is derived from the suite seed and the task's identity with
 ``numpy.random.SeedSequence`` over stable integers (never Python's ``hash``).
+
+Each suite declares its role (:class:`SuiteInfo`): whether its ``train`` split meta-trains
+models, or which suite's trained models it evaluates (``pegs14`` evaluates the ``sim`` ones,
+as the paper deploys its simulated policy).
+
+Privileged knowledge (:class:`TaskOracle`, from :meth:`Suite.oracle`) is the task's *goal
+offset*: where the true goal lies relative to the assumed one in the state frame, as far as it is
+fixed per task (the hole-position error, minus the fixed state noise on ``sim-tasknoise``), and
+the part of a reset that a demonstration of the task cannot reveal (the per-reset state noise).
+Only methods that declare themselves privileged are handed one.
 """
 
 from __future__ import annotations
 
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,6 +48,7 @@ from tasks.trajectory import Trajectory
 
 SIM_TRAIN, SIM_TEST = 40, 20
 HOLE_ERROR = 2.0 * MM
+STATE_NOISE = 1.0 * MM
 
 
 def _tag(text: str) -> int:
@@ -46,6 +64,14 @@ class Suite:
         self.task_ids = sorted(tasks)
         self._demos: dict[int, Trajectory] = {}
 
+    def __len__(self) -> int:
+        """The number of tasks in this split."""
+        return len(self.task_ids)
+
+    def __iter__(self) -> Iterable[int]:
+        """The task ids of this split, in increasing order (``for task_id in suite``)."""
+        return iter(self.task_ids)
+
     def _spec(self, task_id: int) -> TaskSpec:
         if task_id not in self.tasks:
             raise KeyError(f"suite {self.name!r} split {self.split!r} has no task {task_id!r}; "
@@ -57,6 +83,13 @@ class Suite:
 
     def spec(self, task_id: int) -> TaskSpec:
         return self._spec(task_id)
+
+    def oracle(self) -> TaskOracle:
+        """Privileged task knowledge of this split, for methods registered as privileged only."""
+        entry = SUITES.get(self.name)
+        if entry is not None and not entry.knows_tasks:
+            raise ValueError(f"suite {self.name!r} cannot supply task knowledge to a privileged method")
+        return TaskOracle({t: self.tasks[t] for t in self.task_ids})
 
     def _seq(self, *parts: int) -> np.random.SeedSequence:
         return np.random.SeedSequence([self.seed, _tag(self.name), *[int(p) for p in parts]])
@@ -81,19 +114,97 @@ class Suite:
         return RolloutSampler(self.tasks, self.task_ids, rng, batched=batched, threads=threads)
 
 
-def _sim(split: str, seed: int) -> Suite:
-    if split not in ("train", "test"):
-        raise KeyError(f"suite 'sim' has splits 'train' and 'test', not {split!r}")
+class TaskOracle:
+    """What the simulator knows about tasks and a real method would not: handed only to methods that
+    declare themselves privileged (see ``agents.registry``), never part of an observation.
+
+    ``goal_offset(task_id)``: the task's fixed goal offset in the state frame (m, 2-D): the true
+    fully inserted position is at ``-goal_offset`` (plus any per-reset noise) in the state. It is
+    the hole-position error minus the task's fixed state noise. ``reset_uncertainty(task_id)``:
+    the half-width (m) of the per-reset state noise, which a demonstration of the task cannot
+    reveal because each reset draws it anew (0 where the noise is fixed per task).
+    """
+
+    def __init__(self, tasks: dict[int, TaskSpec]) -> None:
+        self._tasks = dict(tasks)
+
+    def merged(self, *others: TaskOracle) -> TaskOracle:
+        """One oracle over this one's tasks and those of ``others`` (e.g. the train and test splits)."""
+        tasks = dict(self._tasks)
+        for other in others:
+            tasks.update(other._tasks)
+        return TaskOracle(tasks)
+
+    @property
+    def task_ids(self) -> list[int]:
+        return sorted(self._tasks)
+
+    def _spec(self, task_id: int) -> TaskSpec:
+        try:
+            return self._tasks[int(task_id)]
+        except KeyError:
+            raise KeyError(f"the task oracle knows no task {task_id!r} (it knows {self.task_ids})") from None
+
+    def goal_offset(self, task_id: int) -> np.ndarray:
+        spec = self._spec(task_id)
+        return np.asarray(spec.hole_error, dtype=float) - np.asarray(spec.fixed_noise, dtype=float)
+
+    def reset_uncertainty(self, task_id: int) -> float:
+        return float(self._spec(task_id).state_noise)
+
+
+@dataclass(frozen=True)
+class SuiteInfo:
+    """A suite's role in a run: how to build it, and whose trained models it evaluates."""
+
+    name: str
+    build: Callable[[str, int], Suite]
+    trained_on: str
+    """The suite whose ``train`` split trains the models this suite's cells use (itself: it trains)."""
+    knows_tasks: bool = True
+    """Whether the suite can hand privileged methods a :class:`TaskOracle` (a suite of real tasks
+    could not)."""
+
+    @property
+    def trains(self) -> bool:
+        return self.trained_on == self.name
+
+
+def _sim_draws(seed: int) -> Iterable[tuple[int, str, float, np.ndarray]]:
+    """The 60 tasks of the simulated suite (shape, size, hole error), shared by both noise readings."""
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("sim"), _tag("tasks")]))
-    tasks = {}
     for tid in range(SIM_TRAIN + SIM_TEST):
         shape = "circle" if rng.uniform() < 0.5 else "square"
         size = rng.uniform(15 * MM, 16 * MM)
         err = rng.uniform(-HOLE_ERROR, HOLE_ERROR, size=2)
+        yield tid, shape, size, err
+
+
+def _sim_split(name: str, split: str, seed: int, noise_per_task: bool) -> Suite:
+    if split not in ("train", "test"):
+        raise KeyError(f"suite {name!r} has splits 'train' and 'test', not {split!r}")
+    noise_rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("sim"), _tag("task-noise")]))
+    tasks = {}
+    for tid, shape, size, err in _sim_draws(seed):
+        fixed = noise_rng.uniform(-STATE_NOISE, STATE_NOISE, size=2)
         in_split = tid < SIM_TRAIN if split == "train" else tid >= SIM_TRAIN
-        if in_split:
-            tasks[tid] = TaskSpec(pegs.sim_peg(shape, size), f"sim-{shape}", hole_error=(err[0], err[1]))
-    return Suite("sim", split, seed, tasks)
+        if not in_split:
+            continue
+        peg, label = pegs.sim_peg(shape, size), f"sim-{shape}"
+        if noise_per_task:
+            tasks[tid] = TaskSpec(peg, label, hole_error=(err[0], err[1]), state_noise=0.0,
+                                  fixed_noise=(float(fixed[0]), float(fixed[1])))
+        else:
+            tasks[tid] = TaskSpec(peg, label, hole_error=(err[0], err[1]), state_noise=STATE_NOISE)
+    return Suite(name, split, seed, tasks)
+
+
+def _sim(split: str, seed: int) -> Suite:
+    return _sim_split("sim", split, seed, noise_per_task=False)
+
+
+def _sim_tasknoise(split: str, seed: int) -> Suite:
+    return _sim_split("sim-tasknoise", split, seed, noise_per_task=True)
 
 
 def _pegs14(split: str, seed: int) -> Suite:
@@ -108,17 +219,29 @@ def _pegs14(split: str, seed: int) -> Suite:
     return Suite("pegs14", split, seed, tasks)
 
 
-SUITES: dict[str, Callable[[str, int], Suite]] = {"sim": _sim, "pegs14": _pegs14}
+SUITES: dict[str, SuiteInfo] = {
+    "sim": SuiteInfo("sim", _sim, trained_on="sim"),
+    "sim-tasknoise": SuiteInfo("sim-tasknoise", _sim_tasknoise, trained_on="sim-tasknoise"),
+    "pegs14": SuiteInfo("pegs14", _pegs14, trained_on="sim"),
+}
+"""Every suite, in the order tables list them: the one source of suite names and roles."""
 
 
 def names() -> list[str]:
-    return sorted(SUITES)
+    """Suite names in their listing order (training suites first)."""
+    return list(SUITES)
+
+
+def info(name: str) -> SuiteInfo:
+    """The role of suite ``name``; a one-line KeyError for an unknown name."""
+    if name not in SUITES:
+        raise KeyError(f"unknown suite {name!r}; known: {', '.join(names())}")
+    return SUITES[name]
 
 
 def load(name: str, split: str = "test", seed: int = 0) -> Suite:
-    """Build suite ``name`` (``"sim"`` or ``"pegs14"``), split ``split``, from ``seed``."""
-    if name not in SUITES:
-        raise KeyError(f"unknown suite {name!r}; known: {', '.join(names())}")
+    """Build suite ``name`` (see :data:`SUITES`), split ``split``, from ``seed``."""
+    entry = info(name)
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
         raise ValueError(f"suite seed must be an int, got {seed!r}")
-    return SUITES[name](split, int(seed))
+    return entry.build(split, int(seed))

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from benchmark.analysis import claims, figures, table
+from benchmark.analysis import claims, figures, sensitivity, table
 from benchmark.analysis.frames import IncompleteCellWarning, Results, load_results
 
 __all__ = ["IncompleteCellWarning", "Results", "generate_all", "load_results"]
@@ -38,9 +38,10 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir), figures.fig7(results, out_dir)]
     _, table_paths = table.write(results, out_dir)
+    _, sensitivity_paths = sensitivity.write(results, out_dir)
     _, claims_path = claims.write(results, out_dir)
     index = _write_index(results, out_dir, drawn)
-    paths = [p for d in drawn for p in d.paths] + table_paths + [claims_path, index]
+    paths = [p for d in drawn for p in d.paths] + table_paths + sensitivity_paths + [claims_path, index]
     return paths
 
 
@@ -70,6 +71,13 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
         (out_dir / "table1.md").read_text(encoding="utf-8"),
         "Every method: [table1_extended.md](table1_extended.md) "
         "([CSV](table1_extended.csv), [LaTeX](table1_extended.tex)).",
+        "",
+        "## Sensitivity to the noise reading",
+        "",
+        "![sensitivity](sensitivity.png)",
+        "",
+        (out_dir / "sensitivity.md").read_text(encoding="utf-8").split("\n", 2)[2],
+        "[PDF](sensitivity.pdf), [numbers](sensitivity.csv)",
         "",
     ]
     path = out_dir / "index.md"

@@ -11,6 +11,7 @@ method are needed: with fewer, an interval is (nearly) a point and claims more t
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -237,6 +238,35 @@ def _hand_engineered_poor(results: Results) -> Verdict:
     )
 
 
+def _zero_trial_difference(results: Results, x: str, y: str) -> stats.Interval:
+    """Zero-trial success of ``x`` minus ``y`` on sim, with its 95 % CI (independent resampling)."""
+    a = at_trial(results, "sim", x, "first", metric="success")
+    b = at_trial(results, "sim", y, "first", metric="success")
+    return stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(a, b))
+
+
+def _privileged_starts_high(results: Results) -> Verdict:
+    matrix = at_trial(results, "sim", "mrpl-privileged", "first", metric="success")
+    interval = stats.bootstrap_interval(stats.mean, matrix.values)
+    status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
+    return Verdict(status, f"MRPL-Privileged zero-trial success rate = {interval.format(percent=True)} "
+                           f"({_pool(interval)})")
+
+
+def _privileged_uses_demo(results: Results) -> Verdict:
+    interval = _zero_trial_difference(results, "mrpl-privileged", "mrpl-privileged-nodemo")
+    status = HOLDS if interval.low > 0 else FAILS
+    return Verdict(status, f"zero-trial success MRPL-Privileged - MRPL-Privileged-NoDemo = "
+                           f"{interval.format(percent=True)} ({_pool(interval)})")
+
+
+def _privileged_beats_hedg(results: Results) -> Verdict:
+    interval = _zero_trial_difference(results, "mrpl-privileged", "he-dg")
+    status = HOLDS if interval.low > 0 else FAILS
+    return Verdict(status, f"zero-trial success MRPL-Privileged - HE-DG = {interval.format(percent=True)} "
+                           f"({_pool(interval)})")
+
+
 PEG_BASELINES = ("pearl", "maml", "random-search", "he-ng", "he-dg")
 
 
@@ -408,10 +438,63 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
-def evaluate(results: Results) -> list[tuple[Claim, Verdict]]:
+EXTENSION_CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "privileged-zero-trial",
+        "[ours, privileged training] MRPL-Privileged's adaptation starts high: zero-trial success on unseen "
+        "sim tasks.",
+        f"lower CI bound of MRPL-Privileged's zero-trial success rate >= {ZERO_TRIAL_MARK:.0%}",
+        "sensitivity.md",
+        _privileged_starts_high,
+    ),
+    Claim(
+        "privileged-demo",
+        "[ours, privileged training] With a task encoder that works, the demonstration raises the zero-trial "
+        "success (sim).",
+        "lower CI bound of the zero-trial success difference MRPL-Privileged - MRPL-Privileged-NoDemo > 0",
+        "sensitivity.md",
+        _privileged_uses_demo,
+    ),
+    Claim(
+        "privileged-vs-hedg",
+        "[ours, privileged training] MRPL-Privileged starts higher than the controller aimed at the "
+        "demonstration (HE-DG) (sim).",
+        "lower CI bound of the zero-trial success difference MRPL-Privileged - HE-DG > 0",
+        "sensitivity.md",
+        _privileged_beats_hedg,
+    ),
+)
+"""Claims about our privileged extension (not the paper's), reported apart from the paper's."""
+
+SIM_READINGS = ("sim", "sim-tasknoise")
+"""Suites that are readings of the paper's simulated suite: every sim claim is checked on each."""
+
+
+def as_reading(results: Results, suite: str) -> Results:
+    """``results`` with the cells of ``suite`` standing in for ``sim`` (each model trained on its own suite),
+    so that every claim about ``sim`` can be checked under another reading of the state noise."""
+    if suite == "sim":
+        return results
+
+    def swap(frame: pd.DataFrame) -> pd.DataFrame:
+        if frame.empty or "suite" not in frame:
+            return frame
+        kept = frame[frame["suite"] != "sim"].copy()
+        kept.loc[kept["suite"] == suite, "suite"] = "sim"
+        return kept
+
+    return dataclasses.replace(results, train=swap(results.train), adapt=swap(results.adapt),
+                               trials=swap(results.trials))
+
+
+def _uses_sim(claim: Claim) -> bool:
+    return not claim.key.startswith(("pegs-", "pearl-0.6", "mrpl-zero-trial-pegs"))
+
+
+def evaluate(results: Results, claims: tuple[Claim, ...] | None = None) -> list[tuple[Claim, Verdict]]:
     """Every claim's verdict; a missing method or run gives 'not enough data' with the reason."""
     out = []
-    for claim in CLAIMS:
+    for claim in CLAIMS if claims is None else claims:
         try:
             verdict = claim.evaluate(results)
         except NotEnoughData as reason:
@@ -420,9 +503,35 @@ def evaluate(results: Results) -> list[tuple[Claim, Verdict]]:
     return out
 
 
+def evaluate_readings(results: Results, claims: tuple[Claim, ...]) -> dict[str, list[tuple[Claim, Verdict]]]:
+    """The verdicts under each reading of the state noise that the results hold (``sim`` always)."""
+    present = set(results.trials["suite"]) if not results.trials.empty else set()
+    readings = [s for s in SIM_READINGS if s == "sim" or s in present]
+    return {reading: evaluate(as_reading(results, reading), claims) for reading in readings}
+
+
+def _brackets(results: Results) -> list[str]:
+    """Generated sentences placing the paper's MRPL between the privileged brackets, per reading."""
+    from benchmark.analysis import sensitivity
+
+    table = sensitivity.compute(results)
+    lines = []
+    for suite in SIM_READINGS:
+        shown = [(m, table.rate(suite, m)) for m in ("mrpl", "mrpl-nodemo", "he-dg", "mrpl-privileged",
+                                                     "oracle-demo", "oracle")]
+        shown = [(m, i) for m, i in shown if i is not None]
+        if not shown:
+            continue
+        parts = ", ".join(f"{display_name(m)} {i.format(percent=True)}" for m, i in shown)
+        lines.append(f"- `{suite}` ({sensitivity.READINGS[suite]}), zero-trial success: {parts}.")
+    return lines
+
+
 def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]], Path]:
     """``claims.md``: one line per claim with its verdict, statistic, test and figure."""
-    verdicts = evaluate(results)
+    by_reading = evaluate_readings(results, CLAIMS)
+    verdicts = by_reading["sim"]
+    others = [r for r in by_reading if r != "sim"]
     lines = [
         f"# Claims of the paper, checked on the results (profile `{results.profile}`)",
         "",
@@ -432,14 +541,52 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         "P(X > Y) is rliable's probability of improvement averaged over tasks. `pegs14` is a simulated "
         "version of the paper's real-world pegs.",
         "",
-        "| claim | verdict | statistic | test | figure |",
-        "|---|---|---|---|---|",
+        "Each claim about `sim` is also checked under the other reading of the paper's state noise "
+        "(`sim-tasknoise`: the noise fixed per task, as in the authors' code; each model trained on its own "
+        "suite) where the results hold it; see [sensitivity.md](sensitivity.md). The `pegs14` claims use the "
+        "`sim`-trained models only.",
+        "",
+        "| claim | verdict | statistic | "
+        + "".join(f"verdict on `{r}` | " for r in others) + "test | figure |",
+        "|---|---|---|" + "---|" * len(others) + "---|---|",
     ]
-    for claim, verdict in verdicts:
+
+    def other_cells(index: int, claim: Claim) -> str:
+        cells = []
+        for reading in others:
+            if not _uses_sim(claim):
+                cells.append("n/a (sim-trained models) | ")
+                continue
+            status, statistic = by_reading[reading][index][1].status, by_reading[reading][index][1].statistic
+            cells.append(f"**{status}**: {statistic} | ")
+        return "".join(cells)
+
+    for index, (claim, verdict) in enumerate(verdicts):
         lines.append(
-            f"| {claim.text} | **{verdict.status}** | {verdict.statistic} | {claim.test} | "
-            f"[{claim.figure}]({claim.figure}) |"
+            f"| {claim.text} | **{verdict.status}** | {verdict.statistic} | {other_cells(index, claim)}"
+            f"{claim.test} | [{claim.figure}]({claim.figure}) |"
         )
+    extension = evaluate_readings(results, EXTENSION_CLAIMS)
+    lines += [
+        "",
+        "## Where the paper's MRPL stands, between privileged brackets",
+        "",
+        "Generated from the results: [privileged] methods use simulator knowledge a real robot lacks "
+        "(Oracle: the true task at test time; Oracle-Demo: trained on it, told at test time only what the "
+        "demonstration's last state reveals; MRPL-Privileged: our extension, trained with it, then adapting "
+        "from the demonstration alone through its task encoder).",
+        "",
+        *_brackets(results),
+        "",
+        "## Claims about our extension (not the paper's)",
+        "",
+        "| claim | " + "".join(f"verdict on `{r}` | " for r in extension) + "test |",
+        "|---|" + "---|" * len(extension) + "---|",
+    ]
+    for index, claim in enumerate(EXTENSION_CLAIMS):
+        cells = "".join(f"**{extension[r][index][1].status}**: {extension[r][index][1].statistic} | "
+                        for r in extension)
+        lines.append(f"| {claim.text} | {cells}{claim.test} |")
     if results.incomplete:
         lines += [
             "",

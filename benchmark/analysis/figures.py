@@ -22,12 +22,23 @@ from matplotlib.ticker import MaxNLocator
 
 from benchmark.analysis.aggregate import adaptation_curves, pooled, training_curves
 from benchmark.analysis.frames import Results
-from benchmark.analysis.methods import METHODS, PEGS14, color, display_name, marker, sort_methods
+from benchmark.analysis.methods import (
+    METHODS,
+    PEGS14,
+    color,
+    display_name,
+    is_privileged,
+    marker,
+    sort_methods,
+)
 from benchmark.analysis.stats import BOOTSTRAP_SEED, REPS
 
 FIG3A_METHODS = ("mrpl", "pearl", "maml")
 FIG3B_METHODS = ("mrpl", "pearl", "maml", "random-search", "he-ng", "he-dg")
 FIG4_METHODS = ("mrpl", "mrpl-nodemo", "mrpl-noresi", "mrpl-noresi-nodemo")
+REFERENCE_ROWS = ("mrpl-privileged", "oracle-demo", "oracle")
+"""Privileged reference rows drawn (dashed) beside the paper's methods in Fig. 3 and 4, where present."""
+FIG4_REFERENCE_ROWS = ("mrpl-privileged", "mrpl-privileged-nodemo")
 
 PNG_METADATA = {"Software": None}
 PDF_METADATA = {"Creator": None, "Producer": None, "CreationDate": None, "ModDate": None}
@@ -83,6 +94,7 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: b
             ax=ax,
             color=color(method),
             label=display_name(method),
+            linestyle="--" if is_privileged(method) else "-",
             marker=marker(method) if few else None,
             markersize=4,
             markeredgewidth=0,
@@ -138,8 +150,10 @@ def _legend(ax) -> None:
 
 def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
-    train = training_curves(results.train, "sim", list(FIG3A_METHODS))
-    shown = list(FIG3B_METHODS) + _user_methods(results, "sim")
+    references = _present_references(results, REFERENCE_ROWS)
+    train = training_curves(results.train, "sim", list(FIG3A_METHODS) + [m for m in references
+                                                                         if m in ("mrpl-privileged", "oracle")])
+    shown = list(FIG3B_METHODS) + references + _user_methods(results, "sim")
     adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
     missing = sorted(
         set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
@@ -151,7 +165,7 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
         f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(FIG3A_METHODS))}). "
         f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
-        f"(MRPL, HE-DG: 1) ({pooled(sim_trials, shown)}). {BAND}. {_missing_text(missing)}"
+        f"(MRPL, HE-DG: 1) ({pooled(sim_trials, shown)}). {BAND}. {_missing_text(missing)}{_REFERENCE_NOTE}"
     )
     with _style():
         fig = Figure(figsize=(10, 4.2), layout="constrained")
@@ -178,6 +192,18 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
     return Drawn("fig3", [*paths, out_dir / "fig3.csv"], caption, missing)
 
 
+_REFERENCE_NOTE = (
+    " Dashed, marked [privileged]: reference rows that use simulator knowledge a real robot lacks "
+    "(the true task in training; Oracle also at test time)."
+)
+
+
+def _present_references(results: Results, candidates: tuple[str, ...]) -> list[str]:
+    """The privileged reference rows the store holds on sim (drawn only where present)."""
+    present = set(results.methods("sim"))
+    return [m for m in candidates if m in present]
+
+
 def _user_methods(results: Results, suite: str) -> list[str]:
     """Methods in the store that the paper does not have (a user's own), shown beside the baselines."""
     return [m for m in sort_methods(results.methods(suite)) if m not in METHODS]
@@ -189,13 +215,15 @@ def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
 
 def fig4(results: Results, out_dir: Path) -> Drawn:
     """Fig. 4: adaptation curves of MRPL and its three ablations on sim (unshifted: trial index)."""
-    adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS), shift=False)
+    references = _present_references(results, FIG4_REFERENCE_ROWS)
+    adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS) + references, shift=False)
     missing = _missing(FIG4_METHODS, adapt["method"])
     sim_trials = results.trials[results.trials["suite"] == "sim"]
     caption = (
         f"Fig. 4 (sim suite, profile {results.profile}). Return per adaptation trial of MRPL and its "
         f"ablations; trial 0 is the zero-trial (only the demonstration, if any, precedes it) "
         f"({pooled(sim_trials, list(FIG4_METHODS))}). {BAND}. {_missing_text(missing)}"
+        f"{_REFERENCE_NOTE if references else ''}"
     )
     with _style():
         fig = Figure(figsize=(6, 4.4), layout="constrained")

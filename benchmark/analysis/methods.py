@@ -1,8 +1,8 @@
 """What the analysis needs to know about each method and suite: display names, colours, demonstrations.
 
-Kept in one small table (rather than importing ``agents``) so that figures can be regenerated from
-logs alone, without torch; ``tests/analysis/test_methods.py`` checks the demonstration counts against
-``agents.registry`` whenever the agents are importable, so the two cannot drift apart silently.
+Names, display names, demonstration use and the privileged flag come from the method registry
+(``agents.registry``, which builds no agent and imports no torch), suite names and peg labels from
+``tasks``: this module only adds what is the analysis's own (colours, markers, orders of groups).
 """
 
 from __future__ import annotations
@@ -11,62 +11,19 @@ import warnings
 
 import seaborn as sns
 
-METHODS: tuple[str, ...] = (
-    "mrpl",
-    "mrpl-noresi",
-    "mrpl-nodemo",
-    "mrpl-noresi-nodemo",
-    "pearl",
-    "maml",
-    "random-search",
-    "he-ng",
-    "he-dg",
-)
-"""Every method of the paper, in the order legends and tables list them."""
+from agents import registry
+from tasks import pegs
+from tasks import suites as task_suites
 
-DISPLAY_NAMES: dict[str, str] = {
-    "mrpl": "MRPL",
-    "mrpl-noresi": "MRPL-NoResi",
-    "mrpl-nodemo": "MRPL-NoDemo",
-    "mrpl-noresi-nodemo": "MRPL-NoResi-NoDemo",
-    "pearl": "PEARL",
-    "maml": "MAML",
-    "random-search": "Random search",
-    "he-ng": "HE-NG",
-    "he-dg": "HE-DG",
-}
+METHODS: tuple[str, ...] = tuple(entry[0] for entry in registry.BUILTINS)
+"""Every built-in method, in the order legends and tables list them."""
 
-DEMONSTRATIONS_USED: dict[str, int] = {
-    "mrpl": 1,
-    "mrpl-noresi": 1,
-    "mrpl-nodemo": 0,
-    "mrpl-noresi-nodemo": 0,
-    "pearl": 0,
-    "maml": 0,
-    "random-search": 0,
-    "he-ng": 0,
-    "he-dg": 1,
-}
-"""Demonstrations each method's adapter reads; Fig. 3b shifts a curve right by this many episodes."""
+PRIVILEGED: tuple[str, ...] = tuple(m for m in METHODS if registry.info(m).privileged)
+"""Methods that use simulator knowledge a real robot lacks: shown as reference rows, marked so."""
 
-SUITES: tuple[str, ...] = ("sim", "pegs14")
+SUITES: tuple[str, ...] = tuple(task_suites.names())
 
-PEGS14: tuple[str, ...] = (
-    "S-2",
-    "S-0.6",
-    "R-2",
-    "R-0.6",
-    "SC-2",
-    "SC-0.6",
-    "T-2",
-    "T-0.6",
-    "H-2",
-    "H-0.6",
-    "G-2",
-    "G-0.6",
-    "USB",
-    "RJ45",
-)
+PEGS14: tuple[str, ...] = tuple(pegs.PEGS14_LABELS)
 """The 14 pegs of the paper's Table I, in its column order."""
 
 PEGS_2MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-2"))
@@ -79,15 +36,24 @@ _PALETTE_INDEX = {
 }  # fmt: skip
 COLORS: dict[str, tuple[float, float, float]] = {m: _PALETTE[i] for m, i in _PALETTE_INDEX.items()}
 COLORS["random-search"] = (0.15, 0.15, 0.15)  # the palette's tan is too close to HE-DG's orange
+# Privileged reference rows: shades of purple and grey, apart from the palette above.
+COLORS.update({
+    "mrpl-privileged": (0.46, 0.17, 0.60), "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
+    "oracle": (0.35, 0.35, 0.35), "oracle-demo": (0.62, 0.62, 0.62),
+})
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
-MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vPX*h", strict=True))
+MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hH", strict=True))
 """A marker per method too, so curves stay apart in greyscale print."""
 
 
 def display_name(method: str) -> str:
-    """The name the paper uses for ``method`` (a user's own method keeps its registry name)."""
-    return DISPLAY_NAMES.get(method, method)
+    """The name figures and tables show (the paper's, marked when privileged); unregistered: the name."""
+    return registry.info(method).display_name if method in registry.names() else method
+
+
+def is_privileged(method: str) -> bool:
+    return method in registry.names() and registry.info(method).privileged
 
 
 def color(method: str) -> tuple[float, float, float]:
@@ -103,19 +69,12 @@ def marker(method: str) -> str:
 
 
 def demonstrations_used(method: str) -> int:
-    """How many demonstrations ``method`` reads before its first trial (0 or 1 for the paper's)."""
-    if method in DEMONSTRATIONS_USED:
-        return DEMONSTRATIONS_USED[method]
-    try:  # a method a user registered: ask the registry, which knows its agent class
-        from agents.registry import make
-
-        return int(bool(make(method).uses_demonstration))
-    except Exception as error:  # noqa: BLE001 - any failure means we cannot tell
-        warnings.warn(
-            f"cannot tell whether method {method!r} uses a demonstration ({error}); not shifting its curve",
-            stacklevel=2,
-        )
-        return 0
+    """How many demonstrations ``method`` reads before its first trial (Fig. 3b shifts its curve)."""
+    if method in registry.names():
+        return int(registry.info(method).uses_demonstration)
+    warnings.warn(f"method {method!r} is not registered (pass --import with the module that registers it); "
+                  f"not shifting its curve", stacklevel=2)
+    return 0
 
 
 def sort_methods(methods) -> list[str]:

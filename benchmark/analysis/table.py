@@ -32,7 +32,10 @@ from benchmark.analysis.methods import PEGS14, display_name, sort_methods
 ZERO_TRIAL_MARK = 0.5
 """A peg gets the zero-trial check mark when at least this share of its zero-trials succeed."""
 
-MAIN_METHODS = ("mrpl", "pearl")
+MAIN_METHODS = ("mrpl", "mrpl-privileged", "pearl")
+"""The methods of Table I: the paper's two, and our privileged variant beside MRPL (marked as such)."""
+PAPER_METHODS = ("mrpl", "pearl")
+"""The methods whose published numbers the paper's Table I gives."""
 PAPER_COLUMNS = ("peg", "method", "success_rate", "insertion_steps", "zero_trial")
 HOW = (
     "Success rate: successful trials / all adaptation trials (zero-trial included), pooled over seeds x "
@@ -203,7 +206,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
                     [_number(c[key] if c is not None else None, digits) for c in ours],
                 )
             )
-            if with_paper and method in MAIN_METHODS:
+            if with_paper and method in PAPER_METHODS:
                 paper = [_paper(table, method, p, key) for p in table.pegs]
                 diff = [c[f"{key}_diff"] if c is not None else None for c in ours]
                 out.append((group, f"{display_name(method)} (paper)", [_number(v, digits) for v in paper]))
@@ -225,7 +228,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
             text = f"{_mark(c['zero_trial'], latex)}{newline}{_number(c['zero_trial_rate'])}"
             cells.append(rf"\shortstack{{{text}}}" if latex else text)
         out.append((group, display_name(method), cells))
-        if with_paper and method in MAIN_METHODS:
+        if with_paper and method in PAPER_METHODS:
             out.append(
                 (
                     group,
@@ -288,7 +291,8 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
             "table1",
             list(MAIN_METHODS),
             True,
-            "Table I (pegs14, simulated): MRPL and PEARL, ours beside the paper's published numbers",
+            "Table I (pegs14, simulated): MRPL, PEARL and our MRPL-Privileged, beside the paper's published "
+            "numbers",
         ),
         ("table1_extended", table.methods, False, "Table I extended (pegs14, simulated): every method"),
     ):

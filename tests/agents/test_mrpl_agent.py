@@ -169,7 +169,12 @@ def test_every_registered_method_trains_and_adapts_through_the_interface(train_s
         overrides = maml_tiny if name == "maml" else {}
         if agents.recipe_of(name).startswith("mrpl"):
             overrides = TINY
+        privileged = agents.registry.info(name).privileged
+        if privileged:
+            overrides = {**TINY, "latent_size": 2, "demos_per_task": 2}
         agent = agents.make(name, seed=0, **overrides)
+        if privileged:
+            agent.attach_oracle(train_suite.oracle().merged(test_suite.oracle()))
         assert agent.recipe == agents.recipe_of(name)
         sampler = _sampler(train_suite)
         stats = agent.train_iteration(sampler)
@@ -180,6 +185,8 @@ def test_every_registered_method_trains_and_adapts_through_the_interface(train_s
             assert stats == {} and sampler.env_steps == 0
         state = _save_load(agent.state_dict())
         twin = agents.make(name, seed=0, **overrides)
+        if privileged:
+            twin.attach_oracle(test_suite.oracle())
         twin.load_state_dict(state)
         task = test_suite.task_ids[0]
         demo = test_suite.demonstration(task) if agent.uses_demonstration else None

@@ -61,19 +61,20 @@ def _with_group(rows):
 
 
 def test_demonstration_counts_match_the_agents():
-    registry = pytest.importorskip("agents.registry", reason="agents are not importable yet")
+    """The registration (which the analysis reads) agrees with what each built agent does."""
+    from agents import registry
+
     for name in methods.METHODS:
-        if name not in registry.names():
-            continue
-        try:
-            agent = registry.make(name)
-        except ImportError as error:
-            pytest.skip(f"agent {name} not importable yet ({error})")
-        assert int(bool(agent.uses_demonstration)) == methods.DEMONSTRATIONS_USED[name], name
+        agent = registry.make(name)
+        assert int(bool(agent.uses_demonstration)) == methods.demonstrations_used(name), name
+        assert bool(getattr(agent, "privileged", False)) == methods.is_privileged(name), name
 
 
 def test_display_names_and_colours_cover_every_method():
-    assert set(methods.DISPLAY_NAMES) == set(methods.METHODS) == set(methods.DEMONSTRATIONS_USED)
-    assert len(set(methods.COLORS.values())) == len(methods.METHODS)
+    assert len(set(methods.COLORS.values())) == len(methods.COLORS) == len(methods.METHODS)
+    assert len(set(methods.MARKERS.values())) == len(methods.METHODS)
+    for name in methods.PRIVILEGED:
+        assert "privileged" in methods.display_name(name).lower(), name
+    assert {"oracle", "oracle-demo", "mrpl-privileged", "mrpl-privileged-nodemo"} <= set(methods.PRIVILEGED)
     assert methods.sort_methods(["he-dg", "zzz", "mrpl"]) == ["mrpl", "he-dg", "zzz"]
     assert re.fullmatch(r"[A-Z]+-0\.6", methods.PEGS_06MM[0])

@@ -1,0 +1,256 @@
+"""MRPL with a privileged teacher (our extension, not the paper's method), and the two oracle brackets.
+
+The paper's MRPL trains its task encoder (TEN) only through the critic loss (eq. 4); on the ``sim``
+suite that signal is too weak to carry the hole position, so MRPL never uses the demonstration
+(see the README). This module keeps everything of MRPL that works (the residual SAC on pi_H, the
+TEN's product-of-Gaussians posterior, Algorithm 2 at adaptation) and replaces the one part that does
+not with privileged supervision from the simulator, as rapid motor adaptation does:
+
+1. The TCRP and its critics are trained with z told: the task's true goal offset (the hole-position
+   error, minus the fixed state noise on ``sim-tasknoise``; ``tasks.suites.TaskOracle``), in mm,
+   blurred by U(-b, b) per axis with b what one demonstration cannot reveal (the per-reset state
+   noise: 1 mm on ``sim``, 0 on ``sim-tasknoise``), so the policy learns to act on an estimate as
+   good as a demonstration gives, and to search for the rest.
+2. The TEN is trained, beside it, to regress the true goal offset from contexts: one controller
+   demonstration of the training task (``demos_per_task`` of them are recorded per training task,
+   each from a fresh reset) followed by a random number of the agent's own transitions, so that
+   trials appended during adaptation do not derail it. Its loss is the Gaussian negative
+   log-likelihood of the target under the product posterior; it never sees the critic.
+3. Adaptation is Algorithm 2 unchanged: demonstration -> TEN -> z -> TCRP, every trial appended
+   to the context.
+
+Meta-training uses what only a simulator knows (task parameters, controller demonstrations of
+the training tasks); no human takes part, and at test time the method gets exactly what MRPL
+gets: one demonstration. Every method here is registered as privileged, and figures and tables
+mark it so.
+
+Methods (one class, the variant fixed by the registered name):
+
+==========================  ================  ==================  ===================================
+name                        recipe            z in training       z at adaptation
+==========================  ================  ==================  ===================================
+``mrpl-privileged``         mrpl-privileged   blurred truth       TEN posterior of demo + trials
+``mrpl-privileged-nodemo``  mrpl-privileged   blurred truth       prior, then TEN posterior of trials
+``oracle-demo``             mrpl-privileged   blurred truth       the demonstration's final state
+``oracle``                  oracle            exact truth         exact truth (a privileged bracket)
+==========================  ================  ==================  ===================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import torch
+
+from agents.interface import Adapter, Sampler
+from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, TCRPPolicy, transition_rows
+from agents.mrpl_learner import ToldLatents
+from agents.replay import ROW_DIM, TaskReplay
+from tasks.controllers import ExpertPolicy
+from tasks.policy import Policy
+from tasks.trajectory import Trajectory
+
+LATENT_UNIT = 1000.0
+"""z is the goal offset in millimetres (metres x 1000): order one, like the prior's scale."""
+
+Adaptation = Literal["encoder", "truth", "demo-estimate"]
+
+
+@dataclass(frozen=True)
+class PrivilegedConfig(MRPLConfig):
+    """MRPL's settings plus those of the privileged teacher (``kl_weight`` is unused here)."""
+
+    latent_size: int = 2
+    """Size of z: the 2-D horizontal goal offset (mm); fixed by what the oracle tells."""
+    blur: float | None = None
+    """Half-width (m) of the uniform blur on the told z while training (recipe ``mrpl-privileged``).
+    None: each task's per-reset state-noise half-width, i.e. what one demonstration cannot reveal
+    (1 mm on sim, 0 on sim-tasknoise). The ``oracle`` recipe always trains on the exact truth."""
+    demos_per_task: int = 10
+    """Controller demonstrations recorded per training task (fresh resets) for training the TEN."""
+    own_context_rows: int = 32
+    """At most this many of the agent's own transitions follow the demonstration in a TEN training
+    context (a uniform number from 0 to it), as trials follow it during adaptation."""
+    latent_at_adaptation: Literal["sample", "mean"] = "sample"
+    """z for a trial from the TEN posterior: a sample (Algorithm 2, line 8) or its mean."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.latent_size != 2:
+            raise ValueError(f"PrivilegedConfig.latent_size must be 2 (the 2-D goal offset), "
+                             f"got {self.latent_size}")
+        if self.blur is not None and not (np.isfinite(self.blur) and self.blur >= 0):
+            raise ValueError(f"PrivilegedConfig.blur must be None or a finite number >= 0, got {self.blur!r}")
+        if self.demos_per_task < 1:
+            raise ValueError(f"PrivilegedConfig.demos_per_task must be >= 1, got {self.demos_per_task}")
+        if self.own_context_rows < 0:
+            raise ValueError(f"PrivilegedConfig.own_context_rows must be >= 0, got {self.own_context_rows}")
+
+
+@dataclass(frozen=True)
+class PrivilegedVariant:
+    """What distinguishes the four methods: how z is told in training and where it comes from later."""
+
+    recipe: str
+    blurred: bool
+    use_demonstration: bool
+    adaptation: Adaptation
+
+
+VARIANTS: dict[str, PrivilegedVariant] = {
+    "mrpl-privileged": PrivilegedVariant("mrpl-privileged", True, True, "encoder"),
+    "mrpl-privileged-nodemo": PrivilegedVariant("mrpl-privileged", True, False, "encoder"),
+    "oracle-demo": PrivilegedVariant("mrpl-privileged", True, True, "demo-estimate"),
+    "oracle": PrivilegedVariant("oracle", False, False, "truth"),
+}
+
+
+class OracleMissingError(RuntimeError):
+    """A privileged agent was asked for task knowledge before ``attach_oracle``."""
+
+
+class PrivilegedAdapter(MRPLAdapter):
+    """Algorithm 2 with the TEN (``encoder``), or z told outright (``truth``, ``demo-estimate``)."""
+
+    def __init__(self, agent: PrivilegedAgent, task_id: int, demonstration: Trajectory | None) -> None:
+        super().__init__(agent, task_id, demonstration)
+        self._told: torch.Tensor | None = None
+        mode = agent.privileged_variant.adaptation
+        if mode == "truth":
+            self._told = agent.true_latents([task_id])[0]
+        elif mode == "demo-estimate":
+            # What the demonstration reveals: the state in which it ended is (minus) the goal offset.
+            self._told = torch.tensor(-demonstration.next_obs[-1][:2] * LATENT_UNIT, dtype=torch.float32)
+
+    def latent(self) -> torch.Tensor:
+        if self._told is not None:
+            return self._told.clone()
+        agent = self._agent
+        if not self._context or agent.config.latent_at_adaptation == "sample":
+            return super().latent()
+        with torch.no_grad():
+            mu, _ = agent.learner.posterior(self.context().to(agent.device))
+        return mu.cpu().float()
+
+    def policy(self) -> Policy:
+        return TCRPPolicy(self._agent, {self._task_id: self.latent()}, self._action_generator,
+                          deterministic=self._agent.config.deterministic_adaptation)
+
+
+class PrivilegedAgent(MRPLAgent):
+    """The residual SAC trained with z told by a ``tasks.suites.TaskOracle``; see the module docstring.
+
+    Privileged: the runner hands it an oracle (``attach_oracle``) over the training and test tasks;
+    without one, training and the ``truth`` adaptation fail with a one-line error.
+    """
+
+    privileged = True
+
+    def __init__(self, config: PrivilegedConfig | None = None, *, variant: str = "mrpl-privileged",
+                 seed: int = 0, device: str | torch.device = "cpu") -> None:
+        if variant not in VARIANTS:
+            raise KeyError(f"unknown privileged variant '{variant}' (known: {', '.join(VARIANTS)})")
+        chosen = VARIANTS[variant]
+        super().__init__(config or PrivilegedConfig(), seed=seed, device=device,
+                         variant=MRPLVariant(residual=True, use_demonstration=chosen.use_demonstration,
+                                             protocol="mrpl"))
+        self.name = variant
+        self.privileged_variant = chosen
+        self.recipe = chosen.recipe
+        self.demo_buffer = TaskReplay(self.config.replay_capacity)
+        self._demo_lengths: dict[int, list[int]] = {}
+        self._oracle = None
+
+    # --- privileged knowledge ----------------------------------------------------------------------
+
+    def attach_oracle(self, oracle: Any) -> None:
+        """Give the agent the simulator's task knowledge (a ``tasks.suites.TaskOracle``)."""
+        self._oracle = oracle
+
+    def _need_oracle(self):
+        if self._oracle is None:
+            raise OracleMissingError(f"method '{self.name}' is privileged and needs a task oracle "
+                                     f"(attach_oracle), which this caller did not provide")
+        return self._oracle
+
+    def true_latents(self, task_ids: list[int]) -> torch.Tensor:
+        """The exact told z of each task (mm), (T, 2)."""
+        oracle = self._need_oracle()
+        return torch.tensor(np.array([oracle.goal_offset(t) for t in task_ids]) * LATENT_UNIT,
+                            dtype=torch.float32)
+
+    def _blurred_latents(self, task_ids: list[int]) -> torch.Tensor:
+        """The z the policy and critics are told in training: the truth plus U(-b, b) per axis."""
+        truth = self.true_latents(task_ids)
+        if not self.privileged_variant.blurred:
+            return truth
+        oracle = self._need_oracle()
+        widths = np.array([self.config.blur if self.config.blur is not None else oracle.reset_uncertainty(t)
+                           for t in task_ids], dtype=float)
+        blur = self._rng.uniform(-1.0, 1.0, size=(len(task_ids), 2)) * widths[:, None] * LATENT_UNIT
+        return truth + torch.as_tensor(blur, dtype=torch.float32)
+
+    # --- Algorithm 1 with z told ---------------------------------------------------------------------
+
+    def _posterior_latents(self, task_ids) -> dict[int, torch.Tensor]:
+        ids = [int(t) for t in task_ids]
+        return dict(zip(ids, self._blurred_latents(ids), strict=True))
+
+    def _initial_collection(self, sampler: Sampler, train_ids: list[int]) -> None:
+        super()._initial_collection(sampler, train_ids)
+        demos = sampler.rollouts(train_ids, ExpertPolicy(), self.config.demos_per_task)
+        for demo in demos:
+            self.demo_buffer.add(demo.task_id, transition_rows(demo, residual=True))
+            self._demo_lengths.setdefault(demo.task_id, []).append(len(demo))
+        self.env_steps += sum(len(d) for d in demos)
+
+    def _encoder_context(self, batch_tasks: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per task: one recorded demonstration, then 0..own_context_rows of its own B_c rows, padded."""
+        cfg = self.config
+        horizon = max(max(lengths) for lengths in self._demo_lengths.values())
+        width = horizon + cfg.own_context_rows
+        rows = np.zeros((len(batch_tasks), width, ROW_DIM), dtype=np.float32)
+        mask = np.zeros((len(batch_tasks), width), dtype=np.float32)
+        own = self.context_buffer.sample(batch_tasks, max(1, cfg.own_context_rows), self._rng)
+        for i, task in enumerate(batch_tasks):
+            lengths = self._demo_lengths[task]
+            k = int(self._rng.integers(len(lengths)))
+            start = sum(lengths[:k])
+            demo = self.demo_buffer.rows(task)[start:start + lengths[k]]
+            rows[i, :len(demo)] = demo
+            mask[i, :len(demo)] = 1.0
+            n_own = int(self._rng.integers(cfg.own_context_rows + 1))
+            rows[i, len(demo):len(demo) + n_own] = own[i, :n_own]
+            mask[i, len(demo):len(demo) + n_own] = 1.0
+        return torch.from_numpy(rows), torch.from_numpy(mask)
+
+    def _update(self, batch_tasks: list[int]) -> dict[str, torch.Tensor]:
+        cfg = self.config
+        rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
+        context, mask = self._encoder_context(batch_tasks)
+        told = ToldLatents(latents=self._blurred_latents(batch_tasks).to(self.device),
+                           targets=self.true_latents(batch_tasks).to(self.device), mask=mask.to(self.device))
+        return self.learner.update(rl.to(self.device), context.to(self.device), self._generator, told)
+
+    # --- Algorithm 2 ---------------------------------------------------------------------------------
+
+    def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
+        return PrivilegedAdapter(self, task_id, demonstration if self.uses_demonstration else None)
+
+    # --- state ---------------------------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        state = super().state_dict()
+        state["demo_buffer"] = self.demo_buffer.state_dict()
+        state["demo_lengths"] = {int(t): list(v) for t, v in self._demo_lengths.items()}
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        self.demo_buffer.load_state_dict(state["demo_buffer"])
+        self._demo_lengths = {int(t): [int(n) for n in v] for t, v in state["demo_lengths"].items()}
+
+
+__all__ = ["LATENT_UNIT", "PrivilegedAdapter", "PrivilegedAgent", "PrivilegedConfig", "VARIANTS"]
