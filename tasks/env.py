@@ -56,6 +56,9 @@ class TaskSpec:
     label: str
     hole_error: tuple[float, float] = (0.0, 0.0)
     state_noise: float = 1.0 * MM
+    fixed_noise: tuple[float, float] = (0.0, 0.0)
+    """A horizontal state offset shared by every reset of the task (m): the per-task reading of the
+    paper's state noise (suite ``sim-tasknoise``), added to the per-reset draw of ``state_noise``."""
     grasp_error: float = 0.0
     grasp_yaw: float = 0.0
     start_offset: float = 0.5 * MM
@@ -71,6 +74,8 @@ class TaskSpec:
             raise ValueError(f"TaskSpec.start_height must be > 0 m, got {self.start_height!r}")
         if self.max_steps < 1:
             raise ValueError(f"TaskSpec.max_steps must be >= 1, got {self.max_steps!r}")
+        if len(self.fixed_noise) != 2 or not np.all(np.isfinite(self.fixed_noise)):
+            raise ValueError(f"TaskSpec.fixed_noise must be 2 finite numbers, got {self.fixed_noise!r}")
         if len(self.hole_error) != 2:
             raise ValueError(f"TaskSpec.hole_error must have 2 entries, got {self.hole_error!r}")
 
@@ -87,7 +92,7 @@ class EpisodeInit:
 def draw_episode(spec: TaskSpec, rng: np.random.Generator) -> EpisodeInit:
     """Draw one reset of ``spec`` from ``rng`` (always 7 uniforms, in a fixed order)."""
     u = rng.uniform(-1.0, 1.0, size=7)
-    noise = np.array([u[0], u[1], 0.0]) * spec.state_noise
+    noise = np.array([u[0], u[1], 0.0]) * spec.state_noise + np.array([*spec.fixed_noise, 0.0])
     grasp = np.array([u[2] * spec.grasp_error, u[3] * spec.grasp_error, u[4] * spec.grasp_yaw])
     start = np.array([spec.hole_error[0] + u[5] * spec.start_offset,
                       spec.hole_error[1] + u[6] * spec.start_offset,
