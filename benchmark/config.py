@@ -26,8 +26,6 @@ from agents.typecheck import checked
 from benchmark.seeds import PUBLISHED_SEEDS
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
-SUITES: tuple[str, ...] = ("sim", "pegs14")
-"""The task suites the runner knows; ``sim`` trains, ``pegs14`` only evaluates the sim-trained models."""
 
 
 class ConfigError(ValueError):
@@ -38,10 +36,12 @@ class ConfigError(ValueError):
 class RunConfig:
     """What a run computes: its grid and its budgets. Every cell's results depend only on these."""
 
-    suites: tuple[str, ...] = SUITES
-    "Task suites to run (sim, pegs14); pegs14 evaluates the sim-trained models without further training."
+    suites: tuple[str, ...] = ("sim", "pegs14")
+    "Task suites to run (names in tasks.suites: sim, sim-tasknoise, pegs14); pegs14 evaluates sim's models."
     methods: tuple[str, ...] = ()
     "Methods to run (names in agents.registry); empty means every registered method."
+    skip: tuple[str, ...] = ()
+    "Cells of the suites x methods grid to leave out, as suite/method (e.g. sim-tasknoise/maml)."
     seeds: tuple[int, ...] = PUBLISHED_SEEDS[:3]
     "Run seeds (non-negative integers); the published list is benchmark.seeds.PUBLISHED_SEEDS."
     iterations: int = 20
@@ -61,7 +61,7 @@ class RunConfig:
     test_tasks: int = 20
     "How many test tasks adaptation uses (the first ones of the suite's test split; pegs14 has 14)."
     sessions: int = 3
-    "Independent adaptation sessions per pegs14 peg (the paper evaluates each peg three times)."
+    "Independent adaptation sessions per test task of every suite (the paper evaluates each peg three times)."
     task_seed: int = 0
     "Seed that draws the suites' tasks; the same for every run seed, so all seeds see the same tasks."
     torch_threads: int = 1
@@ -270,8 +270,10 @@ def check_names(profile: Profile) -> tuple[list[str], list[str]]:
         if method not in known_methods:
             raise ConfigError(f"unknown method {method!r} in [methods.{method}] "
                               f"(known: {', '.join(known_methods)})")
+    from tasks import suites as task_suites
+
     suites = list(profile.run.suites)
     for suite in suites:
-        if suite not in SUITES:
-            raise ConfigError(f"unknown suite {suite!r} (known: {', '.join(SUITES)})")
+        if suite not in task_suites.SUITES:
+            raise ConfigError(f"unknown suite {suite!r} (known: {', '.join(task_suites.names())})")
     return suites, methods
