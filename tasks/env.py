@@ -1,16 +1,21 @@
 """One peg-in-hole task as a ``dm_env.Environment`` (a thin subclass of dm_control's ``control.Environment``).
 
-Conventions (shared by the single env and the batched ``RolloutSampler``, through ``EpisodeBatch``):
+The episode rules (state frame, reward, success, termination, time limit, reset draws) are those
+of ``tasks.episode``, which the batched ``RolloutSampler`` uses too: the env's task hooks step a
+one-row ``tasks.episode.Episodes`` over the env's own physics, so one reset stepped here and by
+``run_episodes`` with the same actions gives the same numbers bit for bit.
 
-* State (the policy input, observation key ``"state"``): ``ee_position - assumed_goal + noise``
-  (m). The assumed goal is the fully inserted end-effector position displaced horizontally by the
-  task's hole-position error; ``noise`` is a horizontal offset drawn at every reset (the paper's
-  "fixed horizontal noise added to the state after each reset", U(-1, 1) mm on ``sim``). On
-  ``pegs14`` a grasp pose error of the peg in the gripper (horizontal offset U(-1, 1) mm, yaw
-  U(-1, 1) deg, applied to the physics) plays that role instead.
-* The observation also holds, for analysis only: ``"true_rel_pos"`` (peg tip minus the fully
-  inserted tip position), ``"wrench"`` (filtered contact wrench on the peg, N and N m) and
-  ``"peak_force"`` (largest contact force seen during the step, N).
+* Observation: ``"state"``, the paper's 3-D state ``ee_position - assumed_goal + noise`` (m). The
+  assumed goal is the fully inserted end-effector position displaced horizontally by the task's
+  hole-position error; ``noise`` is a horizontal offset drawn at every reset (the paper's "fixed
+  horizontal noise added to the state after each reset", U(-1, 1) mm on ``sim``). On ``pegs14`` a
+  grasp pose error of the peg in the gripper (horizontal U(-1, 1) mm, yaw U(-1, 1) deg, applied to
+  the physics) plays that role instead. Beyond the paper's state, the observation also holds two
+  readings a real force-torque sensor gives: ``"wrench"`` (filtered contact wrench on the peg at
+  the end of the step, N and N m) and ``"peak_force"`` (largest contact force during the step, N).
+* Privileged quantities (the true offset of the tip to its inserted position, the true goal, the
+  grasp error) are never observed: ``env.last_info["true_rel_pos"]`` after a step and
+  ``env.privileged_info()`` at any time after a reset hold them, for analysis only.
 * Reward: minus the Euclidean distance (m) from the peg tip to its fully inserted position.
 * Success: the tip within ``SUCCESS_DEPTH`` = 5 mm of full depth and inside the hole. By default
   (``terminate_on_success``) the episode ends there: a LAST step with discount 0. Otherwise it
@@ -23,15 +28,16 @@ Conventions (shared by the single env and the batched ``RolloutSampler``, throug
 
 The peg's position is taken from the slide joints (the wrist) plus the grasp offset; the wrist's
 small rotational compliance (< 0.1 deg at 10 N) is neglected there.
+
+``TaskSpec``, ``draw_episode`` and the other episode helpers are re-exported from
+``tasks.episode`` for the callers that import them from here.
 """
 
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
 
 import dm_env
-import mujoco
 import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco import wrapper
@@ -40,130 +46,37 @@ from dm_env import specs
 
 from tasks import executor
 from tasks.controllers import ACTION_LIMIT
-from tasks.pegs import PegSpec
-from tasks.scene import HOLE_DEPTH, compile_scene
+from tasks.episode import (
+    MAX_STEPS,
+    MM,
+    SUCCESS_DEPTH,
+    EpisodeInit,
+    Episodes,
+    TaskSpec,
+    apply_episode,
+    clip_action,
+    draw_episode,
+    reset_data,
+)
+from tasks.scene import compile_scene
 
-SUCCESS_DEPTH = 0.005
-MAX_STEPS = 50
-MM = 1e-3
-
-
-@dataclass(frozen=True, eq=False)
-class TaskSpec:
-    """Everything that defines one task and the randomness of its resets (lengths in metres)."""
-
-    peg: PegSpec
-    label: str
-    hole_error: tuple[float, float] = (0.0, 0.0)
-    state_noise: float = 1.0 * MM
-    fixed_noise: tuple[float, float] = (0.0, 0.0)
-    """A horizontal state offset shared by every reset of the task (m): the per-task reading of the
-    paper's state noise (suite ``sim-tasknoise``), added to the per-reset draw of ``state_noise``."""
-    grasp_error: float = 0.0
-    grasp_yaw: float = 0.0
-    start_offset: float = 0.5 * MM
-    start_height: float = 10.0 * MM
-    max_steps: int = MAX_STEPS
-    terminate_on_success: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("state_noise", "grasp_error", "grasp_yaw", "start_offset"):
-            if not np.isfinite(getattr(self, name)) or getattr(self, name) < 0:
-                raise ValueError(f"TaskSpec.{name} must be >= 0, got {getattr(self, name)!r}")
-        if self.start_height <= 0:
-            raise ValueError(f"TaskSpec.start_height must be > 0 m, got {self.start_height!r}")
-        if self.max_steps < 1:
-            raise ValueError(f"TaskSpec.max_steps must be >= 1, got {self.max_steps!r}")
-        if len(self.fixed_noise) != 2 or not np.all(np.isfinite(self.fixed_noise)):
-            raise ValueError(f"TaskSpec.fixed_noise must be 2 finite numbers, got {self.fixed_noise!r}")
-        if len(self.hole_error) != 2:
-            raise ValueError(f"TaskSpec.hole_error must have 2 entries, got {self.hole_error!r}")
-
-
-@dataclass(frozen=True)
-class EpisodeInit:
-    """One reset's draws: state noise (3,), grasp offset (x, y, yaw), start end-effector position (3,)."""
-
-    noise: np.ndarray
-    grasp: np.ndarray
-    start: np.ndarray
-
-
-def draw_episode(spec: TaskSpec, rng: np.random.Generator) -> EpisodeInit:
-    """Draw one reset of ``spec`` from ``rng`` (always 7 uniforms, in a fixed order)."""
-    u = rng.uniform(-1.0, 1.0, size=7)
-    noise = np.array([u[0], u[1], 0.0]) * spec.state_noise + np.array([*spec.fixed_noise, 0.0])
-    grasp = np.array([u[2] * spec.grasp_error, u[3] * spec.grasp_error, u[4] * spec.grasp_yaw])
-    start = np.array([spec.hole_error[0] + u[5] * spec.start_offset,
-                      spec.hole_error[1] + u[6] * spec.start_offset,
-                      HOLE_DEPTH + spec.start_height])
-    return EpisodeInit(noise=noise, grasp=grasp, start=start)
-
-
-def apply_episode(model: mujoco.MjModel, peg_body: int, init: EpisodeInit) -> None:
-    """Put the grasp pose of ``init`` into ``model`` (the peg body's pose under the wrist)."""
-    model.body_pos[peg_body] = (init.grasp[0], init.grasp[1], 0.0)
-    half = init.grasp[2] / 2
-    model.body_quat[peg_body] = (np.cos(half), 0.0, 0.0, np.sin(half))
-
-
-def reset_data(model: mujoco.MjModel, data: mujoco.MjData, init: EpisodeInit) -> None:
-    """Reset ``data`` to the start of an episode: at rest, set-point at the start position."""
-    mujoco.mj_resetData(model, data)
-    data.qpos[:3] = init.start
-    data.ctrl[:3] = init.start
-    mujoco.mj_forward(model, data)
-
-
-class EpisodeBatch:
-    """The task-frame bookkeeping of n episodes (states, rewards, success) as arrays."""
-
-    def __init__(self, specs_: list[TaskSpec], inits: list[EpisodeInit]) -> None:
-        self.assumed_goal = np.array([[s.hole_error[0], s.hole_error[1], 0.0] for s in specs_])
-        self.grasp = np.array([[i.grasp[0], i.grasp[1], 0.0] for i in inits])
-        self.noise = np.array([i.noise for i in inits])
-        # Where the tip may be while below the rim without having gone through a wall.
-        self.inside = np.array([s.peg.radius + s.peg.clearance + 1 * MM for s in specs_])
-
-    def state(self, ee: np.ndarray) -> np.ndarray:
-        return ee - self.assumed_goal + self.noise
-
-    def true_goal_state(self) -> np.ndarray:
-        """The true fully inserted end-effector position in the state frame (the expert's goal)."""
-        return -self.grasp - self.assumed_goal + self.noise
-
-    def true_rel(self, ee: np.ndarray) -> np.ndarray:
-        return ee + self.grasp
-
-    def reward(self, ee: np.ndarray) -> np.ndarray:
-        rel = self.true_rel(ee)
-        return -np.sqrt(np.einsum("ij,ij->i", rel, rel))
-
-    def success(self, ee: np.ndarray) -> np.ndarray:
-        rel = self.true_rel(ee)
-        return (rel[:, 2] <= SUCCESS_DEPTH) & (np.hypot(rel[:, 0], rel[:, 1]) <= self.inside)
-
-
-def clip_action(action: object) -> np.ndarray:
-    """Validate a (3,) displacement and clip it to +-ACTION_LIMIT per axis (the executed u')."""
-    a = np.asarray(action, dtype=float)
-    if a.shape != (3,):
-        raise ValueError(f"action must have shape (3,), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"action must be finite, got {a}")
-    return np.clip(a, -ACTION_LIMIT, ACTION_LIMIT)
+__all__ = ["MAX_STEPS", "MM", "SUCCESS_DEPTH", "EpisodeInit", "PegInHoleEnv", "PegInHoleTask", "TaskSpec",
+           "apply_episode", "clip_action", "draw_episode", "reset_data"]
 
 
 class PegInHoleTask(control.Task):
-    """The dm_control task: resets, observations, reward and termination of one peg-in-hole task."""
+    """The dm_control task: its hooks draw a reset, run the shared episode step and read its results.
+
+    ``stepper`` is the ``executor.Stepper`` over the env's physics; the env sets it (a caller may
+    swap in one that records the substeps) and every reset builds the episode over it.
+    """
 
     def __init__(self, spec: TaskSpec, rng: np.random.Generator) -> None:
         self.spec = spec
         self._rng = rng
-        self.episode: EpisodeBatch | None = None
+        self.stepper: executor.Stepper | None = None
+        self.episode: Episodes | None = None
         self.init: EpisodeInit | None = None
-        self.report: executor.StepReport | None = None
-        self.filt = np.zeros((1, 6))
         scene = compile_scene(spec.peg)
         self.peg_body = scene.peg_body
         self.tare = scene.tare[None]
@@ -172,58 +85,51 @@ class PegInHoleTask(control.Task):
     def random(self) -> np.random.Generator:
         return self._rng
 
+    def reseed(self, rng: np.random.Generator) -> None:
+        """Draw the following resets from ``rng``."""
+        self._rng = rng
+
     def initialize_episode(self, physics) -> None:
         self.init = draw_episode(self.spec, self._rng)
         apply_episode(physics.model.ptr, self.peg_body, self.init)
         reset_data(physics.model.ptr, physics.data.ptr, self.init)
-        self.episode = EpisodeBatch([self.spec], [self.init])
-        self.filt = np.zeros((1, 6))
-        self.report = None
+        self.episode = Episodes([self.spec], [self.init], [(np.zeros(1, dtype=np.int64), self.stepper)],
+                                self.tare, count_warnings=True)
 
-    def before_step(self, action, physics) -> None:  # the executor replaces physics.step
-        pass
-
-    def ee(self, physics) -> np.ndarray:
-        return physics.data.qpos[None, :3].copy()
+    def before_step(self, action, physics) -> None:
+        """Run the step (Algorithm 3 and the episode rules) on the clipped ``action`` (3,)."""
+        self.episode.step(clip_action(action)[None])
 
     def get_observation(self, physics) -> OrderedDict:
-        ee = self.ee(physics)
-        wrench = self.filt[0] if self.report is None else self.report.wrench[0]
-        peak = 0.0 if self.report is None else float(self.report.peak_force[0])
-        return OrderedDict(
-            state=self.episode.state(ee)[0],
-            true_rel_pos=self.episode.true_rel(ee)[0],
-            wrench=wrench.copy(),
-            peak_force=np.float64(peak),
-        )
+        ep = self.episode
+        return OrderedDict(state=ep.state()[0], wrench=ep.wrench[0].copy(),
+                           peak_force=np.float64(ep.peak_force[0]))
 
     def observation_spec(self, physics) -> OrderedDict:
         return OrderedDict(
             state=specs.Array((3,), np.float64, "state"),
-            true_rel_pos=specs.Array((3,), np.float64, "true_rel_pos"),
             wrench=specs.Array((6,), np.float64, "wrench"),
             peak_force=specs.Array((), np.float64, "peak_force"),
         )
 
     def get_reward(self, physics) -> float:
-        return float(self.episode.reward(self.ee(physics))[0])
-
-    def success(self, physics) -> bool:
-        return bool(self.episode.success(self.ee(physics))[0])
+        return float(self.episode.last.reward[0])
 
     def get_termination(self, physics) -> float | None:
-        return 0.0 if self.spec.terminate_on_success and self.success(physics) else None
+        return self.episode.discount(0)
 
     def action_spec(self, physics) -> specs.BoundedArray:
         return specs.BoundedArray((3,), np.float64, -ACTION_LIMIT, ACTION_LIMIT, "displacement")
 
 
 class PegInHoleEnv(control.Environment):
-    """A peg-in-hole task; ``step`` runs Algorithm 3 instead of a fixed number of substeps.
+    """A peg-in-hole task; a step runs Algorithm 3 (through the task's hooks) instead of fixed substeps.
 
-    ``last_info`` holds the per-step facts: ``success``, ``insertion_step`` (1-based, or None),
-    ``peak_force`` (N), ``guard`` / ``lifted`` (Algorithm 3 branches taken), ``substeps``,
-    ``warnings`` (MuJoCo warnings raised during the step) and ``action`` (the executed u').
+    ``last_info`` holds the facts of the last step: ``success``, ``insertion_step`` (1-based, or
+    None), ``peak_force`` (N), ``guard`` / ``lifted`` (Algorithm 3 branches taken), ``substeps``,
+    ``warnings`` (MuJoCo warnings raised during the step), ``action`` (the executed u') and,
+    privileged, ``true_rel_pos``. ``privileged_info()`` gives the privileged quantities of the
+    current state.
     """
 
     def __init__(self, spec: TaskSpec, rng: np.random.Generator | int = 0) -> None:
@@ -233,43 +139,40 @@ class PegInHoleEnv(control.Environment):
         physics = dm_mujoco.Physics.from_model(wrapper.MjModel(scene.new_model()))
         super().__init__(physics, PegInHoleTask(spec, rng), legacy_step=False)
         self.spec = spec
-        self._stepper = executor.SerialStepper([physics.model.ptr], [physics.data.ptr])
-        self._ids = np.zeros(1, dtype=np.int64)
+        self._stepper: executor.Stepper = executor.SerialStepper([physics.model.ptr], [physics.data.ptr])
         self.last_info: dict = {}
-        self._insertion_step: int | None = None
 
     def reset(self) -> dm_env.TimeStep:
-        self._insertion_step = None
         self.last_info = {}
+        self._task.stepper = self._stepper
         return super().reset()
 
+    def reseed(self, rng: np.random.Generator | int) -> None:
+        """Draw the following resets from ``rng`` (a generator, or a seed for a new one)."""
+        self._task.reseed(rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng))
+
     def step(self, action) -> dm_env.TimeStep:
+        """dm_env plumbing only: the task's hooks run the step and decide its reward and end."""
         if self._reset_next_step:
             return self.reset()
         task = self._task
-        u = clip_action(action)
-        warn0 = self._stepper.warnings(self._ids)
-        task.report = executor.execute(self._stepper, self._ids, u[None], task.filt, task.tare)
+        task.before_step(action, self._physics)
         self._step_count += 1
-        success = task.success(self._physics)
-        if success and self._insertion_step is None:
-            self._insertion_step = self._step_count
-        self.last_info = dict(
-            success=success, insertion_step=self._insertion_step,
-            peak_force=float(task.report.peak_force[0]), guard=bool(task.report.guard[0]),
-            lifted=bool(task.report.lifted[0]), substeps=int(task.report.substeps[0]),
-            warnings=int(self._stepper.warnings(self._ids)[0] - warn0[0]), action=u,
-        )
+        self.last_info = task.episode.step_info(0)
         reward = task.get_reward(self._physics)
         obs = task.get_observation(self._physics)
         discount = task.get_termination(self._physics)
-        if discount is None and self._step_count >= self.spec.max_steps:
-            discount = 1.0
         if discount is not None:
             self._reset_next_step = True
             return dm_env.TimeStep(dm_env.StepType.LAST, reward, discount, obs)
         return dm_env.TimeStep(dm_env.StepType.MID, reward, 1.0, obs)
 
+    def privileged_info(self) -> dict:
+        """The current episode's privileged quantities (see ``tasks.episode.Episodes.privileged``)."""
+        if self._task.episode is None:
+            raise RuntimeError("privileged_info() needs a reset first")
+        return self._task.episode.privileged(0)
+
     def expert_goal(self) -> np.ndarray:
         """The accurate goal of the current episode in its state frame (for the expert)."""
-        return self._task.episode.true_goal_state()[0]
+        return self.privileged_info()["true_goal_state"]

@@ -19,6 +19,10 @@ move ends early, at about 100 substeps, and a blocked one at the guard or at 150
 substeps (5 ms, i.e. 15 checks per step, like the paper's 6 Hz over 3 s), DELTA = 0.1 mm,
 F_TS = 10 N, A_Z = 3 mm, FILTER_ALPHA = 0.5.
 
+The executor reaches the simulations only through a ``Stepper`` (``SerialStepper``: one MjData
+each; ``BatchStepper``: a ``mujoco.batch.Batch``); a ``SeparateSims`` stepper gets the cheaper
+per-simulation path on Python floats.
+
 The wrench is the contact wrench *on the peg* (the sensor reading minus the peg's weight, sign
 flipped), so ``f_z > 0`` means the world pushes the peg up. Positions are read from ``qpos``
 (current after a step) and forces from ``sensordata`` (computed at the last substep's start):
@@ -29,7 +33,9 @@ bit-identical.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import mujoco
 import numpy as np
@@ -46,14 +52,51 @@ MAX_CHUNKS = int(round(DELTA_T / TIMESTEP)) // CHUNK
 N_WARNINGS = int(mujoco.mjtWarning.mjNWARNING)
 
 
+class Stepper(Protocol):
+    """The simulations Algorithm 3 drives, addressed by index: all the physics the executor touches.
+
+    ``ids`` are indices into the stepper's simulations; ``qpos3`` and ``sensors`` return (k, 3) and
+    (k, 6) arrays (the wrist position and the raw F/T reading), ``set_target`` writes (k, 3)
+    impedance set-points, ``warnings`` (k,) counts of MuJoCo warnings raised so far.
+    """
+
+    def __len__(self) -> int: ...
+
+    def step(self, ids: np.ndarray, nstep: int) -> None: ...
+
+    def qpos3(self, ids: np.ndarray) -> np.ndarray: ...
+
+    def sensors(self, ids: np.ndarray) -> np.ndarray: ...
+
+    def set_target(self, ids: np.ndarray, target: np.ndarray) -> None: ...
+
+    def warnings(self, ids: np.ndarray) -> np.ndarray: ...
+
+
+@runtime_checkable
+class SeparateSims(Stepper, Protocol):
+    """A ``Stepper`` whose simulation i is its own ``MjData``, current between ``step`` calls.
+
+    For such a stepper ``execute`` runs each simulation to the end of its step on Python floats,
+    reading and writing the MjData directly and advancing it only through ``step`` (so a subclass
+    that records or sub-divides ``step`` still sees every substep). That is cheaper than the
+    array path for the one or few simulations a serial stepper holds.
+    """
+
+    def data(self, i: int) -> mujoco.MjData: ...
+
+
 class SerialStepper:
     """Steps a list of (MjModel, MjData) pairs one by one with ``mj_step(m, d, nstep)``."""
 
-    def __init__(self, models: list[mujoco.MjModel], datas: list[mujoco.MjData]) -> None:
-        self.models, self.datas = models, datas
+    def __init__(self, models: Sequence[mujoco.MjModel], datas: Sequence[mujoco.MjData]) -> None:
+        self.models, self.datas = list(models), list(datas)
 
     def __len__(self) -> int:
         return len(self.datas)
+
+    def data(self, i: int) -> mujoco.MjData:
+        return self.datas[i]
 
     def step(self, ids: np.ndarray, nstep: int) -> None:
         for i in ids:
@@ -115,11 +158,12 @@ class StepReport:
     lifted: np.ndarray  # (n,) bool, the peg was lifted by A_Z
 
 
-def execute(stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray, tare: np.ndarray) -> StepReport:
+def execute(stepper: Stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray,
+            tare: np.ndarray) -> StepReport:
     """Run Algorithm 3 for the displacements ``actions`` (n, 3) on simulations ``ids``.
 
     ``filt`` (n, 6) is the filter state carried across steps (updated in place); ``tare`` (n, 6)
-    the F/T reading of each simulation at rest in free space. A plain ``SerialStepper`` runs each
+    the F/T reading of each simulation at rest in free space. A ``SeparateSims`` stepper runs each
     simulation to the end of its step on Python floats (cheapest between chunks); other steppers
     run all simulations chunk by chunk on arrays. Both evaluate the same expressions in the same
     order, so they decide identically and return identical numbers.
@@ -129,10 +173,10 @@ def execute(stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray, tar
     substeps = np.zeros(n, dtype=np.int64)
     guard = np.zeros(n, dtype=bool)
     lifted = np.zeros(n, dtype=bool)
-    if isinstance(stepper, SerialStepper) and type(stepper).step is SerialStepper.step:
-        for k, i in enumerate(ids):
+    if _separate_sims(stepper):
+        for k in range(n):
             peak[k], substeps[k], guard[k], lifted[k] = _execute_one(
-                stepper.models[i], stepper.datas[i], actions[k], filt[k], tare[k])
+                stepper, ids[k:k + 1], actions[k], filt[k], tare[k])
         return StepReport(wrench=filt.copy(), peak_force=peak, substeps=substeps, guard=guard, lifted=lifted)
     goal = stepper.qpos3(ids) + actions
     stepper.set_target(ids, goal)
@@ -148,11 +192,23 @@ def execute(stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray, tar
     return StepReport(wrench=filt.copy(), peak_force=peak, substeps=substeps, guard=guard, lifted=lifted)
 
 
+_SEPARATE: dict[type, bool] = {}
+
+
+def _separate_sims(stepper: Stepper) -> bool:
+    """``isinstance(stepper, SeparateSims)``, cached per class (the protocol check costs ~10 us a step)."""
+    cls = type(stepper)
+    known = _SEPARATE.get(cls)
+    if known is None:
+        known = _SEPARATE[cls] = isinstance(stepper, SeparateSims)
+    return known
+
+
 _B = 1 - FILTER_ALPHA
 _D2 = DELTA * DELTA
 
 
-def _run(stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool) -> None:
+def _run(stepper: Stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool) -> None:
     active = np.arange(len(ids))
     for _ in range(MAX_CHUNKS):
         sims = ids[active]
@@ -178,31 +234,34 @@ def _run(stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool)
         active = active[~done]
 
 
-def _execute_one(m, d, action, filt_row, tare_row) -> tuple[float, int, bool, bool]:
-    """Algorithm 3 for one simulation on Python floats (the serial fast path of ``execute``)."""
+def _execute_one(stepper: SeparateSims, one: np.ndarray, action, filt_row,
+                 tare_row) -> tuple[float, int, bool, bool]:
+    """Algorithm 3 for simulation ``one[0]`` on Python floats (the ``SeparateSims`` path of ``execute``)."""
+    d = stepper.data(int(one[0]))
     q = d.qpos[:3].tolist()
     a = action.tolist()
     goal = [q[0] + a[0], q[1] + a[1], q[2] + a[2]]
     d.ctrl[:3] = goal
     f = filt_row.tolist()
     tare = tare_row.tolist()
-    peak, sub, guard = _run_one(m, d, goal, f, tare, True)
+    peak, sub, guard = _run_one(stepper, one, d, goal, f, tare, True)
     lifted = f[2] > F_TS
     if lifted:
         q = d.qpos[:3].tolist()
         goal = [q[0] + 0.0, q[1] + 0.0, q[2] + A_Z]
         d.ctrl[:3] = goal
-        peak2, sub2, _ = _run_one(m, d, goal, f, tare, False)
+        peak2, sub2, _ = _run_one(stepper, one, d, goal, f, tare, False)
         peak, sub = max(peak, peak2), sub + sub2
     filt_row[:] = f
     return peak, sub, guard, lifted
 
 
-def _run_one(m, d, goal, f, tare, use_guard: bool) -> tuple[float, int, bool]:
+def _run_one(stepper: SeparateSims, one, d, goal, f, tare, use_guard: bool) -> tuple[float, int, bool]:
     gx, gy, gz = goal
     peak, sub = 0.0, 0
+    step = stepper.step
     for _ in range(MAX_CHUNKS):
-        mujoco.mj_step(m, d, CHUNK)
+        step(one, CHUNK)
         sub += CHUNK
         s = d.sensordata[:6].tolist()
         r = [tare[k] - s[k] for k in range(6)]

@@ -6,6 +6,10 @@ which are clipped and executed by Algorithm 3 on every still-running episode in 
 executor. Episodes that ended (success, or 50 steps) stop stepping; their rows are still passed
 to the policy, and their actions are ignored.
 
+The episode rules (state, reward, success, termination, time limit) are those of
+``tasks.episode.Episodes``, which the dm_env steps too; this module builds the simulations and
+records the trajectories.
+
 Stepping is serial (``mj_step`` per simulation) or batched (``mujoco.batch.Batch`` on several
 threads, one batch per group of tasks whose models share a data layout). Both run the same
 executor on the same numbers in the same order, and give bit-identical trajectories.
@@ -18,6 +22,7 @@ env-step counter, so a resumed run continues bit-identically.
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,8 +31,7 @@ import mujoco.batch
 import numpy as np
 
 from tasks import executor
-from tasks.controllers import ACTION_LIMIT
-from tasks.env import EpisodeBatch, TaskSpec, apply_episode, draw_episode, reset_data
+from tasks.episode import EpisodeInit, Episodes, TaskSpec, apply_episode, draw_episode, reset_data
 from tasks.policy import Policy
 from tasks.scene import compile_scene
 from tasks.trajectory import Trajectory
@@ -74,15 +78,26 @@ class RolloutSampler:
 
 
 def _layout_key(model: mujoco.MjModel) -> tuple:
-    """Models with equal sizes give MjData the same layout and can share one Batch."""
-    return (model.nq, model.nv, model.nu, model.na, model.nbody, model.njnt, model.ngeom, model.nsite,
-            model.nsensor, model.nsensordata, model.nmesh)
+    """Models with equal sizes give MjData the same layout and can share one Batch.
+
+    Every size of the model counts (``nbvh`` differs between pegs whose other sizes agree, and
+    MjData holds BVH state), which never merges two models a Batch would refuse; it splits none
+    of the ``sim`` groups (equal shapes have equal sizes). Grouping never changes the numbers.
+    """
+    return tuple(getattr(model, name) for name in _size_fields())
+
+
+@functools.cache
+def _size_fields() -> tuple[str, ...]:
+    """The names of MjModel's integer sizes (``nq``, ``nbvh``, ``nmeshvert``, ...)."""
+    m = mujoco.MjModel.from_xml_string("<mujoco/>")
+    return tuple(name for name in dir(m) if name.startswith("n") and isinstance(getattr(m, name), int))
 
 
 class _Sims:
     """The physics of n episode rows: per-row models, a stepper, and each row's tare."""
 
-    def __init__(self, specs_: list[TaskSpec], inits, batched: bool, threads: int) -> None:
+    def __init__(self, specs_: list[TaskSpec], inits: list[EpisodeInit], batched: bool, threads: int) -> None:
         n = len(specs_)
         scenes = [compile_scene(s.peg) for s in specs_]
         self.tare = np.array([sc.tare for sc in scenes])
@@ -116,65 +131,43 @@ class _Sims:
             self.steppers.append((np.array(rows), executor.BatchStepper(batch)))
 
 
-def run_episodes(rows: list[int], specs_: list[TaskSpec], inits, policy: Policy, batched: bool = True,
-                 threads: int = 2) -> list[Trajectory]:
+def run_episodes(rows: list[int], specs_: list[TaskSpec], inits: list[EpisodeInit], policy: Policy,
+                 batched: bool = True, threads: int = 2) -> list[Trajectory]:
     """Roll ``policy`` out on one episode per row (task ``rows[i]``, reset ``inits[i]``)."""
     n = len(rows)
     sims = _Sims(specs_, inits, batched, threads)
-    ep = EpisodeBatch(specs_, inits)
-    max_steps = max(s.max_steps for s in specs_)
-    limit = np.array([s.max_steps for s in specs_])
-    stop_on_success = np.array([s.terminate_on_success for s in specs_])
+    eps = Episodes(specs_, inits, sims.steppers, sims.tare)
     policy.reset(rows)
     if getattr(policy, "privileged", False):
-        policy.set_true_goals(ep.true_goal_state())
+        policy.set_true_goals(eps.frame.true_goal_state())
 
-    ee = _gather(sims, n)
-    obs = np.zeros((max_steps + 1, n, 3))
-    act = np.zeros((max_steps, n, 3))
-    rew = np.zeros((max_steps, n))
-    suc = np.zeros((max_steps, n), dtype=bool)
-    rel = np.zeros((max_steps, n, 3))
-    wrench = np.zeros((max_steps, n, 6))
-    peak = np.zeros((max_steps, n))
-    filt = np.zeros((n, 6))
-    length = np.zeros(n, dtype=np.int64)
-    alive = np.ones(n, dtype=bool)
-    obs[0] = ep.state(ee)
-    for t in range(max_steps):
+    T_max = eps.max_steps
+    obs = np.zeros((T_max + 1, n, 3))
+    act = np.zeros((T_max, n, 3))
+    rew = np.zeros((T_max, n))
+    suc = np.zeros((T_max, n), dtype=bool)
+    rel = np.zeros((T_max, n, 3))
+    wrench = np.zeros((T_max, n, 6))
+    peak = np.zeros((T_max, n))
+    obs[0] = eps.state()
+    for t in range(T_max):
         a = np.asarray(policy.act(obs[t].copy(), t), dtype=float)
         if a.shape != (n, 3):
             raise ValueError(f"policy.act returned shape {a.shape}, expected {(n, 3)}")
-        if not np.all(np.isfinite(a[alive])):
-            raise ValueError("policy.act returned non-finite actions")
-        a = np.clip(a, -ACTION_LIMIT, ACTION_LIMIT)
-        live = np.flatnonzero(alive)
-        for group_rows, stepper in sims.steppers:
-            mask = alive[group_rows]
-            if not mask.any():
-                continue
-            ids = np.flatnonzero(mask)
-            r = group_rows[ids]
-            f = filt[r]
-            rep = executor.execute(stepper, ids, a[r], f, sims.tare[r])
-            filt[r] = f
-            wrench[t, r] = rep.wrench
-            peak[t, r] = rep.peak_force
-        ee_new = _gather(sims, n)
-        ee = np.where(alive[:, None], ee_new, ee)
-        obs[t + 1] = ep.state(ee)
-        act[t, live] = a[live]
-        rew[t, live] = ep.reward(ee)[live]
-        s = ep.success(ee)
-        suc[t, live] = s[live]
-        rel[t, live] = ep.true_rel(ee)[live]
-        length[live] += 1
-        alive &= ~(s & stop_on_success) & (length < limit)
-        if not alive.any():
+        out = eps.step(a)
+        live = out.live
+        obs[t + 1] = out.state
+        act[t, live] = out.actions[live]
+        rew[t, live] = out.reward[live]
+        suc[t, live] = out.success[live]
+        rel[t, live] = out.true_rel[live]
+        wrench[t, live] = out.wrench[live]
+        peak[t, live] = out.peak_force[live]
+        if eps.done:
             break
     trajs = []
     for i in range(n):
-        T = length[i]
+        T = eps.length[i]
         trajs.append(Trajectory(
             task_id=rows[i], obs=obs[:T, i].copy(), actions=act[:T, i].copy(), rewards=rew[:T, i].copy(),
             next_obs=obs[1:T + 1, i].copy(), success=suc[:T, i].copy(),
@@ -182,10 +175,3 @@ def run_episodes(rows: list[int], specs_: list[TaskSpec], inits, policy: Policy,
                   "wrench": wrench[:T, i].copy()},
         ))
     return trajs
-
-
-def _gather(sims: _Sims, n: int) -> np.ndarray:
-    ee = np.zeros((n, 3))
-    for rows, stepper in sims.steppers:
-        ee[rows] = stepper.qpos3(np.arange(len(rows)))
-    return ee

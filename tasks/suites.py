@@ -35,7 +35,7 @@ Only methods that declare themselves privileged are handed one.
 from __future__ import annotations
 
 import zlib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +68,7 @@ class Suite:
         """The number of tasks in this split."""
         return len(self.task_ids)
 
-    def __iter__(self) -> Iterable[int]:
+    def __iter__(self) -> Iterator[int]:
         """The task ids of this split, in increasing order (``for task_id in suite``)."""
         return iter(self.task_ids)
 

@@ -56,8 +56,9 @@ def test_success_ends_the_episode_with_discount_zero_and_timeout_with_one():
         ts = env.step(controllers.pi_h(ts.observation["state"], k, env.expert_goal()))
         k += 1
     assert env.last_info["success"] and ts.discount == 0.0 and env.last_info["insertion_step"] == k
-    assert ts.observation["true_rel_pos"][2] <= SUCCESS_DEPTH
-    assert ts.reward == pytest.approx(-np.linalg.norm(ts.observation["true_rel_pos"]))
+    rel = env.last_info["true_rel_pos"]
+    assert rel[2] <= SUCCESS_DEPTH and np.array_equal(rel, env.privileged_info()["true_rel_pos"])
+    assert ts.reward == pytest.approx(-np.linalg.norm(rel))
     # The step after LAST starts a new episode.
     assert env.step(np.zeros(3)).step_type == dm_env.StepType.FIRST
     # A policy that stays away runs into the 50-step limit: LAST with discount 1.
@@ -67,6 +68,39 @@ def test_success_ends_the_episode_with_discount_zero_and_timeout_with_one():
         ts = env.step(np.array([0.0, 0.0, 0.002]))
         n += 1
     assert n == 50 and ts.discount == 1.0 and not env.last_info["success"]
+
+
+@pytest.mark.parametrize("suite,task", [("sim", 40), ("pegs14", 12)])
+def test_observation_holds_no_privileged_quantity(suite, task):
+    """The task (true offset, true goal, grasp error) is info, never observed: a flattening wrapper
+    must not leak it. The observation is the 3-D state plus the F/T readings."""
+    env = suites.load(suite).env(task)
+    ts = env.reset()
+    assert list(env.observation_spec()) == ["state", "wrench", "peak_force"]
+    ts = env.step(np.zeros(3))
+    assert set(ts.observation) == {"state", "wrench", "peak_force"}
+    priv = env.privileged_info()
+    flat = np.concatenate([np.ravel(v) for v in ts.observation.values()])
+    # Depth is observable (the state's z is the tip's height over full depth); the horizontal task
+    # offset is what must not appear.
+    assert not np.isin(priv["true_rel_pos"][:2], flat).any()
+    assert not np.isin(priv["true_goal_state"][:2], flat).any()
+    # The privileged offset is the state's error: state - true goal == tip - inserted position.
+    assert np.allclose(ts.observation["state"] - priv["true_goal_state"], priv["true_rel_pos"], atol=1e-12)
+    assert np.array_equal(env.last_info["true_rel_pos"], priv["true_rel_pos"])
+
+
+def test_privileged_info_needs_a_reset_and_reseed_repeats_the_draws():
+    env = suites.load("pegs14").env(3)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.privileged_info()
+    env.reseed(11)
+    a = env.reset().observation["state"]
+    grasp = env.privileged_info()["grasp_error"]
+    env.reset()
+    env.reseed(np.random.default_rng(11))
+    assert np.array_equal(env.reset().observation["state"], a)
+    assert np.array_equal(env.privileged_info()["grasp_error"], grasp) and np.any(grasp != 0)
 
 
 def test_terminate_on_success_can_be_switched_off():

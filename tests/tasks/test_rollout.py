@@ -22,6 +22,14 @@ def test_batched_stepping_is_bit_identical_to_serial(name):
     assert _same(serial, batched)
 
 
+def test_batched_rollouts_group_pegs_whose_models_differ_only_in_bvh_size():
+    """S-2 (task 0) and USB (task 12) agree on every size but ``nbvh``: one Batch would refuse them."""
+    s = suites.load("pegs14", "test")
+    serial = s.sampler(1, batched=False).rollouts([0, 12], controllers.HandEngineeredPolicy(), 1)
+    batched = s.sampler(1, batched=True).rollouts([0, 12], controllers.HandEngineeredPolicy(), 1)
+    assert _same(serial, batched)
+
+
 def test_sampler_protocol_task_major_order_and_env_steps():
     s = suites.load("sim", "train")
     sampler = s.sampler(0)

@@ -29,6 +29,14 @@ def test_sim_splits_are_disjoint_draws_of_the_paper_distribution():
     assert suites.load("sim", "train", 6).spec(0).hole_error != train.spec(0).hole_error
 
 
+def test_suite_len_and_iteration_are_over_its_task_ids():
+    train, test, p14 = suites.load("sim", "train"), suites.load("sim", "test"), suites.load("pegs14")
+    assert (len(train), len(test), len(p14)) == (40, 20, 14)
+    assert list(test) == test.task_ids == list(range(40, 60))
+    assert [p14.label(t) for t in p14] == PEGS14
+    assert list(iter(train)) == list(iter(train))  # a fresh iterator each time
+
+
 def test_demonstration_is_the_same_every_call_and_succeeds():
     s = suites.load("sim", "test", 2)
     a = s.demonstration(45)

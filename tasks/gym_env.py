@@ -1,0 +1,114 @@
+"""Every suite task as a gymnasium environment: a thin wrapper of ``tasks.env.PegInHoleEnv``.
+
+For users of gymnasium-based libraries; the benchmark itself steps ``RolloutSampler``. The
+wrapper adds no episode rule of its own: it steps the dm_env, whose step is the one of
+``tasks.episode`` that the rollouts use, so the numbers are the same as everywhere else.
+
+Usage (gymnasium is an optional dependency, imported only by this module)::
+
+    import gymnasium
+    import tasks.gym_env  # registers the id below
+
+    env = gymnasium.make("mrpl_bench/PegInHole-v0", suite="sim", split="test", task_id=40)
+    # or, without the import: gymnasium.make("tasks.gym_env:mrpl_bench/PegInHole-v0", suite=..., ...)
+    # or: env = tasks.gym_env.make("pegs14", "test", 12)
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+One id, ``mrpl_bench/PegInHole-v0``, for every task: ``suite`` (``tasks.suites.names()``),
+``split``, ``task_id`` (``list(tasks.suites.load(suite, split))``) and ``suite_seed`` (the seed
+the suite's tasks are drawn from, 0 as in the benchmark) pick the task.
+
+* Observation: the paper's 3-D state (m, float64) in a Box of +-``STATE_BOUND`` m.
+* Action: a displacement, ``Box(-ACTION_LIMIT, ACTION_LIMIT, (3,))`` m; larger ones are clipped.
+* ``terminated``: the peg was inserted (a terminal state); ``truncated``: the 50-step time limit.
+* ``info``: ``success``, ``insertion_step``, ``peak_force``, ``wrench``, ``guard``, ``lifted``,
+  ``substeps``, ``warnings``, ``action`` (the executed u') and the privileged quantities
+  (``true_rel_pos``, ``true_goal_state``, ``grasp_error``, ``state_noise``), for analysis only.
+* Seeding: ``reset(seed=s)`` reseeds the reset draws (gymnasium's ``np_random``, i.e.
+  ``numpy.random.default_rng(s)``), so the episode equals the first one of
+  ``PegInHoleEnv(spec, s)``; two ``reset(seed=s)`` give identical states.
+* ``render_mode="rgb_array"``: ``render()`` returns the side camera's image (``tasks.render``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as e:  # pragma: no cover - exercised only without gymnasium
+    raise ImportError("tasks.gym_env needs gymnasium (pip install gymnasium); "
+                      "the rest of tasks does not") from e
+
+from tasks import render, suites
+from tasks.controllers import ACTION_LIMIT
+
+ENV_ID = "mrpl_bench/PegInHole-v0"
+STATE_BOUND = 1.0
+"""Half-width of the observation Box (m). An episode starts within 30 mm of the goal and a step moves
+the set-point by at most 2 mm per axis (plus a 3 mm lift), so 50 steps stay well inside 1 m."""
+
+
+class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+    """One task of a suite (see the module docstring); ``dm_env`` is the wrapped ``PegInHoleEnv``."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, suite: str, split: str = "test", task_id: int | None = None, suite_seed: int = 0,
+                 render_mode: str | None = None) -> None:
+        tasks = suites.load(suite, split, suite_seed)
+        if task_id is None:
+            raise TypeError(f"PegInHoleGymEnv needs a task_id; suite {suite!r} split {split!r} has "
+                            f"{list(tasks)[0]}..{list(tasks)[-1]}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                             f"got {render_mode!r}")
+        self.task_id = int(task_id)
+        self.label = tasks.label(self.task_id)
+        self.dm_env = tasks.env(self.task_id)
+        self.render_mode = render_mode
+        self.observation_space = spaces.Box(-STATE_BOUND, STATE_BOUND, shape=(3,), dtype=np.float64)
+        self.action_space = spaces.Box(-ACTION_LIMIT, ACTION_LIMIT, shape=(3,), dtype=np.float64)
+        self._running = False
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.dm_env.reseed(self.np_random)
+        ts = self.dm_env.reset()
+        self._running = True
+        info = {"success": False, "wrench": ts.observation["wrench"].copy(), **self.dm_env.privileged_info()}
+        return ts.observation["state"].copy(), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self._running:
+            raise RuntimeError("the episode has ended (or never started): call reset()")
+        ts = self.dm_env.step(action)
+        terminated = ts.last() and ts.discount == 0.0
+        truncated = ts.last() and not terminated
+        self._running = not ts.last()
+        info = {**self.dm_env.last_info, "wrench": ts.observation["wrench"].copy(),
+                **self.dm_env.privileged_info()}
+        return ts.observation["state"].copy(), float(ts.reward), bool(terminated), bool(truncated), info
+
+    def privileged_info(self) -> dict[str, np.ndarray]:
+        """The current episode's privileged quantities (``PegInHoleEnv.privileged_info``)."""
+        return self.dm_env.privileged_info()
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        return render.frame(self.dm_env)
+
+
+def make(suite: str, split: str, task_id: int, suite_seed: int = 0, **kwargs: Any) -> gymnasium.Env:
+    """``gymnasium.make`` of task ``task_id`` of ``suite`` / ``split`` (with gymnasium's usual wrappers)."""
+    return gymnasium.make(ENV_ID, suite=suite, split=split, task_id=task_id, suite_seed=suite_seed, **kwargs)
+
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(ENV_ID, entry_point=f"{__name__}:PegInHoleGymEnv")
