@@ -43,7 +43,7 @@ Choices the paper leaves open, and deviations (each a config field, defaults = t
 Latent size: 5 (``latent_size``). The paper's text says the TEN ends in FC_10 and that TCRP takes a
 13-D input, which reads as a 10-D z; but FC_10 is exactly a mean and a variance of a 5-D z, the
 authors' released configuration uses 5, and with 5 the networks here have 822k parameters, the
-821k measured for the authors' code (DESIGN.md) up to their 7-D context. So 5 it is; 10 is one
+821k measured for the authors' released code on a 2-core machine, up to their 7-D context. So 5 it is; 10 is one
 override away.
 """
 

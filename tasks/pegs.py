@@ -24,7 +24,7 @@ A hole is the peg profile grown by half the nominal clearance on every side (mit
 every flank has exactly that per-side clearance). ``define_peg`` builds a ``PegSpec`` from any
 convex polygon or union of convex polygons (star-shaped about the origin) and a clearance.
 Round shapes are polygons: a 32-gon for round pegs and holes (MuJoCo collides convex pieces, and
-DESIGN.md asks for at least 32 around a round hole; its corners stand out 0.5 % of the radius,
+A round hole is built from at least 32 pieces; its corners stand out 0.5 % of the radius,
 40 um at 8 mm, well inside the 0.3 mm per-side clearance) and a 16-gon for the gear's root disk
 (the teeth, not the root, decide that fit). Fewer pieces make contact cheaper: a 64-gon halved
 the steps/s of the round tasks. Lengths are metres.

@@ -7,7 +7,7 @@ The peg body hangs under the wrist at the grasp pose; its origin is the peg tip.
 of the slides are the end-effector (nominal peg tip) position in world coordinates, which is why
 ``qpos[:3]`` is the end-effector position everywhere in this package.
 
-Contact settings (DESIGN.md, measured for tight fits): 0.5 ms timestep, ``implicitfast``,
+Contact settings (measured for tight fits): 0.5 ms timestep, ``implicitfast``,
 elliptic cones, ``solref="0.001 1"`` (time constant twice the timestep, the least MuJoCo keeps),
 ``solimp="0.99 0.999 0.0002"``, margin 0, condim 3. Penetration stays at a few micrometres, far
 under a tenth of the tightest per-side clearance here (RJ45: 0.15 mm).

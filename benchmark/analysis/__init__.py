@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from benchmark.analysis import claims, figures, sensitivity, table
+from benchmark.analysis import budgets, claims, figures, sensitivity, table
 from benchmark.analysis.frames import IncompleteCellWarning, Results, load_results
 
 __all__ = ["IncompleteCellWarning", "Results", "generate_all", "load_results"]
@@ -39,9 +39,10 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir), figures.fig7(results, out_dir)]
     _, table_paths = table.write(results, out_dir)
     _, sensitivity_paths = sensitivity.write(results, out_dir)
+    budget_paths = budgets.write(results, out_dir)
     _, claims_path = claims.write(results, out_dir)
     index = _write_index(results, out_dir, drawn)
-    paths = [p for d in drawn for p in d.paths] + table_paths + sensitivity_paths + [claims_path, index]
+    paths = [p for d in drawn for p in d.paths] + table_paths + sensitivity_paths + budget_paths + [claims_path, index]
     return paths
 
 
@@ -78,6 +79,8 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
         "",
         (out_dir / "sensitivity.md").read_text(encoding="utf-8").split("\n", 2)[2],
         "[PDF](sensitivity.pdf), [numbers](sensitivity.csv)",
+        "",
+        "Meta-training budgets and whether each curve reached its plateau: [budgets.md](budgets.md).",
         "",
     ]
     path = out_dir / "index.md"

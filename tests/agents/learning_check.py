@@ -5,7 +5,7 @@ held-out test tasks: MRPL's zero-trial success (z from the demonstration only), 
 first trial (z from the prior) and HE-NG's success, all on the same number of episodes per task.
 Run it by hand (it prints a progress log) with::
 
-    PYTHONPATH=. python tests/agents/learning_check.py --iterations 60 --eval-every 10
+    PYTHONPATH=. python tests/agents/learning_check.py --iterations 60 --eval-every 10 [--tuned]
 
 ``--oracle`` runs the same check with the task encoder replaced by the true hole error
 (``OracleLatents``): it measures what the residual SAC does once it is told the task, which
@@ -23,44 +23,26 @@ import torch
 
 import agents
 from agents.interface import Agent
+from benchmark.config import load_profile, method_config
 from tasks import suites
 
-REDUCED_MRPL: dict[str, object] = {
-    "policy_hidden": (256, 256),
-    "critic_hidden": (256, 256),
-    "encoder_hidden": (128, 128, 128),
-    "latent_size": 5,
-    "meta_batch": 8,
-    "batch_size": 32,
-    "context_batch_size": 32,
-    "num_initial_steps": 100,
-    "num_tasks_sample": 5,
-    "num_steps_prior": 50,
-    "num_steps_posterior": 0,
-    "num_extra_rl_steps_posterior": 50,
-    "num_train_steps_per_itr": 250,
-}
-"""The reduced MRPL of DESIGN.md: 2x256 actor/critics, 3x128 encoder, 5-D z, meta-batch 8 x 32,
-250 updates and 500 env steps per iteration."""
+def _profile_settings(method: str) -> dict[str, object]:
+    """The ``default`` profile's resolved settings of ``method``, in float32 (the thresholds of the
+    learning checks were measured in float32; pinned so that they hold on every CPU)."""
+    return {**method_config(load_profile("default"), method), "amp_bf16": False}
 
 
-TUNED_MRPL: dict[str, object] = {
-    **REDUCED_MRPL,
-    "reward_scale": 300.0,
-    "target_entropy": -3.0,
-    "gamma": 0.9,
-    "batch_size": 256,
-    "context_batch_size": 128,
-}
-"""The reduced MRPL with the overrides the tuning runs needed (see the report): reward scale 300, a
-learned entropy temperature (target -3), gamma 0.9, and 256 transitions (128 context) per task.
-With the paper's fixed temperature of 1 at reward scale 100, the entropy bonus (up to 3 ln 2 a
-step) outweighs the cost of a step spent on the rim (100 x 0.015 m), so the soft value prefers not
-to finish the episode; at gamma 0.99 the critics overestimate the states just above full depth and
-the policy learns to hover there."""
+FAST_MRPL: dict[str, object] = _profile_settings("mrpl")
+"""The default profile's MRPL (2x256 actor and critics, 3x128 encoder, 5-D z, meta-batch 8 x 32, 250
+updates and 500 env steps per iteration, reward scale 300, a learned entropy temperature with target
+-3, gamma 0.9): the settings of the CI checks and of the reference run."""
 
-FAST_MRPL: dict[str, object] = {**TUNED_MRPL, "batch_size": 32, "context_batch_size": 32}
-"""The CI variant: the tuned settings with the reduced MRPL's 32-transition batches (8x cheaper)."""
+TUNED_MRPL: dict[str, object] = {**FAST_MRPL, "batch_size": 256, "context_batch_size": 128}
+"""The slow check's: the default profile's MRPL with 256 transitions (128 context) per task. With the
+paper's fixed temperature of 1 at reward scale 100 the entropy bonus (up to 3 ln 2 a step) outweighs
+the cost of a step spent on the rim (100 x 0.015 m), so the soft value prefers not to finish the
+episode; at gamma 0.99 the critics overestimate the states just above full depth and the policy
+learns to hover there: hence the profile's reward scale, temperature and gamma."""
 
 
 @dataclass
@@ -275,12 +257,12 @@ def main() -> None:
                         help="diagnostic: the true hole error as z in place of the encoder (OracleLatents)")
     parser.add_argument("--oracle-blur", type=float, default=0.0,
                         help="with --oracle: train on the hole error + U(-b, b) m per axis")
-    parser.add_argument("--fast", action="store_true",
-                        help="start from FAST_MRPL (the CI and default-profile settings), not REDUCED_MRPL")
+    parser.add_argument("--tuned", action="store_true",
+                        help="start from TUNED_MRPL (256-transition batches), not FAST_MRPL (the default profile's)")
     args = parser.parse_args()
     import ast
 
-    base = FAST_MRPL if args.compare_bf16 or args.fast else REDUCED_MRPL
+    base = TUNED_MRPL if args.tuned and not args.compare_bf16 else FAST_MRPL
     config = {**base, **{k: ast.literal_eval(v) for k, v in (kv.split("=", 1) for kv in args.set)}}
     print(f"config overrides: {config}", flush=True)
     if args.compare_bf16:

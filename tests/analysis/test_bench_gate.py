@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmark import bench_gate
+from tools import bench_gate
 
 MACHINE = {"node": "box", "processor": "x86_64", "machine": "x86_64", "cpu": {"brand_raw": "Some CPU"}}
 

@@ -6,7 +6,7 @@ replay buffers filled by real rollouts of the ``sim`` suite. Reported in ``extra
 updates/s, the FLOPs of one update (counted by ``torch.utils.flop_counter`` over forward and
 backward), the achieved GFLOP/s, and that as a fraction of a 2048x2048 float32 matmul's GFLOP/s
 measured in the same run (and, for bf16, of a bf16 matmul too). The authors' released code does
-5.4 updates/s on 2 threads at these sizes (DESIGN.md); the goal is twice that.
+5.4 updates/s on 2 threads at these sizes (measured on this machine kind); the goal is twice that.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from tasks import suites
 
 THREADS = 2
 AUTHORS_UPDATES_PER_S = 5.4
-"""The authors' released implementation on this machine kind, 2 threads (DESIGN.md)."""
+"""The authors' released implementation on this machine kind, 2 threads (measured)."""
 
 
 def matmul_gflops(dtype: torch.dtype, n: int = 2048, seconds: float = 0.5) -> float:

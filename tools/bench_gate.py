@@ -1,6 +1,6 @@
 """Regression gate for pytest-benchmark runs: fail when a benchmark got slower than its baseline.
 
-``python -m benchmark.bench_gate CURRENT.json [--baseline BASE.json] [--threshold 0.25] [--stat median]``
+``python -m tools.bench_gate CURRENT.json [--baseline BASE.json] [--threshold 0.25] [--stat median]``
 
 Timings only compare on the same machine, so the baseline is a run measured there (for example the
 base commit's run in the same job, saved as ``.benchmarks/baseline.json``, the default: the file
@@ -93,7 +93,7 @@ def machine_difference(baseline: dict, current: dict) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m benchmark.bench_gate", description=__doc__.splitlines()[0]
+        prog="python -m tools.bench_gate", description=__doc__.splitlines()[0]
     )
     parser.add_argument("current", type=Path, help="pytest-benchmark JSON of this run")
     parser.add_argument(

@@ -1,6 +1,6 @@
 """Measure the benchmarks of a base commit on this machine, as the regression gate's baseline.
 
-``python -m benchmark.bench_base REF OUT.json`` checks REF out into a temporary git worktree and
+``python -m tools.bench_base REF OUT.json`` checks REF out into a temporary git worktree and
 runs its pytest-benchmark benchmarks there (its own code on the Python path, this environment's
 packages) into OUT.json. ``tox -e bench`` does this first when ``BENCH_BASE`` names a ref (for
 example ``BENCH_BASE=origin/main tox -e bench``), so the gate compares two runs measured in the
@@ -39,7 +39,7 @@ def measure(ref: str, out: Path, repo: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 2:
-        print("usage: python -m benchmark.bench_base REF OUT.json (empty REF: nothing to do)",
+        print("usage: python -m tools.bench_base REF OUT.json (empty REF: nothing to do)",
               file=sys.stderr)
         return 2
     ref, out = args
