@@ -4,11 +4,14 @@ One checker serves the registry (method configs built from ``make(name, **overri
 runner (profiles and ``--set`` overrides), so a value is accepted or refused the same way, with
 the same one-line message, wherever it comes from. Nothing is converted except an integer where a
 float is expected and a list where a tuple is: the string "3" for an integer field, or 2.5 for
-one, is an error naming the field.
+one, is an error naming the field. A float must be finite: NaN or infinity in a setting is never
+meant (a learning rate of ``nan`` only fails later, in training), and NaN would also make the
+recorded config differ from itself (``nan != nan``), so no rerun could ever match it.
 """
 
 from __future__ import annotations
 
+import math
 import types
 import typing
 from collections.abc import Sequence
@@ -60,7 +63,13 @@ def checked(value: Any, hint: Any, where: str, error: type[Exception] = TypeErro
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise error(f"{where} must be a number, got {value!r}")
-        return float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond the float range
+            number = math.inf
+        if not math.isfinite(number):
+            raise error(f"{where} must be a finite number, got {value!r}")
+        return number
     if hint is str:
         if not isinstance(value, str):
             raise error(f"{where} must be a string, got {value!r}")

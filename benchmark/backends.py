@@ -2,17 +2,23 @@
 
 One scheduler serves all three: it submits every cell whose dependencies (its recipe owner's cell)
 are complete, waits for any to finish, and goes on; a failed cell fails only the cells that need
-its trained model, and the run ends with the list of failures. A cell is an idempotent task that
-returns its folder, so a retried or repeated task does no harm. Each cell sets its own torch
-thread count (``run.torch_threads``), which is what makes the backends agree bit for bit.
+its trained model, and the run ends with the list of failures. A failure of the results disk
+itself (full, read-only) fails every later cell too, so it stops the run instead: the cells that
+are running finish, nothing new starts, and the finished cells stay as they are. A cell is an
+idempotent task that returns its folder, so a retried or repeated task does no harm. Each cell
+sets its own torch thread count (``run.torch_threads``), which is what makes the backends agree
+bit for bit.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import errno
 import multiprocessing
 import os
+import socket
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -25,6 +31,10 @@ from benchmark.progress import Display
 from benchmark.store import CellId
 
 BACKENDS = ("serial", "local", "ray")
+CONNECT_TIMEOUT = 60.0
+"""Seconds to wait for a Ray cluster named by ``--address`` before giving up (``--connect-timeout``)."""
+DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO})
+"""OSError numbers that mean the results disk itself fails: every further cell would fail too."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +43,19 @@ class Failure:
 
     cell: CellId
     error: str
+    fatal: bool = False
+    """True when the error stopped the run (the results disk failed), not only this cell."""
+
+
+def _cause(err: BaseException) -> BaseException:
+    cause = getattr(err, "cause", None)  # Ray wraps the task's exception
+    return cause if isinstance(cause, BaseException) else err
+
+
+def disk_failure(err: BaseException) -> bool:
+    """Whether ``err`` (possibly wrapped by Ray) is a failure of the disk, not of the cell."""
+    err = _cause(err)
+    return isinstance(err, OSError) and err.errno in DISK_ERRNOS
 
 
 def _report(message: str) -> None:
@@ -40,9 +63,7 @@ def _report(message: str) -> None:
 
 
 def _one_line(err: BaseException) -> str:
-    cause = getattr(err, "cause", None)  # Ray wraps the task's exception
-    if isinstance(cause, BaseException):
-        err = cause
+    err = _cause(err)
     text = str(err).strip().splitlines()
     return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(": ")
 
@@ -55,7 +76,7 @@ def _pool_cell(spec: CellSpec) -> str:
 class SerialBackend:
     """Cells one after another in this process: the reference for the other two."""
 
-    def __init__(self, workers: int | None = None, address: str | None = None):
+    def __init__(self, workers: int | None = None, address: str | None = None, **_: Any):
         self.capacity = 1
         self.results: dict[int, tuple[str | None, BaseException | None]] = {}
 
@@ -76,7 +97,7 @@ class SerialBackend:
 class LocalBackend:
     """A pool of ``workers`` processes started with ``spawn`` (no state forked from the driver)."""
 
-    def __init__(self, workers: int | None = None, address: str | None = None):
+    def __init__(self, workers: int | None = None, address: str | None = None, **_: Any):
         self.capacity = workers or os.cpu_count() or 1
         self.pool = self._new_pool()
 
@@ -112,7 +133,8 @@ class RayBackend:
     machine; on a cluster, a shared filesystem).
     """
 
-    def __init__(self, workers: int | None = None, address: str | None = None):
+    def __init__(self, workers: int | None = None, address: str | None = None,
+                 connect_timeout: float = CONNECT_TIMEOUT):
         try:
             import ray
         except ImportError:
@@ -122,7 +144,7 @@ class RayBackend:
         runtime_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(
             p for p in (repo, os.getcwd(), os.environ.get("PYTHONPATH")) if p)}}
         if address:
-            ray.init(address=address, runtime_env=runtime_env, log_to_driver=True)
+            join_cluster(ray, address, connect_timeout, runtime_env=runtime_env, log_to_driver=True)
         else:
             ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
                      _node_ip_address="127.0.0.1", runtime_env=runtime_env, log_to_driver=True,
@@ -149,15 +171,75 @@ class RayBackend:
         self.ray.shutdown()
 
 
-def make_backend(name: str, workers: int | None = None, address: str | None = None):
-    """The backend called ``name``; ``workers`` defaults to the number of cores."""
+def _split_address(address: str) -> tuple[str, int] | None:
+    """(host, port) of a ``HOST:PORT`` or ``ray://HOST:PORT`` address; None for ``auto`` and the like."""
+    text = address.removeprefix("ray://")
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return None
+    return host.strip("[]"), int(port)
+
+
+def join_cluster(ray, address: str, timeout: float, **init_args: Any) -> None:
+    """``ray.init(address=...)``, giving up with one line and exit status 2 after ``timeout`` seconds.
+
+    Ray retries an unreachable cluster for ever without a word. So the port is probed first (a
+    refused or unroutable address is a ConfigError within the timeout), and while ``ray.init``
+    runs (on the main thread, where Ray installs its signal handlers) a watchdog thread waits: if
+    the join has not returned by the deadline (a port that answers but is no Ray head), it prints
+    the error and ends the process with ``os._exit(2)``, the one way to abandon a ``ray.init``
+    that never returns. Nothing has been written by then (the CLI joins before its first write).
+    """
+    hint = f"is a Ray head (ray start --head) listening there? (--connect-timeout: {timeout:g} s)"
+    deadline = time.monotonic() + timeout
+    target = _split_address(address)
+    if target is not None:
+        try:
+            socket.create_connection(target, timeout=timeout).close()
+        except OSError as err:
+            reason = "timed out" if isinstance(err, TimeoutError) else (err.strerror or str(err))
+            raise ConfigError(f"cannot reach the Ray cluster at {address}: {reason}; {hint}") from None
+    joined = threading.Event()
+
+    def watchdog() -> None:
+        if not joined.wait(max(1.0, deadline - time.monotonic())):
+            print(f"error: could not join the Ray cluster at {address} within {timeout:g} s; {hint}",
+                  file=sys.stderr, flush=True)
+            os._exit(2)
+
+    threading.Thread(target=watchdog, name="ray-join-watchdog", daemon=True).start()
+    try:
+        ray.init(address=address, **init_args)
+    except Exception as err:  # noqa: BLE001 - e.g. Ray's AuthenticationError, ConnectionError
+        raise ConfigError(f"cannot join the Ray cluster at {address}: {_one_line(err)}") from None
+    finally:
+        joined.set()
+
+
+def check_options(name: str, workers: int | None = None, address: str | None = None,
+                  connect_timeout: float = CONNECT_TIMEOUT) -> None:
+    """Check the backend options without starting anything (the CLI does this before any write)."""
     if name not in BACKENDS:
         raise ConfigError(f"unknown backend {name!r} (known: {', '.join(BACKENDS)})")
     if workers is not None and workers <= 0:
         raise ConfigError(f"--workers must be a positive integer, got {workers}")
+    if workers is not None and name == "serial":
+        raise ConfigError("--workers does not apply to --backend serial, which runs one cell at a time")
     if address and name != "ray":
         raise ConfigError("--address is only for --backend ray")
-    return {"serial": SerialBackend, "local": LocalBackend, "ray": RayBackend}[name](workers, address)
+    if address and workers is not None:
+        raise ConfigError("--workers does not apply to a Ray cluster (--address): it runs as many cells "
+                          "at once as it has CPUs")
+    if not connect_timeout > 0:
+        raise ConfigError(f"--connect-timeout must be a positive number of seconds, got {connect_timeout}")
+
+
+def make_backend(name: str, workers: int | None = None, address: str | None = None,
+                 connect_timeout: float = CONNECT_TIMEOUT):
+    """The backend called ``name``; ``workers`` defaults to the number of cores."""
+    check_options(name, workers, address, connect_timeout)
+    backend = {"serial": SerialBackend, "local": LocalBackend, "ray": RayBackend}[name]
+    return backend(workers, address, connect_timeout=connect_timeout)
 
 
 def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failure]:
@@ -165,6 +247,7 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
     from benchmark import store
 
     pending = []
+    stopped: Failure | None = None
     complete: set[CellId] = set()
     for spec in specs:
         if store.inspect_cell(spec.folder).state == "done":
@@ -175,6 +258,8 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
     failed: dict[CellId, str] = {}
     running: dict[Any, tuple[CellSpec, float]] = {}
     while pending or running:
+        if stopped is not None:
+            pending = []  # the disk failed: let the running cells end, start nothing new
         for spec in list(pending):
             blocked = [d for d in spec.deps if d in failed]
             if blocked:
@@ -203,8 +288,11 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
                 display.finished(spec, time.time() - started)
             else:
                 failed[spec.cell] = _one_line(err)
+                if stopped is None and disk_failure(err):
+                    stopped = Failure(spec.cell, failed[spec.cell], fatal=True)
                 # recorded here too: a worker that died could not say so itself
                 store.write_progress(Path(spec.profile_dir), spec.cell, state="failed",
                                      error=failed[spec.cell])
                 display.finished(spec, time.time() - started, failed[spec.cell])
-    return [Failure(cell, error) for cell, error in failed.items()]
+    return [stopped if stopped is not None and cell == stopped.cell else Failure(cell, error)
+            for cell, error in failed.items()]

@@ -184,7 +184,8 @@ class CellRunner:
         state = store.inspect_cell(self.folder)
         if state.state == "done":
             return self.folder
-        store.check_config(self.folder, spec.config, spec.cell)
+        if store.check_config(self.folder, spec.config, spec.cell, replace=self.report):
+            state = store.inspect_cell(self.folder)  # a stale unfinished cell was removed: afresh
         if state.state in ("corrupt", "partial"):
             start = "the start" if state.checkpoint_iteration is None else \
                 f"its last good checkpoint (at most iteration {state.checkpoint_iteration})"

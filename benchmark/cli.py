@@ -1,12 +1,21 @@
-"""``python -m benchmark`` (and ``mrpl-bench``): run, status, render, figures, table, reproduce.
+"""``python -m benchmark`` (and ``mrpl-bench``): run, status, render, figures, table, reproduce, fields.
 
 Every mistake on the command line or in a profile ends in one line on stderr that names it and a
 non-zero exit, before anything is written.
+
+Where outputs go, and which results are read: ``run`` writes to ``<results>/<profile>/`` and notes
+there (``<results>/.last-run``) which profile it ran. ``figures`` and ``table`` read one profile
+folder: ``--profile`` names it; without it, the only one under ``--results``, else the one last run
+into ``--results``. They write beside what they read, into ``<results>/<profile>/figures/``, so
+that no command overwrites committed files unless asked: ``--out paper_figures`` regenerates the
+committed figures. ``status`` and ``render`` default to the profile last run into ``--results``
+too (else ``default``), like ``run``'s own default.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import socket
@@ -14,14 +23,26 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from benchmark import store
-from benchmark.config import ConfigError, RunConfig, field_help, load_profile, profile_names
+from benchmark.config import (
+    ConfigError,
+    Profile,
+    RunConfig,
+    check_task_counts,
+    field_help,
+    load_profile,
+    method_config,
+    profile_names,
+)
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; inherited by spawned workers
 
 DEFAULT_RESULTS = Path("results")
-DEFAULT_FIGURES = Path("paper_figures")
+DEFAULT_PROFILE = "default"
+FIGURES_FOLDER = "figures"
+"""Default output folder of ``figures``, ``table`` and ``reproduce``, inside the profile folder read."""
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -36,30 +57,53 @@ def _run_fields_epilog() -> str:
     for name, text in field_help(RunConfig).items():
         lines.append(f"  run.{name}: {text}")
     lines.append("method settings: --set methods.<method>.<field>=<value>, fields of the method's config "
-                 "class (python -m benchmark fields <method>)")
+                 "class (python -m benchmark fields <method> --profile <profile>)")
     return "\n".join(lines)
 
 
-def _grid_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--profile", default="default",
-                        help=f"profile name ({', '.join(profile_names())}) or a path to a .toml file")
+def _import_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--import", dest="imports", nargs="+", metavar="MODULE",
+                        help="modules to import first, e.g. one that registers your method (run.imports)")
+
+
+def _set_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a profile field, e.g. run.iterations=3 or methods.mrpl.batch_size=64")
+
+
+def _grid_options(parser: argparse.ArgumentParser, profile_default: str | None = DEFAULT_PROFILE) -> None:
+    known = ", ".join(profile_names())
+    text = f"profile name ({known}) or a path to a .toml file"
+    if profile_default is None:
+        text += f" (default: the profile last run into --results, else {DEFAULT_PROFILE})"
+    parser.add_argument("--profile", default=profile_default, help=text)
     parser.add_argument("--suites", nargs="+", metavar="SUITE", help="suites instead of the profile's")
     parser.add_argument("--methods", nargs="+", metavar="METHOD", help="methods instead of the profile's")
     parser.add_argument("--seeds", nargs="+", metavar="SEED", help="integer seeds instead of the profile's")
     parser.add_argument("--device", help="torch device of the agents: cpu or cuda (sets run.device)")
     parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS,
                         help="results root; cells go to <results>/<profile>/<suite>/<method>/seed=<n>/")
-    parser.add_argument("--import", dest="imports", nargs="+", metavar="MODULE",
-                        help="modules to import first, e.g. one that registers your method (run.imports)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a profile field, e.g. run.iterations=3 or methods.mrpl.batch_size=64")
+    _import_option(parser)
+    _set_option(parser)
 
 
 def _run_options(parser: argparse.ArgumentParser) -> None:
+    from benchmark.backends import CONNECT_TIMEOUT
+
     _grid_options(parser)
     parser.add_argument("--backend", default="local", help="serial, local (a process pool; default) or ray")
-    parser.add_argument("--workers", type=int, help="parallel cells (default: the number of cores)")
+    parser.add_argument("--workers", type=int,
+                        help="parallel cells of the local backend or a local Ray (default: the cores)")
     parser.add_argument("--address", help="Ray cluster to join (--backend ray); default: local Ray")
+    parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="SECONDS",
+                        help=f"give up joining the Ray cluster at --address after this long "
+                             f"(default {CONNECT_TIMEOUT:g})")
+
+
+def _output_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"output folder (default: <results>/<profile>/{FIGURES_FOLDER}; "
+                             f"--out paper_figures regenerates the committed figures)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,10 +116,12 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(run)
 
     status = commands.add_parser("status", help="cells done, running, failed and remaining")
-    _grid_options(status)
+    _grid_options(status, profile_default=None)
 
-    render = commands.add_parser("render", help="snapshot or video of a policy on a chosen task")
-    render.add_argument("--profile", default="default")
+    render = commands.add_parser("render", help="snapshot, strip of frames or video of a policy on a task")
+    render.add_argument("--profile", default=None,
+                        help=f"profile folder (default: the profile last run into --results, "
+                             f"else {DEFAULT_PROFILE})")
     render.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
     render.add_argument("--suite", default="sim")
     render.add_argument("--method", default="mrpl")
@@ -83,22 +129,34 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--task", default=None, help="test task id or label (default: the first test task)")
     render.add_argument("--trial", type=int, default=0, help="adaptation trial to show (0 = the zero-trial)")
     render.add_argument("--device", default="cpu")
-    render.add_argument("--out", type=Path, required=True, help="a .png (snapshot) or .mp4/.gif (video) file")
+    render.add_argument("--frames", default=None, metavar="start|end|strip",
+                        help="what a .png shows: the episode's start, its end (default) or a strip of frames")
+    render.add_argument("--strip-count", type=int, default=6, metavar="N",
+                        help="frames in a --frames strip, spread evenly from start to end (default 6)")
+    render.add_argument("--out", type=Path, required=True, help="a .png (picture) or .mp4/.gif (video) file")
 
     for name, text in (("figures", "all figures, tables and the claims report from the results"),
                        ("table", "Table I (CSV, Markdown, LaTeX) from the results")):
         sub = commands.add_parser(name, help=text)
         sub.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
-        sub.add_argument("--profile", default=None, help="profile folder to read (default: the only one)")
-        sub.add_argument("--out", type=Path, default=DEFAULT_FIGURES)
+        sub.add_argument("--profile", default=None,
+                         help="profile folder to read, by name or path below --results (default: the only "
+                              "one, else the one last run into --results)")
+        _output_options(sub)
+        _import_option(sub)
 
     reproduce = commands.add_parser("reproduce", help="run a profile, then the figures, tables and claims",
                                     epilog=_run_fields_epilog(), formatter_class=formatter)
     _run_options(reproduce)
-    reproduce.add_argument("--out", type=Path, default=DEFAULT_FIGURES)
+    _output_options(reproduce)
 
     fields = commands.add_parser("fields", help="the settings of the run or of a method, with their help")
     fields.add_argument("method", nargs="?", help="a method name (default: the run settings)")
+    fields.add_argument("--profile", default=DEFAULT_PROFILE,
+                        help=f"show this profile's values, as run --profile uses them (default "
+                             f"{DEFAULT_PROFILE}); '# default' marks the built-in default where it differs")
+    _import_option(fields)
+    _set_option(fields)
     return parser
 
 
@@ -114,78 +172,137 @@ def parse_seeds(values: Sequence[str] | None) -> tuple[int, ...] | None:
     return tuple(seeds)
 
 
-def _profile(args: argparse.Namespace):
-    return load_profile(args.profile, args.overrides, suites=tuple(args.suites) if args.suites else None,
+def _profile_source(args: argparse.Namespace) -> str:
+    """The profile a command reads: ``--profile``, else the one last run into ``--results``."""
+    if args.profile is not None:
+        return args.profile
+    last = store.last_run(args.results)
+    return last["source"] if last else DEFAULT_PROFILE
+
+
+def _profile(args: argparse.Namespace) -> Profile:
+    return load_profile(_profile_source(args), args.overrides,
+                        suites=tuple(args.suites) if args.suites else None,
                         methods=tuple(args.methods) if args.methods else None, seeds=parse_seeds(args.seeds),
                         device=args.device, imports=tuple(args.imports) if args.imports else None)
 
 
+def _plan(profile: Profile, results: Path, check_disk: bool = True):
+    """The grid's cells, every name, config and task count checked; nothing is written."""
+    from benchmark.grid import plan
+
+    specs = plan(profile, results, check_disk=check_disk)
+    check_task_counts(profile.run)
+    return specs
+
+
+def _import(modules: Sequence[str] | None) -> None:
+    from benchmark.cell import import_modules
+
+    import_modules(tuple(modules or ()))
+
+
 # ---------------------------------------------------------------------------------------------
-# Commands
+# run, reproduce
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Plan the grid (every check before any write), run it on the backend, summarise failures."""
-    from benchmark.backends import execute, make_backend
-    from benchmark.grid import plan
+    """Check everything (settings, backend options, the results folder), then run the grid."""
+    from benchmark.backends import check_options, execute, make_backend
     from benchmark.progress import Display
 
+    check_options(args.backend, args.workers, args.address, args.connect_timeout)
     profile = _profile(args)
-    specs = plan(profile, args.results)
+    specs = _plan(profile, args.results)
     if profile.run.device.startswith("cuda") and not args.address:
         import torch
 
         if not torch.cuda.is_available():
             raise ConfigError(f"run.device={profile.run.device}, but torch finds no CUDA device here")
-    backend = make_backend(args.backend, args.workers, args.address)
+    profile_dir = args.results / profile.name
+    store.check_writable(profile_dir)
+    backend = make_backend(args.backend, args.workers, args.address, args.connect_timeout)
     started = time.time()
     try:
+        store.record_last_run(args.results, profile.name, _profile_source(args))
         with Display(specs) as display:
             failures = execute(specs, backend, display)
     finally:
         backend.close()
-    done = len(specs) - len(failures)
-    print(f"{done} of {len(specs)} cells complete in {args.results / profile.name} "
-          f"({time.time() - started:.1f} s)", file=sys.stderr)
-    if failures:
-        print(f"{len(failures)} cell(s) failed:", file=sys.stderr)
-        for failure in failures:
+    done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
+    print(f"{done} of {len(specs)} cells complete in {profile_dir} ({time.time() - started:.1f} s)",
+          file=sys.stderr)
+    stopped = next((f for f in failures if f.fatal), None)
+    others = [f for f in failures if not f.fatal]
+    if others:
+        print(f"{len(others)} cell(s) failed:", file=sys.stderr)
+        for failure in others:
             print(f"  {failure.cell}: {failure.error}", file=sys.stderr)
-        return 1
-    return 0
+    if stopped is not None:
+        print(f"error: run stopped: cell {stopped.cell} could not write its results ({stopped.error}); "
+              f"the {done} finished cell(s) are intact: free the disk and rerun the same command to resume",
+              file=sys.stderr)
+    return 1 if failures else 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    profile = _profile(args)  # checked before the (long) run starts
+    out = args.out
+    if out is not None:
+        store.check_writable(out, "figures")
+    code = cmd_run(args)
+    if code:
+        return code
+    return _generate(args.results / profile.name, None, out)
+
+
+# ---------------------------------------------------------------------------------------------
+# status
+
+
+def describe_cell(spec, now: float) -> tuple[str, str]:
+    """The kind (done, running, failed, remaining) of one cell of the grid and a detail to show."""
+    from benchmark.progress import format_duration
+
+    state = store.inspect_cell(spec.folder)
+    info = store.read_progress(Path(spec.profile_dir), spec.cell)
+    if state.state == "done":
+        detail = ""
+        try:
+            wall = json.loads((spec.folder / store.MANIFEST).read_text())["wall_s"]
+            detail = f"took {format_duration(wall)}"
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+        return "done", detail
+    if info and info.get("state") == "running" and _alive(info):
+        detail = f"{info.get('phase', '')} elapsed {format_duration(now - info.get('started', now))}"
+        if info.get("phase") == "train":
+            detail += f" iteration {info.get('iteration')}/{info.get('iterations')}"
+        return "running", detail
+    if info and info.get("state") == "failed":
+        return "failed", info.get("error", "")
+    if (state.state == "corrupt" and store.unshipped_checkpoints(spec.folder)
+            and store.inspect_logs(spec.folder).state == "done"):
+        # the logs figures read are intact; only the trained model is absent (run retrains it)
+        return "done", "logs complete, checkpoint not shipped"
+    detail = ""
+    if state.state == "corrupt":
+        detail = f"damaged: {state.reason}"
+    elif state.state == "partial":
+        detail = state.reason
+    if state.checkpoint_iteration is not None:
+        detail += f" (checkpoint at iteration {state.checkpoint_iteration})"
+    return "remaining", detail
 
 
 def cmd_status(args: argparse.Namespace) -> int:
     """Each cell of the grid: done (and how long it took), running (for how long), failed, remaining."""
-    from benchmark.grid import plan
-    from benchmark.progress import format_duration
-
     profile = _profile(args)
-    specs = plan(profile, args.results, check_disk=False)
+    specs = _plan(profile, args.results, check_disk=False)
     counts = {"done": 0, "running": 0, "failed": 0, "remaining": 0}
     now = time.time()
     for spec in specs:
-        state = store.inspect_cell(spec.folder)
-        info = store.read_progress(Path(spec.profile_dir), spec.cell)
-        if state.state == "done":
-            kind, detail = "done", ""
-            try:
-                wall = json.loads((spec.folder / store.MANIFEST).read_text())["wall_s"]
-                detail = f"took {format_duration(wall)}"
-            except (OSError, ValueError, KeyError, TypeError):
-                pass
-        elif info and info.get("state") == "running" and _alive(info):
-            kind = "running"
-            detail = f"{info.get('phase', '')} elapsed {format_duration(now - info.get('started', now))}"
-            if info.get("phase") == "train":
-                detail += f" iteration {info.get('iteration')}/{info.get('iterations')}"
-        elif info and info.get("state") == "failed":
-            kind, detail = "failed", info.get("error", "")
-        else:
-            kind = "remaining"
-            detail = state.reason if state.state in ("partial", "corrupt") else ""
-            if state.checkpoint_iteration is not None:
-                detail += f" (checkpoint at iteration {state.checkpoint_iteration})"
+        kind, detail = describe_cell(spec, now)
         counts[kind] += 1
         print(f"{kind:9s} {spec.cell}  {detail}".rstrip())
     print(", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells "
@@ -204,71 +321,146 @@ def _alive(info: dict) -> bool:
     return True
 
 
+# ---------------------------------------------------------------------------------------------
+# render
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from benchmark.render import render_policy
 
     seed = parse_seeds([args.seed])[0]
-    path = render_policy(args.results, args.profile, args.suite, args.method, seed, args.task, args.trial,
-                         args.out, args.device)
+    profile = args.profile
+    if profile is None:
+        last = store.last_run(args.results)
+        profile = last["profile"] if last else DEFAULT_PROFILE
+    path = render_policy(args.results, profile, args.suite, args.method, seed, args.task, args.trial,
+                         args.out, args.device, args.frames, args.strip_count)
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
 
-def _generate(results: Path, profile: str | None, out: Path, only_table: bool = False) -> int:
-    """Figures, tables and claims (or Table I only) from a results folder, by ``benchmark.analysis``."""
+# ---------------------------------------------------------------------------------------------
+# figures, table
+
+
+def profile_to_read(results: Path, profile: str | None) -> Path:
+    """The profile folder ``figures`` and ``table`` read (see the module docstring for the rule)."""
+    from benchmark.analysis.frames import find_profile_dir
+
+    results = Path(results)
+    if not results.is_dir():
+        raise ConfigError(f"no results folder {results}")
+    if profile is None:
+        last = store.last_run(results)
+        try:
+            return find_profile_dir(results, None)
+        except ValueError as err:
+            if last is None or "several profiles" not in str(err):
+                raise
+        print(f"reading {results / last['profile']}, the profile last run into {results} "
+              f"(--profile names another)", file=sys.stderr)
+        profile = last["profile"]
+    return find_profile_dir(results, profile)
+
+
+def check_logs(profile_dir: Path) -> None:
+    """Refuse to draw from results whose finished cells fail the checksums their markers record.
+
+    A CSV cut at a line boundary, or a config.json overwritten with garbage, still parses; only
+    the marker's hashes tell, and a damaged cell drawn into Table I would be silently wrong.
+    """
+    damaged = []
+    for folder in store.finished_cell_folders(profile_dir):
+        state = store.inspect_logs(folder)
+        if state.state != "done":
+            damaged.append(f"{folder.relative_to(profile_dir).as_posix()} ({state.reason})")
+    if damaged:
+        raise store.StoreError(f"damaged results in {profile_dir}, nothing drawn: {'; '.join(damaged)}; "
+                               f"rerun python -m benchmark run with the same options to recompute them")
+
+
+def _generate(results: Path, profile: str | None, out: Path | None, only_table: bool = False) -> int:
+    """Figures, tables and claims (or Table I only) from one verified profile folder."""
     try:
         from benchmark import analysis
+        from benchmark.analysis import table
     except ImportError as err:
         raise ConfigError(f"the analysis (benchmark.analysis) is not available: {err}") from None
-    if not Path(results).is_dir():
-        raise ConfigError(f"no results folder {results}")
-    out = Path(out)
+    profile_dir = profile_to_read(results, profile)
+    out = Path(out) if out is not None else profile_dir / FIGURES_FOLDER
+    store.check_writable(out, "figures")
+    check_logs(profile_dir)
     if only_table:
-        from benchmark.analysis import table
-
         out.mkdir(parents=True, exist_ok=True)
-        _, paths = table.write(analysis.load_results(Path(results), profile), out)
+        _, paths = table.write(analysis.load_results(profile_dir), out)
     else:
-        paths = analysis.generate_all(Path(results), out, profile)
+        paths = analysis.generate_all(profile_dir, out)
     print(f"wrote {len(paths)} files to {out}", file=sys.stderr)
     return 0
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
+    _import(args.imports)
     return _generate(args.results, args.profile, args.out)
 
 
 def cmd_table(args: argparse.Namespace) -> int:
+    _import(args.imports)
     return _generate(args.results, args.profile, args.out, only_table=True)
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    profile = _profile(args)  # checked before the (long) run starts
-    code = cmd_run(args)
-    if code:
-        return code
-    return _generate(args.results, profile.name, args.out)
+# ---------------------------------------------------------------------------------------------
+# fields
+
+
+def toml_value(value: Any) -> str:
+    """``value`` as it would be written in a profile or after ``--set`` (TOML syntax)."""
+    if value is None:
+        return "(none)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + "}"
+    return repr(value)
+
+
+def _defaults(cls: type) -> dict[str, Any]:
+    return {f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            for f in dataclasses.fields(cls)}
 
 
 def cmd_fields(args: argparse.Namespace) -> int:
+    """Every setting of the run or of a method with the value the profile gives it, and its help."""
+    imports = tuple(args.imports) if args.imports else None
+    profile = load_profile(args.profile, args.overrides, imports=imports)
+    _import(profile.run.imports)
     if args.method is None:
         cls, prefix = RunConfig, "run"
+        values = {f.name: getattr(profile.run, f.name) for f in dataclasses.fields(RunConfig)}
     else:
         from agents import registry
 
         if args.method not in registry.names():
             raise ConfigError(f"unknown method {args.method!r} (known: {', '.join(registry.names())})")
         cls, prefix = registry.config_class(args.method), f"methods.{args.method}"
-    import dataclasses
-
-    if cls is None or not dataclasses.fields(cls):
-        print(f"{args.method} has no settings")
-        return 0
-
-    defaults = {f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
-                for f in dataclasses.fields(cls)}
+        if cls is None or not dataclasses.fields(cls):
+            print(f"{args.method} has no settings")
+            return 0
+        values = method_config(profile, args.method)
+    defaults = _defaults(cls)
+    print(f"# {prefix} settings of profile {profile.name} (what run --profile {args.profile} uses); "
+          f"'# default' marks the built-in value where the profile sets another")
     for name, text in field_help(cls).items():
-        print(f"{prefix}.{name} = {defaults[name]!r}\n    {text}")
+        line = f"{prefix}.{name} = {toml_value(values[name])}"
+        if toml_value(values[name]) != toml_value(defaults[name]):
+            line += f"  # default {toml_value(defaults[name])}"
+        print(f"{line}\n    {text}")
     return 0
 
 
@@ -284,6 +476,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = err.args[0] if err.args else repr(err)
         print(f"error: {message}".splitlines()[0], file=sys.stderr)
         return 2
+    except BrokenPipeError:  # stdout closed early (``| head``): not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as err:  # a disk or path problem that no check could foresee
+        where = f" ({err.filename})" if err.filename else ""
+        print(f"error: {err.strerror or err}{where}".splitlines()[0], file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("interrupted; rerun the same command to resume", file=sys.stderr)
         return 130

@@ -277,3 +277,30 @@ def check_names(profile: Profile) -> tuple[list[str], list[str]]:
         if suite not in task_suites.SUITES:
             raise ConfigError(f"unknown suite {suite!r} (known: {', '.join(task_suites.names())})")
     return suites, methods
+
+
+def check_task_counts(run: RunConfig) -> None:
+    """Refuse task counts the suites cannot supply, in one line, before anything is written.
+
+    A count larger than its split would otherwise be cut to the split silently while config.json
+    records the number asked for. The split sizes come from ``tasks.suites`` (never hard-coded):
+    ``train_tasks`` and ``eval_tasks`` are bounded by the training and test splits of every suite
+    the run trains on; ``test_tasks`` by the largest test split of any suite, since a suite with
+    fewer test tasks (pegs14 has 14 pegs) uses all of its own, as the field's help says.
+    """
+    from tasks import suites as task_suites
+
+    def size(name: str, split: str) -> int:
+        return len(task_suites.load(name, split, run.task_seed).task_ids)
+
+    for name in sorted({task_suites.info(s).trained_on for s in run.suites}):
+        for field_name, split, what in (("train_tasks", "train", "training"), ("eval_tasks", "test", "test")):
+            available = size(name, split)
+            if getattr(run, field_name) > available:
+                raise ConfigError(f"run.{field_name}={getattr(run, field_name)}, but suite {name} has "
+                                  f"{available} {what} tasks")
+    sizes = {name: size(name, "test") for name in task_suites.names()}
+    if run.test_tasks > max(sizes.values()):
+        listed = ", ".join(f"{name}: {n}" for name, n in sizes.items())
+        raise ConfigError(f"run.test_tasks={run.test_tasks}, but no suite has that many test tasks "
+                          f"({listed})")

@@ -3,7 +3,9 @@
 The policy is the one the method would use at a given adaptation trial: the trained model of the
 run (from its recipe owner's final checkpoint; baselines need none), adapted on the chosen test
 task for ``trial`` trials exactly as the cell's first session did, then rolled out once more in a
-dm_env of that task and rendered by ``tasks.render``.
+dm_env of that task and rendered by ``tasks.render``. A PNG shows the episode's start, its end
+(the default), or a strip of frames spread evenly over the episode, start and end included, so
+that one picture tells how the insertion went.
 """
 
 from __future__ import annotations
@@ -11,37 +13,90 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from benchmark import store
 from benchmark.cell import CHECKPOINT_KEYS, make_agent
 from benchmark.config import ConfigError, RunConfig, build_dataclass
 from benchmark.seeds import cell_seed, derive_seed, session_seed
 from benchmark.store import CellId
 
+FRAMES = ("start", "end", "strip")
+"""What a PNG shows: the first state, the last one, or ``strip_count`` frames side by side."""
+SEPARATOR = 4
+"""White pixels between the frames of a strip."""
+
 
 def _trained_state(profile_dir: Path, method: str, seed: int) -> tuple[dict | None, dict]:
     """The trained state and method config recorded for ``method`` in the ``sim`` cells of a run."""
     folder = store.cell_dir(profile_dir, CellId("sim", method, seed))
-    if store.inspect_cell(folder).state != "done":
-        raise ConfigError(f"no finished cell {folder}: run it first")
+    state = store.inspect_logs(folder)
+    if state.state != "done":
+        detail = f" ({state.reason})" if state.reason else ""
+        raise ConfigError(f"no finished cell {folder}{detail}: run it first")
     config = json.loads((folder / "config.json").read_text())
     recipe = config.get("recipe")
     if recipe is None:
         return None, config
     owner = store.cell_dir(profile_dir, CellId("sim", recipe, seed))
     iterations = config["run"]["iterations"]
-    state = store.load_checkpoint(store.checkpoint_path(owner, iterations), CHECKPOINT_KEYS)["agent"]
-    return state, config
+    path = store.checkpoint_path(owner, iterations)
+    if not path.exists():
+        raise ConfigError(f"cell {owner} has its logs but not its trained model {path.name} (checkpoints "
+                          f"are not shipped with published results): run the cell to retrain it")
+    trained = store.load_checkpoint(path, CHECKPOINT_KEYS)["agent"]
+    return trained, config
 
 
-def render_policy(results: Path, profile: str, suite_name: str, method: str, seed: int, task: str | None,
-                  trial: int, out: Path, device: str = "cpu") -> Path:
-    """Render ``method``'s policy of trial ``trial`` on ``task`` (an id or a label) to ``out``."""
-    from tasks import render, suites
-
+def check_request(out: Path, trial: int, frames: str | None, strip_count: int) -> str | None:
+    """Check the options of a picture before any work; returns the frames a PNG shows (None: video)."""
     if out.suffix not in (".png", ".mp4", ".gif"):
         raise ConfigError(f"--out must end in .png, .mp4 or .gif, got {out.name!r}")
     if trial < 0:
         raise ConfigError(f"--trial must be >= 0, got {trial}")
+    if frames is not None and frames not in FRAMES:
+        raise ConfigError(f"--frames must be one of {', '.join(FRAMES)}, got {frames!r}")
+    if out.suffix != ".png":
+        if frames is not None:
+            raise ConfigError(f"--frames is for a .png picture; a video ({out.suffix}) shows every step")
+        return None
+    if strip_count < 2:
+        raise ConfigError(f"--strip-count must be at least 2 (the start and the end), got {strip_count}")
+    if out.is_dir():
+        raise ConfigError(f"--out {out} is a folder, not a file")
+    store.check_writable(out.parent, "the picture")
+    return frames or "end"
+
+
+def strip_indices(steps: int, count: int) -> list[int]:
+    """``count`` frame indices spread evenly over ``0 .. steps`` (both ends included, no repeats)."""
+    return sorted({int(round(i)) for i in np.linspace(0, steps, min(count, steps + 1))})
+
+
+def side_by_side(images: list[np.ndarray], gap: int = SEPARATOR) -> np.ndarray:
+    """Images of one height next to each other with white gaps between them."""
+    height, _, channels = images[0].shape
+    white = np.full((height, gap, channels), 255, dtype=images[0].dtype)
+    parts: list[np.ndarray] = []
+    for index, image in enumerate(images):
+        if index:
+            parts.append(white)
+        parts.append(image)
+    return np.concatenate(parts, axis=1)
+
+
+def render_policy(results: Path, profile: str, suite_name: str, method: str, seed: int, task: str | None,
+                  trial: int, out: Path, device: str = "cpu", frames: str | None = None,
+                  strip_count: int = 6) -> Path:
+    """Render ``method``'s policy of trial ``trial`` on ``task`` (an id or a label) to ``out``.
+
+    A ``.png`` shows ``frames``: ``start``, ``end`` (the default) or ``strip`` (``strip_count``
+    frames spread over the episode); a ``.mp4`` or ``.gif`` shows every step.
+    """
+    out = Path(out)
+    frames = check_request(out, trial, frames, strip_count)
+    from tasks import render, suites
+
     state, config = _trained_state(Path(results) / profile, method, seed)
     run = build_dataclass(RunConfig, config["run"], "run")
     suite = suites.load(suite_name, "test", run.task_seed)
@@ -73,12 +128,23 @@ def render_policy(results: Path, profile: str, suite_name: str, method: str, see
         return policy.act(state_vector[None, :], step)[0]
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    if out.suffix == ".png":
-        timestep = env.reset()
-        step = 0
-        while not timestep.last():
-            timestep = env.step(act(timestep.observation["state"], step))
-            step += 1
+    if frames is None:
+        return render.episode_video(env, act, out)
+    timestep = env.reset()
+    if frames == "start":
         return render.snapshot(env, out)
-    return render.episode_video(env, act, out)
+    pictures = [render.frame(env)] if frames == "strip" else []
+    step = 0
+    while not timestep.last():
+        timestep = env.step(act(timestep.observation["state"], step))
+        step += 1
+        if frames == "strip":
+            pictures.append(render.frame(env))
+    if frames == "end":
+        return render.snapshot(env, out)
+    import imageio.v2 as imageio
+
+    chosen = [pictures[i] for i in strip_indices(len(pictures) - 1, strip_count)]
+    imageio.imwrite(out, side_by_side(chosen), format="png")
+    return out
 

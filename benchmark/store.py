@@ -13,7 +13,9 @@ and recomputed. Only ``manifest.json`` (times, host) may differ between two equa
 are written with ``repr`` so that equal numbers give equal bytes.
 
 Next to the cells, ``<root>/<profile>/.progress/`` holds one small JSON file per running or failed
-cell (for the live display and ``status``); it is not part of the results.
+cell (for the live display and ``status``), and ``<root>/.last-run`` names the profile last run
+into ``<root>`` (so that ``figures`` and ``status`` read the run just made when a root holds
+several); neither is part of the results.
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ import io
 import json
 import math
 import os
+import shutil
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -74,15 +77,52 @@ def cell_dir(profile_dir: Path, cell: CellId) -> Path:
 
 
 def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
+
+    A failed write (a full disk, say) removes its temporary file and leaves ``path`` as it was.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def check_writable(folder: Path, what: str = "results") -> None:
+    """Raise a one-line StoreError unless files can be written in ``folder`` (created if missing).
+
+    Checked by writing and removing a probe file, because permission bits do not tell (root may
+    write anywhere the mode forbids, yet not in ``/proc``). Folders this check had to create are
+    removed again, so a refused command leaves nothing behind.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise StoreError(f"cannot write {what} to {folder}: it is a file, not a folder")
+    missing = []
+    parent = folder
+    while not parent.exists() and parent != parent.parent:
+        missing.append(parent)
+        parent = parent.parent
+    probe = folder / f".write-probe.{os.getpid()}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise StoreError(f"cannot write {what} to {folder}: {err.strerror or err}") from None
+    finally:
+        for created in missing:  # deepest first
+            try:
+                created.rmdir()
+            except OSError:
+                pass
 
 
 def canonical_json(value: Any) -> bytes:
@@ -169,24 +209,89 @@ def inspect_cell(folder: Path) -> CellState:
     marker = folder / DONE
     if not marker.exists():
         return CellState("partial", "no completion marker", checkpoint)
-    try:
-        recorded = json.loads(marker.read_text())["files"]
-    except (OSError, ValueError, KeyError, TypeError):
+    recorded = _recorded(folder)
+    if recorded is None:
         return CellState("corrupt", "unreadable completion marker", checkpoint)
     for name, digest in recorded.items():
-        path = folder / name
-        if not path.exists():
-            return CellState("corrupt", f"{name} is missing", checkpoint)
-        if name.endswith(".csv"):
-            columns = TRAIN_COLUMNS if name == "train.csv" else ADAPT_COLUMNS
-            problem = check_csv(path, columns)
-            if problem:
-                return CellState("corrupt", problem, checkpoint)
-        if sha256(path) != digest:
-            return CellState("corrupt", f"{name} differs from what was written", checkpoint)
+        problem = _file_problem(folder, name, digest)
+        if problem:
+            return CellState("corrupt", problem, checkpoint)
     if not (folder / MANIFEST).exists():
         return CellState("corrupt", "manifest.json is missing", checkpoint)
     return CellState("done")
+
+
+def _recorded(folder: Path) -> dict[str, str] | None:
+    """The hashes the completion marker records, or None when it is missing or unreadable."""
+    try:
+        recorded = json.loads((Path(folder) / DONE).read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return recorded if isinstance(recorded, dict) else None
+
+
+def _is_checkpoint(name: str) -> bool:
+    return name.startswith(f"{CHECKPOINTS}/")
+
+
+def inspect_logs(folder: Path) -> CellState:
+    """The state of a cell's logs alone: what ``figures``, ``table`` and ``status`` may read.
+
+    Like :func:`inspect_cell`, but the trained model (the final checkpoint the marker also
+    records) is not required, since results folders may ship without checkpoints (the reference
+    run does). Every log file on disk must be recorded by the marker and match its hash: a CSV
+    cut at a line boundary parses, but is caught by its hash.
+    """
+    folder = Path(folder)
+    if not folder.exists():
+        return CellState("missing")
+    if not (folder / DONE).exists():
+        return CellState("partial", "no completion marker")
+    recorded = _recorded(folder)
+    if recorded is None:
+        return CellState("corrupt", "unreadable completion marker")
+    if "adapt.csv" not in recorded or "config.json" not in recorded:
+        return CellState("corrupt", "the completion marker does not record adapt.csv and config.json")
+    for name in RESULT_FILES:
+        if (folder / name).exists() and name not in recorded:
+            return CellState("corrupt", f"{name} is not recorded by the completion marker")
+    for name, digest in recorded.items():
+        if _is_checkpoint(name):
+            continue
+        problem = _file_problem(folder, name, digest)
+        if problem:
+            return CellState("corrupt", problem)
+    if not (folder / MANIFEST).exists():
+        return CellState("corrupt", "manifest.json is missing")
+    return CellState("done")
+
+
+def unshipped_checkpoints(folder: Path) -> list[str]:
+    """Checkpoints the completion marker records that are absent (not shipped, or removed)."""
+    recorded = _recorded(folder) or {}
+    return sorted(n for n in recorded if _is_checkpoint(n) and not (Path(folder) / n).exists())
+
+
+def _file_problem(folder: Path, name: str, digest: str) -> str | None:
+    """Why the recorded file ``name`` of a cell is unusable, or None if it matches its hash."""
+    path = Path(folder) / name
+    if not path.exists():
+        return f"{name} is missing"
+    if name.endswith(".csv"):
+        problem = check_csv(path, TRAIN_COLUMNS if name == "train.csv" else ADAPT_COLUMNS)
+        if problem:
+            return problem
+    try:
+        if sha256(path) != digest:
+            return f"{name} differs from what was written"
+    except OSError as err:
+        return f"{name} unreadable: {err.strerror or err}"
+    return None
+
+
+def finished_cell_folders(profile_dir: Path) -> list[Path]:
+    """Every ``<suite>/<method>/seed=<n>`` folder under ``profile_dir`` that has a completion marker."""
+    return sorted(p.parent for p in Path(profile_dir).glob(f"*/*/seed=*/{DONE}") if p.parent.is_dir())
 
 
 def mark_done(folder: Path, files: Sequence[str]) -> None:
@@ -203,20 +308,58 @@ def clear_results(folder: Path) -> None:
             path.unlink()
 
 
-def check_config(folder: Path, config: dict[str, Any], cell: CellId) -> None:
-    """Raise if the cell in ``folder`` was computed with a config other than ``config``."""
-    path = Path(folder) / "config.json"
+def check_config(folder: Path, config: dict[str, Any], cell: CellId,
+                 replace: Callable[[str], None] | None = None) -> bool:
+    """Whether the cell in ``folder`` may be computed with ``config``; True if it was replaced.
+
+    A cell whose completion marker vouches for its config.json (the hash matches) and whose
+    config differs is an error: it holds finished work of another configuration, which is never
+    overwritten. A cell that never finished (or whose config.json is damaged) under another
+    config holds nothing worth keeping and would only block the corrected rerun (its
+    checkpoints belong to the other config): with ``replace`` (the runner, about to compute the
+    cell) it is removed and ``replace`` receives a one-line notice; without it (planning, which
+    writes nothing) it is accepted as it is.
+    """
+    folder = Path(folder)
+    path = folder / "config.json"
     if not path.exists():
-        return
+        return False
     try:
         existing = json.loads(path.read_text())
-    except ValueError:
-        return  # a cut-off config of a cell that never finished: rewritten
+    except (OSError, ValueError):
+        existing = None  # unreadable: a damaged config, whatever it was
     wanted = json.loads(canonical_json(config))
-    if existing != wanted:
-        diff = _first_difference(existing, wanted)
+    if existing == wanted:
+        return False
+    diff = "config.json is unreadable" if existing is None else _first_difference(existing, wanted)
+    if existing is not None and _config_vouched(folder):
         raise StoreError(f"cell {cell} in {folder} was computed with another config ({diff}); "
                          f"use another --results folder or remove that cell")
+    if replace is None:
+        return False
+    why = "never finished, under another config" if not (folder / DONE).exists() else \
+        "config.json differs from what was written"
+    remove_cell(folder)
+    replace(f"cell {cell}: {why} ({diff}); starting it afresh")
+    return True
+
+
+def _config_vouched(folder: Path) -> bool:
+    """Whether the completion marker records config.json with the hash it has now."""
+    recorded = _recorded(folder)
+    if not recorded or "config.json" not in recorded:
+        return False
+    try:
+        return sha256(Path(folder) / "config.json") == recorded["config.json"]
+    except OSError:
+        return False
+
+
+def remove_cell(folder: Path) -> None:
+    """Remove a cell's folder with everything in it (results, marker and checkpoints)."""
+    folder = Path(folder)
+    if folder.is_dir():
+        shutil.rmtree(folder)
 
 
 def _first_difference(old: Any, new: Any, where: str = "") -> str:
@@ -345,9 +488,16 @@ def progress_path(profile_dir: Path, cell: CellId) -> Path:
 
 
 def write_progress(profile_dir: Path, cell: CellId, **fields: Any) -> None:
-    """Record what a cell is doing now (state, iteration, env steps, times, error)."""
+    """Record what a cell is doing now (state, iteration, env steps, times, error).
+
+    Best effort: progress is advisory (display and ``status``), so a failed write (a full disk)
+    is ignored here and surfaces where it matters, at the cell's next result write.
+    """
     fields.setdefault("updated", time.time())
-    write_atomic(progress_path(profile_dir, cell), json.dumps(fields).encode())
+    try:
+        write_atomic(progress_path(profile_dir, cell), json.dumps(fields).encode())
+    except OSError:
+        pass
 
 
 def read_progress(profile_dir: Path, cell: CellId) -> dict[str, Any] | None:
@@ -360,3 +510,26 @@ def read_progress(profile_dir: Path, cell: CellId) -> dict[str, Any] | None:
 
 def clear_progress(profile_dir: Path, cell: CellId) -> None:
     progress_path(profile_dir, cell).unlink(missing_ok=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# The profile last run into a results root (``figures`` and ``status`` read it by default)
+
+LAST_RUN = ".last-run"
+
+
+def record_last_run(root: Path, name: str, source: str) -> None:
+    """Note that profile ``name`` (loaded from ``source``, a name or a .toml path) runs into ``root``."""
+    write_atomic(Path(root) / LAST_RUN, canonical_json({"profile": name, "source": source}))
+
+
+def last_run(root: Path) -> dict[str, str] | None:
+    """The profile last run into ``root`` (keys ``profile`` and ``source``), if its folder is there."""
+    try:
+        record = json.loads((Path(root) / LAST_RUN).read_text())
+        name, source = str(record["profile"]), str(record["source"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not name or "/" in name or not (Path(root) / name).is_dir():
+        return None
+    return {"profile": name, "source": source}

@@ -1,9 +1,10 @@
-"""Copy the generated Table I into the README, between its ``table1`` markers.
+"""Copy generated results into the README, each between its own pair of markers.
 
-The README shows Table I inline, but its numbers must come from the results, never from typing:
-``python -m benchmark.analysis.readme [README.md] [paper_figures/table1.md]`` replaces the block
-between ``<!-- table1:begin -->`` and ``<!-- table1:end -->`` with the generated file, and
-``tests/analysis/test_readme_table.py`` fails when the two have drifted apart.
+The README shows Table I, the noise-reading sensitivity study and the budget report inline, but their
+numbers must come from the results, never from typing: ``python -m benchmark.analysis.readme
+[README.md] [paper_figures]`` replaces each block between ``<!-- NAME:begin -->`` and
+``<!-- NAME:end -->`` with the generated ``NAME.md`` (the sensitivity and budget files without their
+own heading), and ``tests/analysis/test_readme_table.py`` fails when they have drifted apart.
 """
 
 from __future__ import annotations
@@ -11,23 +12,40 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+BLOCKS: tuple[str, ...] = ("table1", "sensitivity", "budgets")
+"""The generated files the README embeds, by stem (``paper_figures/<stem>.md``)."""
 BEGIN, END = "<!-- table1:begin -->", "<!-- table1:end -->"
+"""Table I's markers (kept as names for callers that embed only it)."""
 
 
-def embedded(readme_text: str) -> str:
-    """The text between the markers (without them), or a ValueError naming what is missing."""
-    if BEGIN not in readme_text or END not in readme_text:
-        raise ValueError(f"README has no {BEGIN} ... {END} block")
-    return readme_text.split(BEGIN, 1)[1].split(END, 1)[0].strip("\n")
+def markers(name: str) -> tuple[str, str]:
+    return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
 
 
-def embed(readme: Path, table: Path) -> bool:
-    """Write ``table`` into ``readme``'s block; True when the README changed."""
+def embedded(readme_text: str, name: str = "table1") -> str:
+    """The text between ``name``'s markers (without them), or a ValueError naming what is missing."""
+    begin, end = markers(name)
+    if begin not in readme_text or end not in readme_text:
+        raise ValueError(f"README has no {begin} ... {end} block")
+    return readme_text.split(begin, 1)[1].split(end, 1)[0].strip("\n")
+
+
+def body(generated: Path, name: str = "table1") -> str:
+    """What the README shows of a generated file: all of Table I, the others without their heading."""
+    text = generated.read_text(encoding="utf-8").strip()
+    if name != "table1" and text.startswith("# "):
+        text = text.split("\n", 1)[1].strip() if "\n" in text else ""
+    return text
+
+
+def embed(readme: Path, generated: Path, name: str = "table1") -> bool:
+    """Write ``generated`` into ``readme``'s ``name`` block; True when the README changed."""
     text = readme.read_text(encoding="utf-8")
-    embedded(text)
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1]
-    new = f"{head}{BEGIN}\n{table.read_text(encoding='utf-8').strip()}\n{END}{tail}"
+    embedded(text, name)
+    begin, end = markers(name)
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    new = f"{head}{begin}\n{body(generated, name)}\n{end}{tail}"
     if new == text:
         return False
     readme.write_text(new, encoding="utf-8")
@@ -37,13 +55,14 @@ def embed(readme: Path, table: Path) -> bool:
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     readme = Path(args[0]) if args else Path("README.md")
-    table = Path(args[1]) if len(args) > 1 else Path("paper_figures/table1.md")
+    folder = Path(args[1]) if len(args) > 1 else Path("paper_figures")
     try:
-        changed = embed(readme, table)
+        for name in BLOCKS:
+            changed = embed(readme, folder / f"{name}.md", name)
+            print(f"{readme}: {name} {'updated' if changed else 'already current'}")
     except (OSError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    print(f"{readme}: Table I {'updated' if changed else 'already current'}")
     return 0
 
 

@@ -15,6 +15,7 @@ TINY = [
     "run.test_tasks=2", "run.adapt_trials=2", "run.sessions=2", "run.train_tasks=3",
     "methods.mrpl.policy_hidden=[32, 32]", "methods.mrpl.critic_hidden=[32, 32]",
     "methods.mrpl.encoder_hidden=[32, 32]",
+    "run.skip=[]",  # the tests pick their own grid (the profile's skip list names cells outside it)
 ]
 
 
@@ -25,9 +26,11 @@ def cli_args(results: Path, *extra: str, sets: list[str] = TINY, profile: str = 
     return args + list(extra)
 
 
-def run_cli(args: list[str], timeout: float = 600, cwd: Path = REPO) -> subprocess.CompletedProcess:
-    """``python -m benchmark ...`` in a fresh process with one torch thread (from ``cwd``)."""
-    env = dict(os.environ, OMP_NUM_THREADS="1", MUJOCO_GL="egl", PYTHONPATH=str(REPO))
+def run_cli(args: list[str], timeout: float = 600, cwd: Path = REPO,
+            env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """``python -m benchmark ...`` in a fresh process with one torch thread (from ``cwd``; ``env``
+    adds variables)."""
+    env = dict(os.environ, OMP_NUM_THREADS="1", MUJOCO_GL="egl", PYTHONPATH=str(REPO), **(env or {}))
     return subprocess.run([sys.executable, "-m", "benchmark", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=timeout)
 

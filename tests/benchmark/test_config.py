@@ -10,6 +10,7 @@ from benchmark.config import (
     ConfigError,
     RunConfig,
     apply_override,
+    check_task_counts,
     coerce,
     field_help,
     load_profile,
@@ -97,6 +98,28 @@ def test_values_are_checked_not_converted():
         coerce(1, bool, "x")
     with pytest.raises(ConfigError, match="x must be an integer"):
         coerce(True, int, "x")
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf"), 10**400])
+def test_non_finite_floats_are_refused(value):
+    # a NaN setting would only fail in training, and would never equal itself in config.json
+    with pytest.raises(ConfigError, match="x must be a finite number"):
+        coerce(value, float, "x")
+    with pytest.raises(ConfigError, match=r"x\[1\] must be a finite number"):
+        coerce([1.0, value], tuple[float, ...], "x")
+    assert parse_value("nan") != parse_value("nan")  # TOML reads it; the checker refuses it
+
+
+@pytest.mark.parametrize("override, words", [
+    ("run.train_tasks=41", "run.train_tasks=41, but suite sim has 40 training tasks"),
+    ("run.eval_tasks=21", "run.eval_tasks=21, but suite sim has 20 test tasks"),
+    ("run.test_tasks=21", "run.test_tasks=21, but no suite has that many test tasks"),
+])
+def test_task_counts_beyond_the_suites_are_refused(override, words):
+    check_task_counts(load_profile("smoke").run)
+    check_task_counts(load_profile("smoke", ["run.train_tasks=40", "run.test_tasks=20"]).run)
+    with pytest.raises(ConfigError, match=words):
+        check_task_counts(load_profile("smoke", [override]).run)
 
 
 def test_apply_override_builds_nested_tables():

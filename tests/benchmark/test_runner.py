@@ -5,6 +5,7 @@ files."""
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 from benchmark_helpers import TINY, cli_args, run_cli, snapshot
@@ -106,6 +107,15 @@ def test_damaged_trained_model_is_retrained_from_the_checkpoint_before(finished)
     (["--profile", "huge"], "unknown profile 'huge'"),
     (["--backend", "cloud"], "unknown backend 'cloud'"),
     (["--workers", "0"], "--workers must be a positive integer"),
+    (["--workers", "2"], "--workers does not apply to --backend serial"),
+    (["--set", "methods.mrpl.lr=nan"], "methods.mrpl.lr must be a finite number, got nan"),
+    (["--set", "methods.mrpl.lr=inf"], "methods.mrpl.lr must be a finite number, got inf"),
+    (["--set", "methods.maml.fast_lr=-inf"], "methods.maml.fast_lr must be a finite number"),
+    (["--set", "run.train_tasks=41"], "run.train_tasks=41, but suite sim has 40 training tasks"),
+    (["--set", "run.eval_tasks=50"], "run.eval_tasks=50, but suite sim has 20 test tasks"),
+    (["--set", "run.test_tasks=99"], "run.test_tasks=99, but no suite has that many test tasks (sim: 20"),
+    (["--address", "127.0.0.1:6379"], "--address is only for --backend ray"),
+    (["--connect-timeout", "0"], "--connect-timeout must be a positive number"),
 ])
 def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, capsys, extra, words):
     root = tmp_path / "res"
@@ -115,6 +125,42 @@ def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, capsys, extr
     assert words in err, err
     assert err.count("\n") == 1 and err.startswith("error: ")
     assert not root.exists()
+
+
+@pytest.mark.parametrize("results", ["/proc/mrpl-bench-test", "/dev/null/results"])
+def test_impossible_results_folder_is_one_line_before_any_work(capsys, results):
+    code = main(["run", "--results", results, "--profile", "smoke", "--backend", "serial",
+                 "--methods", "he-ng", "--set", "run.skip=[]"])
+    err = capsys.readouterr().err
+    assert code != 0 and err.count("\n") == 1
+    assert err.startswith(f"error: cannot write results to {results}/smoke: "), err
+
+
+def test_unreachable_ray_cluster_is_an_error_within_the_timeout(tmp_path):
+    # refused at once; and a port that answers but is no Ray head: abandoned after --connect-timeout
+    import socket
+    import time
+
+    grid = ["--methods", "he-ng", "--suites", "sim", "--backend", "ray", "--connect-timeout", "4"]
+    out = run_cli(cli_args(tmp_path / "res", *grid, "--address", "127.0.0.1:1"), timeout=120)
+    assert out.returncode == 2, out.stderr
+    last = out.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: cannot reach the Ray cluster at 127.0.0.1:1"), out.stderr
+    token = tmp_path / "auth_token"  # with a token, Ray retries the silent port for ever
+    token.write_text("0123456789abcdef" * 4)
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen()
+        address = f"127.0.0.1:{listener.getsockname()[1]}"
+        started = time.monotonic()
+        out = run_cli(cli_args(tmp_path / "res", *grid, "--address", address), timeout=120,
+                      env={"RAY_AUTH_TOKEN_PATH": str(token)})
+        took = time.monotonic() - started
+    assert out.returncode == 2, out.stderr
+    last = out.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"error: could not join the Ray cluster at {address} within 4 s"), out.stderr
+    assert took < 60
+    assert not (tmp_path / "res").exists()
 
 
 def test_results_path_that_is_a_file(tmp_path, capsys):
@@ -137,7 +183,8 @@ def test_cell_with_another_config_is_an_error_and_is_kept(finished, capsys):
 
 def test_status_reports_done_and_remaining(finished, capsys):
     root, _ = finished
-    args = ["status", *cli_args(root, "--methods", "mrpl", "he-ng", "he-dg", "--seeds", "0")[1:]]
+    args = ["status", *cli_args(root, "--methods", "mrpl", "he-ng", "he-dg", "--suites", "sim", "pegs14",
+                                "--seeds", "0")[1:]]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "done      sim/mrpl/seed=0  took 0:" in out and "remaining sim/he-dg/seed=0" in out
@@ -167,11 +214,95 @@ def test_render_of_an_unfinished_cell_is_an_error(finished, capsys, tmp_path):
     assert not (tmp_path / "x.png").exists()
 
 
+def test_render_start_end_and_strip_of_frames(finished, tmp_path, capsys):
+    import imageio.v2 as imageio
+
+    root, _ = finished
+    common = ["render", "--profile", "smoke", "--results", str(root), "--method", "he-ng", "--seed", "0"]
+    images = {}
+    for frames in ("start", "end", "strip"):
+        out = tmp_path / f"{frames}.png"
+        assert main([*common, "--frames", frames, "--strip-count", "4", "--out", str(out)]) == 0
+        images[frames] = imageio.imread(out)
+    height, width = images["start"].shape[:2]
+    assert images["end"].shape[:2] == (height, width)
+    assert not (images["start"] == images["end"]).all()  # the peg moved during the episode
+    assert images["strip"].shape[:2] == (height, 4 * width + 3 * 4)
+    assert (images["strip"][:, :width] == images["start"]).all()
+    assert (images["strip"][:, -width:] == images["end"]).all()
+    assert main([*common, "--out", str(tmp_path / "default.png")]) == 0  # the end, as before
+    assert (imageio.imread(tmp_path / "default.png") == images["end"]).all()
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--frames", "middle", "--out", "x.png"], "--frames must be one of start, end, strip"),
+    (["--frames", "strip", "--out", "x.mp4"], "--frames is for a .png picture"),
+    (["--frames", "strip", "--strip-count", "1", "--out", "x.png"], "--strip-count must be at least 2"),
+    (["--out", "/proc/mrpl-bench-test.png"], "cannot write the picture to /proc"),
+    (["--out", "/dev/null/x.png"], "cannot write the picture to /dev/null"),
+])
+def test_render_bad_requests_are_one_line_before_any_work(finished, capsys, extra, words):
+    root, _ = finished
+    code = main(["render", "--profile", "smoke", "--results", str(root), "--method", "he-ng", *extra])
+    err = capsys.readouterr().err
+    assert code != 0 and err.count("\n") == 1 and words in err, err
+
+
 def test_fields_lists_a_methods_settings_with_help(capsys):
-    assert main(["fields", "mrpl"]) == 0
+    assert main(["fields", "mrpl", "--profile", "smoke"]) == 0
     out = capsys.readouterr().out
-    assert "methods.mrpl.batch_size = 256" in out and "Transitions per task" in out
+    assert "methods.mrpl.batch_size = 32  # default 256" in out and "Transitions per task" in out
     assert main(["fields", "nosuch"]) != 0
+
+
+def test_fields_shows_the_profiles_values_with_overrides(capsys):
+    assert main(["fields", "--profile", "smoke", "--set", "run.eval_every=3"]) == 0
+    out = capsys.readouterr().out
+    assert "\nrun.iterations = 2  # default 20\n" in out
+    assert "\nrun.eval_every = 3  # default 5\n" in out
+    assert "\nrun.torch_threads = 1\n" in out  # the same as the built-in default: no mark
+    # a method sharing a recipe shows what it inherits from the recipe owner's table
+    assert main(["fields", "mrpl-nodemo", "--profile", "smoke"]) == 0
+    assert "methods.mrpl-nodemo.batch_size = 32  # default 256" in capsys.readouterr().out
+
+
+def test_fields_of_a_users_method_with_import(tmp_path, monkeypatch, capsys):
+    (tmp_path / "my_fields_method.py").write_text(
+        "from agents import registry\n"
+        "registry.register('my-he-fields', 'agents.baselines:HENGAgent',\n"
+        "                  'agents.baselines:HandEngineeredConfig', recipe='he-ng', trains=False)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert main(["fields", "my-he-fields", "--import", "my_fields_method"]) == 0
+    out = capsys.readouterr().out
+    assert "methods.my-he-fields." in out or "my-he-fields has no settings" in out
+
+
+def test_figures_and_table_outputs_that_cannot_be_written(finished, tmp_path, capsys):
+    root, _ = finished
+    a_file = tmp_path / "a_file"
+    a_file.write_text("keep me")
+    for command, out, words in (("figures", "/dev/null/x", "cannot write figures to /dev/null/x"),
+                                ("table", str(a_file), "it is a file, not a folder")):
+        assert main([command, "--results", str(root), "--out", out]) != 0
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err, err
+    assert a_file.read_text() == "keep me"
+
+
+def test_table_writes_beside_the_results_and_picks_the_profile_last_run(finished, tmp_path, capsys):
+    root, _ = finished
+    results = tmp_path / "results"
+    shutil.copytree(root / "smoke", results / "smoke")
+    assert main(["table", "--results", str(results)]) == 0  # the only profile; output beside it
+    assert (results / "smoke/figures/table1.md").is_file()
+    shutil.copytree(root / "smoke", results / "other")
+    assert main(["table", "--results", str(results)]) != 0
+    assert "holds several profiles (other, smoke); name one" in capsys.readouterr().err
+    store.record_last_run(results, "other", "smoke")
+    assert main(["table", "--results", str(results)]) == 0
+    assert f"reading {results / 'other'}, the profile last run into {results}" in capsys.readouterr().err
+    assert (results / "other/figures/table1.md").is_file()
 
 
 def test_table_from_the_run(finished, tmp_path):
@@ -185,7 +316,7 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
     (tmp_path / "my_methods.py").write_text(
         "from agents import registry\n"
         "registry.register('my-he', 'agents.baselines:HENGAgent', 'agents.baselines:HandEngineeredConfig',\n"
-        "                  recipe='he-ng')\n")
+        "                  recipe='he-ng', trains=False)\n")
     env_root = tmp_path / "res"
     out = run_cli(cli_args(env_root, "--import", "my_methods", "--methods", "my-he", "--suites", "sim",
                            "--seeds", "0", "--backend", "local", "--workers", "1"), cwd=tmp_path)
@@ -197,8 +328,11 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
 
 def test_reproduce_runs_then_draws(tmp_path):
     out = run_cli(["reproduce", "--profile", "smoke", "--methods", "he-ng", "he-dg", "--seeds", "0",
-                   "--backend", "serial", "--results", str(tmp_path / "res"),
-                   "--out", str(tmp_path / "figs")])
+                   "--suites", "sim", "pegs14", "--set", "run.skip=[]",
+                   "--backend", "serial", "--results", str(tmp_path / "res")])
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "res/smoke/pegs14/he-dg/seed=0/DONE").exists()
-    assert (tmp_path / "figs/claims.md").exists() and (tmp_path / "figs/table1.md").exists()
+    # by default beside the results it drew from; committed figures only when --out names them
+    figures = tmp_path / "res/smoke/figures"
+    assert (figures / "claims.md").exists() and (figures / "table1.md").exists()
+    assert f" files to {figures}\n" in out.stderr

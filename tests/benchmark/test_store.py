@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -56,12 +57,106 @@ def test_done_cell_and_each_kind_of_damage(tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["config.json"]
 
 
-def test_config_mismatch_names_the_cell(tmp_path):
+def test_config_mismatch_of_a_finished_cell_names_the_cell_and_keeps_it(tmp_path):
     folder = tmp_path / "cell"
     store.write_atomic(folder / "config.json", store.canonical_json({"run": {"iterations": 2}}))
-    store.check_config(folder, {"run": {"iterations": 2}}, CellId("sim", "mrpl", 0))
+    store.mark_done(folder, ["config.json"])
+    assert store.check_config(folder, {"run": {"iterations": 2}}, CellId("sim", "mrpl", 0)) is False
+    notices = []
     with pytest.raises(store.StoreError, match=r"sim/mrpl/seed=0 .*run.iterations: 2 on disk, 3 requested"):
-        store.check_config(folder, {"run": {"iterations": 3}}, CellId("sim", "mrpl", 0))
+        store.check_config(folder, {"run": {"iterations": 3}}, CellId("sim", "mrpl", 0),
+                           replace=notices.append)
+    assert notices == [] and (folder / "config.json").exists() and (folder / store.DONE).exists()
+
+
+def test_unfinished_cell_with_another_config_is_replaced_with_a_notice(tmp_path):
+    """A cell that never finished (e.g. it failed on a bad setting) must not block the corrected rerun,
+    and its checkpoints, trained under the other config, must not be resumed from."""
+    folder = tmp_path / "cell"
+    cell = CellId("sim", "mrpl", 0)
+    store.write_atomic(folder / "config.json", store.canonical_json({"method_config": {"lr": 1e30}}))
+    store.save_checkpoint(folder, 1, {"iteration": 1})
+    wanted = {"method_config": {"lr": 3e-4}}
+    # planning (no replace) writes nothing and accepts the cell
+    assert store.check_config(folder, wanted, cell) is False
+    assert store.latest_checkpoint_iteration(folder) == 1
+    notices = []
+    assert store.check_config(folder, wanted, cell, replace=notices.append) is True
+    assert not folder.exists()
+    assert len(notices) == 1 and "\n" not in notices[0]
+    assert notices[0].startswith("cell sim/mrpl/seed=0: never finished, under another config")
+    assert notices[0].endswith("; starting it afresh")
+    assert "method_config.lr: 1e+30 on disk, 0.0003 requested" in notices[0]
+
+
+def test_garbage_config_of_a_finished_cell_is_replaced_not_trusted(tmp_path):
+    folder = tmp_path / "cell"
+    _finished_cell(folder)
+    (folder / "config.json").write_text("{garbage")
+    assert store.inspect_cell(folder).reason == "config.json differs from what was written"
+    notices = []
+    assert store.check_config(folder, {"a": 1}, CellId("sim", "he-ng", 0), replace=notices.append)
+    assert notices[0].startswith("cell sim/he-ng/seed=0: config.json differs from what was written")
+    assert "config.json is unreadable" in notices[0] and not folder.exists()
+
+
+def test_logs_are_verified_without_the_checkpoint(tmp_path):
+    """What figures and status read: the logs' hashes, with a checkpoint the marker records but that
+    is not shipped (the reference run ships none)."""
+    folder = tmp_path / "cell"
+    _finished_cell(folder)
+    store.save_checkpoint(folder, 2, {"iteration": 2})
+    store.mark_done(folder, ["config.json", "adapt.csv", "checkpoints/iter_000002.pt"])
+    assert store.inspect_cell(folder).state == "done" and store.unshipped_checkpoints(folder) == []
+    store.checkpoint_path(folder, 2).unlink()
+    assert store.inspect_cell(folder).reason == "checkpoints/iter_000002.pt is missing"
+    assert store.inspect_logs(folder).state == "done"
+    assert store.unshipped_checkpoints(folder) == ["checkpoints/iter_000002.pt"]
+    adapt = folder / "adapt.csv"
+    lines = adapt.read_bytes().splitlines(keepends=True)
+    adapt.write_bytes(b"".join(lines[:-1]))  # cut at a line boundary: parses, but fails its hash
+    assert store.check_csv(adapt, store.ADAPT_COLUMNS) is None
+    assert store.inspect_logs(folder).reason == "adapt.csv differs from what was written"
+    assert store.finished_cell_folders(tmp_path) == []  # not a <suite>/<method>/seed=<n> layout
+
+
+def test_failed_atomic_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
+    import errno
+    import os
+
+    path = tmp_path / "adapt.csv"
+    store.write_atomic(path, b"old\n")
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(OSError):
+        store.write_atomic(path, b"new\n")
+    assert path.read_bytes() == b"old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adapt.csv"]
+
+
+def test_check_writable_refuses_impossible_folders_and_leaves_nothing(tmp_path):
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    proc = Path("/proc/mrpl-bench-test/x")
+    for folder, words in ((a_file, "is a file"), (a_file / "sub", "Not a directory"),
+                          (proc, f"cannot write results to {proc}")):
+        with pytest.raises(store.StoreError, match=words):
+            store.check_writable(folder)
+    store.check_writable(tmp_path / "new" / "deeper")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_last_run_record(tmp_path):
+    assert store.last_run(tmp_path) is None
+    store.record_last_run(tmp_path, "smoke", "smoke")
+    assert store.last_run(tmp_path) is None  # its folder is not there
+    (tmp_path / "smoke").mkdir()
+    assert store.last_run(tmp_path) == {"profile": "smoke", "source": "smoke"}
+    (tmp_path / store.LAST_RUN).write_text("garbage")
+    assert store.last_run(tmp_path) is None
 
 
 def test_checkpoint_round_trip_of_numpy_and_torch_state(tmp_path):
