@@ -43,8 +43,8 @@ Choices the paper leaves open, and deviations (each a config field, defaults = t
 Latent size: 5 (``latent_size``). The paper's text says the TEN ends in FC_10 and that TCRP takes a
 13-D input, which reads as a 10-D z; but FC_10 is exactly a mean and a variance of a 5-D z, the
 authors' released configuration uses 5, and with 5 the networks here have 822k parameters, the
-821k measured for the authors' released code on a 2-core machine, up to their 7-D context. So 5 it is; 10 is one
-override away.
+821k measured for the authors' released code on a 2-core machine, up to their 7-D context. So 5
+it is; 10 is one override away.
 """
 
 from __future__ import annotations
@@ -58,8 +58,8 @@ import numpy as np
 import torch
 
 from agents.interface import Adapter, Agent, Sampler
-from agents.precision import resolve_amp
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
+from agents.precision import resolve_amp
 from agents.replay import ROW_DIM, TaskReplay
 from tasks.controllers import ACTION_LIMIT, pi_h
 from tasks.policy import Policy

@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import typing
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from agents.interface import Agent
-from agents.typecheck import checked
+from agents.typecheck import build
 
 Factory = Callable[..., Agent]
 """``factory(config, *, seed: int, device: str) -> Agent``."""
@@ -138,17 +137,18 @@ def config_class(name: str) -> type:
 
 
 def build_config(name: str, **overrides: Any) -> Any:
-    """The config of ``name`` with ``overrides`` applied, each checked against its field's type."""
+    """The config of ``name`` with ``overrides`` applied, each checked against its field's type.
+
+    Unknown fields are a KeyError, values of the wrong type a TypeError; the config class's own
+    checks (its ``__post_init__``) raise what they raise.
+    """
     cls = config_class(name)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(overrides) - set(fields))
-    if unknown:
-        raise KeyError(f"unknown config field(s) {', '.join(unknown)} for method '{name}' "
-                       f"(fields: {', '.join(fields) or 'none'})")
-    hints = typing.get_type_hints(cls)
-    checked_values = {key: checked(value, hints[key], f"{cls.__name__}.{key}")
-                      for key, value in overrides.items()}
-    return cls(**checked_values)
+
+    def unknown(keys: list[str], fields: list[str]) -> KeyError:
+        return KeyError(f"unknown config field(s) {', '.join(sorted(keys))} for method '{name}' "
+                        f"(fields: {', '.join(fields) or 'none'})")
+
+    return build(cls, overrides, cls.__name__, TypeError, unknown=unknown, wrap=False)
 
 
 def make(name: str, seed: int = 0, device: str = "cpu", **config: Any) -> Agent:
@@ -219,7 +219,8 @@ def _register_builtins() -> None:
     for name, recipe, trains, demo, privileged, shown in BUILTINS:
         agent_ref, config_ref = _BUILTIN_CLASSES[recipe]
         module, _, cls = agent_ref.partition(":")
-        factory = _variant_factory(module, cls, name) if cls in ("MRPLAgent", "PrivilegedAgent") else agent_ref
+        variants = cls in ("MRPLAgent", "PrivilegedAgent")
+        factory = _variant_factory(module, cls, name) if variants else agent_ref
         register(name, factory, config_ref, recipe=recipe, trains=trains, uses_demonstration=demo,
                  privileged=privileged, display_name=shown)
 

@@ -1,20 +1,22 @@
-"""Checking a configuration value against its dataclass field's type hint.
+"""Checking configuration values against their dataclass field types, and building the dataclass.
 
-One checker serves the registry (method configs built from ``make(name, **overrides)``) and the
-runner (profiles and ``--set`` overrides), so a value is accepted or refused the same way, with
-the same one-line message, wherever it comes from. Nothing is converted except an integer where a
-float is expected and a list where a tuple is: the string "3" for an integer field, or 2.5 for
-one, is an error naming the field. A float must be finite: NaN or infinity in a setting is never
-meant (a learning rate of ``nan`` only fails later, in training), and NaN would also make the
-recorded config differ from itself (``nan != nan``), so no rerun could ever match it.
+One checker and one builder serve the registry (method configs built from ``make(name,
+**overrides)``) and the runner (profiles and ``--set`` overrides), so a value is accepted or
+refused the same way, with the same one-line message, wherever it comes from. Nothing is
+converted except an integer where a float is expected and a list where a tuple is: the string "3"
+for an integer field, or 2.5 for one, is an error naming the field. A float must be finite: NaN
+or infinity in a setting is never meant (a learning rate of ``nan`` only fails later, in
+training), and NaN would also make the recorded config differ from itself (``nan != nan``), so no
+rerun could ever match it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import types
 import typing
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 
@@ -77,3 +79,31 @@ def checked(value: Any, hint: Any, where: str, error: type[Exception] = TypeErro
     if isinstance(hint, type) and isinstance(value, hint):
         return value
     raise error(f"{where} has a type that cannot be set from a configuration ({hint}), got {value!r}")
+
+
+def build(cls: type, values: Mapping[str, Any], where: str, error: type[Exception] = TypeError, *,
+          unknown: Callable[[list[str], list[str]], Exception] | None = None, wrap: bool = True) -> Any:
+    """An instance of dataclass ``cls`` from ``values``, every key a field and every value checked.
+
+    Unknown keys fail first, before any value is checked: with ``unknown(keys, fields)`` when
+    given, else with ``error`` naming the first. Values fail through :func:`checked` as
+    ``where.field ...``. With ``wrap``, a ValueError or TypeError raised by the class itself (its
+    ``__post_init__``) becomes ``error("where: ...")``, so that the caller catches one type;
+    without it, the class's own error passes through unchanged.
+    """
+    fields = [f.name for f in dataclasses.fields(cls) if f.init]
+    extra = [key for key in values if key not in fields]
+    if extra:
+        if unknown is not None:
+            raise unknown(extra, fields)
+        raise error(f"unknown field {where}.{extra[0]} (known: {', '.join(sorted(fields))})")
+    hints = typing.get_type_hints(cls)
+    kwargs = {key: checked(value, hints[key], f"{where}.{key}", error) for key, value in values.items()}
+    if not wrap:
+        return cls(**kwargs)
+    try:
+        return cls(**kwargs)
+    except error:
+        raise
+    except (ValueError, TypeError) as err:
+        raise error(f"{where}: {err}") from None

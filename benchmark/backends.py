@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmark.cell import CellSpec, run_cell
+from benchmark.cell import run_cell
+from benchmark.cellspec import CellSpec
 from benchmark.config import ConfigError
 from benchmark.progress import Display
 from benchmark.store import CellId

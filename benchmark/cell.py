@@ -14,144 +14,35 @@ travel inside it. Every other method loads the final checkpoint of its owner's c
 that trains its models, and ``pegs14`` cells load the ``sim`` model without further training (as
 the paper deploys its simulated policy). Privileged methods (``agents.registry``) are handed the
 suites' ``TaskOracle``; no other method ever is.
+
+What a cell is lives in ``benchmark.cellspec``, its adaptation sessions and their seeds in
+``benchmark.sessions``, its manifest in ``benchmark.manifest``; this module orchestrates them.
 """
 
 from __future__ import annotations
 
-import copy
 import importlib
-import importlib.metadata
 import os
-import platform
 import socket
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from benchmark import store
-from benchmark.config import RunConfig
-from benchmark.seeds import cell_seed, derive_seed, session_seed, training_seed
-from benchmark.store import CellId
-
-TRAINING_FIELDS = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "task_seed")
-"""Run settings a trained model depends on (part of the config of every cell that uses one)."""
-ADAPTATION_FIELDS = ("adapt_trials", "test_tasks", "sessions", "task_seed", "torch_threads", "device")
-"""Run settings every cell's adaptation depends on."""
-CHECKPOINT_KEYS = ("iteration", "env_steps", "agent", "sampler", "rows")
-PACKAGES = ("mrpl-bench", "numpy", "scipy", "torch", "mujoco", "dm-control", "pandas", "ray")
-
-
-@dataclass(frozen=True)
-class CellSpec:
-    """Everything a worker needs to run one cell (picklable, no open resources)."""
-
-    cell: CellId
-    profile_dir: str
-    run: RunConfig
-    method_config: dict[str, Any]
-    recipe: str | None
-    """The recipe whose trained model this cell uses; None for methods that learn nothing."""
-    trains: bool
-    """True in the ``sim`` cell of a recipe's owner: the one cell that meta-trains the recipe."""
-    protocols: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """Owner cells: every method sharing the recipe, with its config, for periodic evaluation."""
-    owner: CellId | None = None
-    """The cell whose final checkpoint this cell loads (None for owners and baselines)."""
-    config: dict[str, Any] = field(default_factory=dict)
-    """The content of config.json: what the results depend on."""
-    code: dict[str, Any] = field(default_factory=dict)
-    """Git commit and dirty flag of the code, taken once by the driver (for the manifest)."""
-
-    @property
-    def folder(self) -> Path:
-        return store.cell_dir(Path(self.profile_dir), self.cell)
-
-    @property
-    def deps(self) -> tuple[CellId, ...]:
-        return (self.owner,) if self.owner is not None else ()
-
-    @property
-    def seed(self) -> int:
-        return cell_seed(self.cell.seed, self.cell.suite, self.cell.method)
-
-
-def cell_config(cell: CellId, run: RunConfig, method_config: dict[str, Any], recipe: str | None,
-                recipe_config: dict[str, Any] | None) -> dict[str, Any]:
-    """The content of config.json: the cell's identity, the run settings its results depend on,
-    its method config and, for a method that loads a trained model, the config that trained it."""
-    settings = asdict(run)
-    fields = list(ADAPTATION_FIELDS)
-    if recipe is not None:
-        fields += [f for f in TRAINING_FIELDS if f not in fields]
-    config: dict[str, Any] = {
-        "suite": cell.suite,
-        "method": cell.method,
-        "seed": cell.seed,
-        "cell_seed": cell_seed(cell.seed, cell.suite, cell.method),
-        "run": {name: settings[name] for name in sorted(fields)},
-        "method_config": method_config,
-        "recipe": recipe,
-    }
-    if recipe is not None:
-        config["training_seed"] = training_seed(cell.seed, recipe)
-        config["recipe_config"] = recipe_config
-    return config
-
-
-# ---------------------------------------------------------------------------------------------
-# Adaptation: Algorithm 2's protocol through the Adapter
-
-
-def run_session(agent, suite, task_id: int, trials: int, seed: int, demonstration,
-                threads: int = 1) -> list[tuple[Any, int]]:
-    """One adaptation session: ``trials`` trials of ``agent`` on ``task_id`` with a fresh sampler.
-
-    Returns (trajectory, adaptation env steps so far) per trial; trial 0 is the zero-trial, which
-    only the demonstration (if the method reads one) precedes.
-    """
-    sampler = suite.sampler(seed, threads=threads)
-    adapter = agent.adapter(task_id, demonstration if agent.uses_demonstration else None)
-    out = []
-    for _ in range(trials):
-        trajectory = sampler.rollouts([task_id], adapter.policy(), 1)[0]
-        adapter.observe(trajectory)
-        out.append((trajectory, int(sampler.env_steps)))
-    return out
-
-
-def trial_rows(task_id: int, label: str, session: int, trial: int, env_steps: int, trajectory) -> list[tuple]:
-    """The adapt.csv rows of one trial (return, success, insertion step, peak force)."""
-    peak = trajectory.info.get("peak_force") if trajectory.info else None
-    peak_force = float(np.max(peak)) if peak is not None and len(peak) else None
-    metrics = (("return", trajectory.episode_return), ("success", 1.0 if trajectory.succeeded else 0.0),
-               ("insertion_step", trajectory.insertion_step), ("peak_force", peak_force))
-    return [(task_id, label, session, trial, env_steps, name, None if value is None else float(value))
-            for name, value in metrics]
-
-
-def make_agent(method: str, seed: int, device: str, config: dict[str, Any], state: dict[str, Any] | None,
-               task_suites: Sequence[Any] = ()):
-    """A fresh agent of ``method``, with a trained model's state loaded into it when given.
-
-    A method registered as privileged is handed the task oracle of ``task_suites`` (the suites whose
-    tasks it meets); any other method never sees it."""
-    from agents import registry
-
-    agent = registry.make(method, seed=seed, device=device, **config)
-    if registry.info(method).privileged:
-        oracles = [suite.oracle() for suite in task_suites]
-        agent.attach_oracle(oracles[0].merged(*oracles[1:]))
-    if state is not None:
-        agent.load_state_dict(copy.deepcopy(state))
-    return agent
-
-
-# ---------------------------------------------------------------------------------------------
-# The cell
+from benchmark.cellspec import CellSpec
+from benchmark.manifest import manifest
+from benchmark.seeds import derive_seed, training_seed
+from benchmark.sessions import (
+    Session,
+    adaptation_agent,
+    adaptation_session,
+    evaluation_agent_seed,
+    evaluation_rollout_seed,
+    make_agent,
+    trial_rows,
+)
+from benchmark.store import CHECKPOINT_KEYS
 
 
 class CellRunner:
@@ -205,24 +96,16 @@ class CellRunner:
             final = store.checkpoint_path(self.folder, self.run.iterations)
             files += ["train.csv", str(final.relative_to(self.folder))]
         elif spec.owner is not None:
-            trained_state = self.owner_state()
+            trained_state = store.load_trained_state(self.profile_dir, spec.owner, self.run.iterations,
+                                                     f"cell {spec.cell}")
         adapt_rows = self.adapt(suites, trained_state)
         store.write_atomic(self.folder / "adapt.csv", store.csv_bytes(store.ADAPT_COLUMNS, adapt_rows))
         files.append("adapt.csv")
-        store.write_atomic(self.folder / store.MANIFEST, store.canonical_json(self.manifest()))
+        store.write_atomic(self.folder / store.MANIFEST,
+                           store.canonical_json(manifest(spec, self.started, self.resumed_from)))
         store.mark_done(self.folder, files)
         store.clear_progress(self.profile_dir, spec.cell)
         return self.folder
-
-    def owner_state(self) -> dict[str, Any]:
-        """The final trained state of the owner's cell (which must be complete)."""
-        owner_folder = store.cell_dir(self.profile_dir, self.spec.owner)
-        owner_state = store.inspect_cell(owner_folder)
-        if owner_state.state != "done":
-            raise RuntimeError(f"cell {self.spec.cell} needs the trained model of {self.spec.owner}, "
-                               f"which is {owner_state.state}")
-        path = store.checkpoint_path(owner_folder, self.run.iterations)
-        return store.load_checkpoint(path, CHECKPOINT_KEYS)["agent"]
 
     # -- training ------------------------------------------------------------------------------
 
@@ -275,13 +158,13 @@ class CellRunner:
         rows = []
         tasks = list(test_suite.task_ids)[: self.run.eval_tasks]
         for method in sorted(self.spec.protocols):
-            evaluator = make_agent(method, derive_seed(seed, "eval", method), self.run.device,
+            evaluator = make_agent(method, evaluation_agent_seed(seed, method), self.run.device,
                                    self.spec.protocols[method], state, (test_suite,))
             for task_id in tasks:
-                session = run_session(evaluator, test_suite, task_id, self.run.eval_trials,
-                                      derive_seed(seed, "eval", method, iteration, task_id),
-                                      test_suite.demonstration(task_id), self.run.sim_threads)
-                last = session[-1][0]
+                session = Session(evaluator, test_suite, task_id,
+                                  evaluation_rollout_seed(seed, method, iteration, task_id),
+                                  test_suite.demonstration(task_id), self.run.sim_threads)
+                last = session.run(self.run.eval_trials)[-1][0]
                 rows += [(iteration, env_steps, method, task_id, "eval_return", float(last.episode_return)),
                          (iteration, env_steps, method, task_id, "eval_success", float(last.succeeded))]
         return rows
@@ -292,48 +175,20 @@ class CellRunner:
         """Adaptation on the cell's suite's test tasks, ``run.sessions`` independent sessions each."""
         spec, run = self.spec, self.run
         suite = suites.load(spec.cell.suite, "test", run.task_seed)
-        sessions = run.sessions
         tasks = list(suite.task_ids)[: run.test_tasks]
-        # one agent per session, seeded by it: an adapter's own draws (z, exploration) depend on
-        # its agent's seed and the task, so sessions are independent and tasks order-free
-        agents = [make_agent(spec.cell.method, derive_seed(spec.seed, "agent", session), run.device,
-                             spec.method_config, trained_state, (suite,)) for session in range(sessions)]
+        agents = [adaptation_agent(spec.cell.method, spec.seed, session, run.device, spec.method_config,
+                                   trained_state, suite) for session in range(run.sessions)]
         rows = []
         for index, task_id in enumerate(tasks):
             self.progress(phase="adapt", task=index + 1, tasks=len(tasks))
             demonstration = suite.demonstration(task_id)
             label = suite.label(task_id)
             for session, agent in enumerate(agents):
-                trials = run_session(agent, suite, task_id, run.adapt_trials,
-                                     session_seed(spec.seed, task_id, session), demonstration,
-                                     run.sim_threads)
+                trials = adaptation_session(agent, suite, task_id, spec.seed, session, demonstration,
+                                            run.sim_threads).run(run.adapt_trials)
                 for trial, (trajectory, steps) in enumerate(trials):
                     rows += trial_rows(task_id, label, session, trial, steps, trajectory)
         return rows
-
-    # -- manifest ------------------------------------------------------------------------------
-
-    def manifest(self) -> dict[str, Any]:
-        import torch
-
-        return {
-            "cell": str(self.spec.cell),
-            "seed": self.spec.cell.seed,
-            "cell_seed": self.spec.seed,
-            "packages": package_versions(),
-            "code": self.spec.code,
-            "host": socket.gethostname(),
-            "cpu": cpu_model(),
-            "cpu_count": os.cpu_count(),
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-            "torch_threads": torch.get_num_threads(),
-            "device": self.run.device,
-            "precision": "bfloat16" if self.spec.method_config.get("amp_bf16") else "float32",
-            "start": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(self.started)),
-            "wall_s": round(time.time() - self.started, 3),
-            "resumed_from_iteration": self.resumed_from,
-        }
 
 
 def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str:
@@ -360,24 +215,3 @@ def import_modules(names: Sequence[str]) -> None:
         except Exception as err:  # noqa: BLE001 - any failure of a user's module is reported as such
             raise ValueError(f"cannot import module {name!r} of run.imports: "
                              f"{type(err).__name__}: {err}") from None
-
-
-def package_versions(names: Sequence[str] = PACKAGES) -> dict[str, str | None]:
-    versions: dict[str, str | None] = {}
-    for name in names:
-        try:
-            versions[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            versions[name] = None
-    return versions
-
-
-def cpu_model() -> str:
-    """The CPU's model name (from /proc/cpuinfo where there is one)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()

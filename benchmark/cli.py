@@ -18,7 +18,6 @@ import argparse
 import dataclasses
 import json
 import os
-import socket
 import sys
 import time
 from collections.abc import Sequence
@@ -260,65 +259,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 # status
 
 
-def describe_cell(spec, now: float) -> tuple[str, str]:
-    """The kind (done, running, failed, remaining) of one cell of the grid and a detail to show."""
-    from benchmark.progress import format_duration
-
-    state = store.inspect_cell(spec.folder)
-    info = store.read_progress(Path(spec.profile_dir), spec.cell)
-    if state.state == "done":
-        detail = ""
-        try:
-            wall = json.loads((spec.folder / store.MANIFEST).read_text())["wall_s"]
-            detail = f"took {format_duration(wall)}"
-        except (OSError, ValueError, KeyError, TypeError):
-            pass
-        return "done", detail
-    if info and info.get("state") == "running" and _alive(info):
-        detail = f"{info.get('phase', '')} elapsed {format_duration(now - info.get('started', now))}"
-        if info.get("phase") == "train":
-            detail += f" iteration {info.get('iteration')}/{info.get('iterations')}"
-        return "running", detail
-    if info and info.get("state") == "failed":
-        return "failed", info.get("error", "")
-    if (state.state == "corrupt" and store.unshipped_checkpoints(spec.folder)
-            and store.inspect_logs(spec.folder).state == "done"):
-        # the logs figures read are intact; only the trained model is absent (run retrains it)
-        return "done", "logs complete, checkpoint not shipped"
-    detail = ""
-    if state.state == "corrupt":
-        detail = f"damaged: {state.reason}"
-    elif state.state == "partial":
-        detail = state.reason
-    if state.checkpoint_iteration is not None:
-        detail += f" (checkpoint at iteration {state.checkpoint_iteration})"
-    return "remaining", detail
-
-
 def cmd_status(args: argparse.Namespace) -> int:
-    """Each cell of the grid: done (and how long it took), running (for how long), failed, remaining."""
+    from benchmark.progress import print_status
+
     profile = _profile(args)
-    specs = _plan(profile, args.results, check_disk=False)
-    counts = {"done": 0, "running": 0, "failed": 0, "remaining": 0}
-    now = time.time()
-    for spec in specs:
-        kind, detail = describe_cell(spec, now)
-        counts[kind] += 1
-        print(f"{kind:9s} {spec.cell}  {detail}".rstrip())
-    print(", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells "
-          f"in {args.results / profile.name}")
-    return 0
-
-
-def _alive(info: dict) -> bool:
-    """Whether the process named in a progress file still runs (unknowable on another host)."""
-    if info.get("host") != socket.gethostname():
-        return time.time() - info.get("updated", 0) < 3600
-    try:
-        os.kill(int(info.get("pid", -1)), 0)
-    except (OSError, ValueError):
-        return False
-    return True
+    return print_status(_plan(profile, args.results, check_disk=False), args.results / profile.name)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -16,13 +16,12 @@ import inspect
 import json
 import textwrap
 import tomllib
-import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from agents.typecheck import checked
+from agents.typecheck import build, checked
 from benchmark.seeds import PUBLISHED_SEEDS
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
@@ -136,10 +135,6 @@ def field_help(cls: type) -> dict[str, str]:
 # Values: TOML or command-line text, checked against a dataclass field's type
 
 
-def _type_hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
-
-
 def coerce(value: Any, hint: Any, where: str) -> Any:
     """``value`` checked against type ``hint`` (``agents.typecheck``), a ``ConfigError`` naming ``where``."""
     return checked(value, hint, where, ConfigError)
@@ -156,20 +151,9 @@ def parse_value(text: str) -> Any:
 
 
 def build_dataclass(cls: type, values: Mapping[str, Any], where: str) -> Any:
-    """An instance of dataclass ``cls`` from ``values``, every key and type checked."""
-    hints = _type_hints(cls)
-    known = {f.name for f in dataclasses.fields(cls) if f.init}
-    kwargs = {}
-    for key, value in values.items():
-        if key not in known:
-            raise ConfigError(f"unknown field {where}.{key} (known: {', '.join(sorted(known))})")
-        kwargs[key] = coerce(value, hints[key], f"{where}.{key}")
-    try:
-        return cls(**kwargs)
-    except ConfigError:
-        raise
-    except (ValueError, TypeError) as err:
-        raise ConfigError(f"{where}: {err}") from None
+    """An instance of dataclass ``cls`` from ``values``, every key and type checked; any error,
+    the class's own checks included, is a one-line ConfigError naming ``where``."""
+    return build(cls, values, where, ConfigError)
 
 
 # ---------------------------------------------------------------------------------------------

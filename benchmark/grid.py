@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from benchmark import store
-from benchmark.cell import CellSpec, cell_config, import_modules
+from benchmark.cell import import_modules
+from benchmark.cellspec import CellSpec, cell_config
 from benchmark.config import ConfigError, Profile, check_names, method_config
 from benchmark.store import CellId
 
@@ -99,10 +100,10 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
             if registry.info(method).privileged and not task_suites.info(suite).knows_tasks:
                 raise ConfigError(f"method {method} is privileged, but suite {suite} cannot supply the task "
                                   f"knowledge it needs")
-    pairs = {f"{s}/{m}" for s in suites for m in methods}
-    unknown = [entry for entry in run.skip if entry not in pairs]
-    if unknown:
-        raise ConfigError(f"run.skip names {unknown[0]!r}, which is not a suite/method of this grid")
+    for entry in run.skip:   # entries outside a narrowed grid (--suites, --methods) simply do not apply
+        suite, sep, method = entry.partition("/")
+        if not sep or suite not in task_suites.SUITES or method not in registry.names():
+            raise ConfigError(f"run.skip entry {entry!r} is not suite/method with a known suite and method")
     wanted: list[CellId] = [CellId(s, m, seed) for s in suites for m in methods for seed in run.seeds
                             if f"{s}/{m}" not in run.skip]
     cells: dict[CellId, None] = {}

@@ -1,14 +1,18 @@
-"""The live progress display of a run, on stderr.
+"""Progress of a run: the live display on stderr, and ``status`` (what each cell of a grid is doing).
 
 Workers (in this process, in a pool, or on Ray nodes that share the results folder) record what
 they are doing in the progress files of the store; a daemon thread here reads them twice a second
 and redraws one status line: cells done of the total, the current cells' iteration and env steps,
 and an ETA. When stderr is not a terminal (CI, logs) it stays quiet except for one line per
-finished cell.
+finished cell. ``status`` reads the same files afterwards, from any process: a progress file says
+``running`` until its cell ends, so a cell counts as running only while its process is alive.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import socket
 import sys
 import threading
 import time
@@ -17,7 +21,7 @@ from pathlib import Path
 from typing import TextIO
 
 from benchmark import store
-from benchmark.cell import CellSpec
+from benchmark.cellspec import CellSpec
 
 
 def format_duration(seconds: float) -> str:
@@ -139,3 +143,67 @@ class Display:
         pad = max(0, self.width - len(text))
         self.width = max(self.width, len(text))
         self._write("\r" + text + " " * pad)
+
+
+# ---------------------------------------------------------------------------------------------
+# status
+
+
+def alive(info: dict) -> bool:
+    """Whether the process named in a progress file still runs (unknowable on another host, where a
+    file updated within the hour is taken to be alive)."""
+    if info.get("host") != socket.gethostname():
+        return time.time() - info.get("updated", 0) < 3600
+    try:
+        os.kill(int(info.get("pid", -1)), 0)
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+def describe_cell(spec: CellSpec, now: float) -> tuple[str, str]:
+    """The kind (done, running, failed, remaining) of one cell of the grid and a detail to show."""
+    state = store.inspect_cell(spec.folder)
+    info = store.read_progress(Path(spec.profile_dir), spec.cell)
+    if state.state == "done":
+        detail = ""
+        try:
+            wall = json.loads((spec.folder / store.MANIFEST).read_text())["wall_s"]
+            detail = f"took {format_duration(wall)}"
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+        return "done", detail
+    if info and info.get("state") == "running" and alive(info):
+        detail = f"{info.get('phase', '')} elapsed {format_duration(now - info.get('started', now))}"
+        if info.get("phase") == "train":
+            detail += f" iteration {info.get('iteration')}/{info.get('iterations')}"
+        return "running", detail
+    if info and info.get("state") == "failed":
+        return "failed", info.get("error", "")
+    if (state.state == "corrupt" and store.unshipped_checkpoints(spec.folder)
+            and store.inspect_logs(spec.folder).state == "done"):
+        # the logs figures read are intact; only the trained model is absent (run retrains it)
+        return "done", "logs complete, checkpoint not shipped"
+    detail = ""
+    if state.state == "corrupt":
+        detail = f"damaged: {state.reason}"
+    elif state.state == "partial":
+        detail = state.reason
+    if state.checkpoint_iteration is not None:
+        detail += f" (checkpoint at iteration {state.checkpoint_iteration})"
+    return "remaining", detail
+
+
+def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None = None) -> int:
+    """``status``: one line per cell of the grid (done and how long it took, running and for how
+    long, failed and why, remaining), then the counts; returns the exit status (0)."""
+    stream = stream or sys.stdout
+    counts = {"done": 0, "running": 0, "failed": 0, "remaining": 0}
+    now = time.time()
+    for spec in specs:
+        kind, detail = describe_cell(spec, now)
+        counts[kind] += 1
+        print(f"{kind:9s} {spec.cell}  {detail}".rstrip(), file=stream)
+    print(", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells in {where}",
+          file=stream)
+    return 0

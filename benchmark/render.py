@@ -1,11 +1,12 @@
 """``python -m benchmark render``: a picture or a video of a method's policy on one task.
 
 The policy is the one the method would use at a given adaptation trial: the trained model of the
-run (from its recipe owner's final checkpoint; baselines need none), adapted on the chosen test
-task for ``trial`` trials exactly as the cell's first session did, then rolled out once more in a
-dm_env of that task and rendered by ``tasks.render``. A PNG shows the episode's start, its end
-(the default), or a strip of frames spread evenly over the episode, start and end included, so
-that one picture tells how the insertion went.
+run (loaded by ``benchmark.store.load_trained_state`` from its recipe owner's final checkpoint, as
+the cell loads it; baselines need none), adapted on the chosen test task for ``trial`` trials by
+the agent and session of the cell's first session (``benchmark.sessions``), then rolled out once
+more in a dm_env of that task and rendered by ``tasks.render``. A PNG shows the episode's start,
+its end (the default), or a strip of frames spread evenly over the episode, start and end
+included, so that one picture tells how the insertion went.
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from benchmark import store
-from benchmark.cell import CHECKPOINT_KEYS, make_agent
 from benchmark.config import ConfigError, RunConfig, build_dataclass
-from benchmark.seeds import cell_seed, derive_seed, session_seed
+from benchmark.seeds import cell_seed
+from benchmark.sessions import adaptation_agent, adaptation_session
 from benchmark.store import CellId
 
 FRAMES = ("start", "end", "strip")
@@ -27,9 +28,13 @@ SEPARATOR = 4
 """White pixels between the frames of a strip."""
 
 
-def _trained_state(profile_dir: Path, method: str, seed: int) -> tuple[dict | None, dict]:
-    """The trained state and method config recorded for ``method`` in the ``sim`` cells of a run."""
-    folder = store.cell_dir(profile_dir, CellId("sim", method, seed))
+def _trained_state(profile_dir: Path, suite_name: str, method: str, seed: int) -> tuple[dict | None, dict]:
+    """The trained state ``method``'s cells on ``suite_name`` use, and the config recorded for the
+    method in the cell of the suite that trains its models (as the runner's grid pairs them)."""
+    from tasks import suites
+
+    trained_on = suites.info(suite_name).trained_on
+    folder = store.cell_dir(profile_dir, CellId(trained_on, method, seed))
     state = store.inspect_logs(folder)
     if state.state != "done":
         detail = f" ({state.reason})" if state.reason else ""
@@ -38,13 +43,8 @@ def _trained_state(profile_dir: Path, method: str, seed: int) -> tuple[dict | No
     recipe = config.get("recipe")
     if recipe is None:
         return None, config
-    owner = store.cell_dir(profile_dir, CellId("sim", recipe, seed))
-    iterations = config["run"]["iterations"]
-    path = store.checkpoint_path(owner, iterations)
-    if not path.exists():
-        raise ConfigError(f"cell {owner} has its logs but not its trained model {path.name} (checkpoints "
-                          f"are not shipped with published results): run the cell to retrain it")
-    trained = store.load_checkpoint(path, CHECKPOINT_KEYS)["agent"]
+    owner = CellId(trained_on, recipe, seed)
+    trained = store.load_trained_state(profile_dir, owner, config["run"]["iterations"], f"rendering {method}")
     return trained, config
 
 
@@ -97,7 +97,7 @@ def render_policy(results: Path, profile: str, suite_name: str, method: str, see
     frames = check_request(out, trial, frames, strip_count)
     from tasks import render, suites
 
-    state, config = _trained_state(Path(results) / profile, method, seed)
+    state, config = _trained_state(Path(results) / profile, suite_name, method, seed)
     run = build_dataclass(RunConfig, config["run"], "run")
     suite = suites.load(suite_name, "test", run.task_seed)
     if task is None:
@@ -112,17 +112,15 @@ def render_policy(results: Path, profile: str, suite_name: str, method: str, see
     if task_id not in suite.task_ids:
         raise ConfigError(f"suite {suite_name} has no test task {task_id} (ids: {suite.task_ids})")
 
+    # the agent and the sampler of session 0 of the cell, and the trials before the one shown
     own_seed = cell_seed(seed, suite_name, method)
-    agent = make_agent(method, derive_seed(own_seed, "agent", 0), device, config["method_config"], state)
-    demonstration = suite.demonstration(task_id)
-    adapter = agent.adapter(task_id, demonstration if agent.uses_demonstration else None)
-    if trial:  # the trials before the one shown, as in session 0 of the cell
-        sampler = suite.sampler(session_seed(own_seed, task_id, 0))
-        for _ in range(trial):
-            adapter.observe(sampler.rollouts([task_id], adapter.policy(), 1)[0])
-    policy = adapter.policy()
+    agent = adaptation_agent(method, own_seed, 0, device, config["method_config"], state, suite)
+    session = adaptation_session(agent, suite, task_id, own_seed, 0, suite.demonstration(task_id),
+                                 run.sim_threads)
+    session.run(trial)
+    policy = session.policy()
     policy.reset([task_id])
-    env = suite.env(task_id, seed=session_seed(own_seed, task_id, 0))
+    env = suite.env(task_id, seed=session.seed)
 
     def act(state_vector, step):
         return policy.act(state_vector[None, :], step)[0]

@@ -44,6 +44,9 @@ MANIFEST = "manifest.json"
 CHECKPOINTS = "checkpoints"
 KEEP_CHECKPOINTS = 2
 """How many checkpoints a cell keeps: the newest, and one to fall back to if the newest is bad."""
+CHECKPOINT_KEYS = ("iteration", "env_steps", "agent", "sampler", "rows")
+"""What every checkpoint holds: where training stood, the agent's and the sampler's state, and the
+train.csv rows so far (so that a resumed cell writes the same log as an uninterrupted one)."""
 
 
 class StoreError(ValueError):
@@ -475,6 +478,24 @@ def load_latest_checkpoint(folder: Path, required: Sequence[str], report) -> dic
             report(f"{err}; falling back to an earlier one")
             path.unlink(missing_ok=True)
     return None
+
+
+def load_trained_state(profile_dir: Path, owner: CellId, iterations: int, needed_by: str) -> dict[str, Any]:
+    """The trained model of a recipe: the agent state in the final checkpoint of its owner's cell.
+
+    The one loader of a trained model, for the cells that use one and for ``render``. The owner's
+    cell must be complete, its final checkpoint included (the marker holds its hash), so that no
+    model of an unfinished or damaged training run is ever used; ``needed_by`` names who asks.
+    """
+    folder = cell_dir(profile_dir, owner)
+    state = inspect_cell(folder)
+    path = checkpoint_path(folder, iterations)
+    if state.state != "done":
+        if not path.exists() and inspect_logs(folder).state == "done":
+            raise StoreError(f"cell {owner} has its logs but not its trained model {path.name} (checkpoints "
+                             f"are not shipped with published results): run the cell to retrain it")
+        raise StoreError(f"{needed_by} needs the trained model of {owner}, which is {state.state}")
+    return load_checkpoint(path, CHECKPOINT_KEYS)["agent"]
 
 
 # ---------------------------------------------------------------------------------------------

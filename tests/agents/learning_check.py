@@ -26,6 +26,7 @@ from agents.interface import Agent
 from benchmark.config import load_profile, method_config
 from tasks import suites
 
+
 def _profile_settings(method: str) -> dict[str, object]:
     """The ``default`` profile's resolved settings of ``method``, in float32 (the thresholds of the
     learning checks were measured in float32; pinned so that they hold on every CPU)."""
@@ -258,7 +259,8 @@ def main() -> None:
     parser.add_argument("--oracle-blur", type=float, default=0.0,
                         help="with --oracle: train on the hole error + U(-b, b) m per axis")
     parser.add_argument("--tuned", action="store_true",
-                        help="start from TUNED_MRPL (256-transition batches), not FAST_MRPL (the default profile's)")
+                        help="start from TUNED_MRPL (256-transition batches), "
+                             "not FAST_MRPL (the default profile's)")
     args = parser.parse_args()
     import ast
 

@@ -47,7 +47,8 @@ def test_without_an_oracle_training_fails_with_one_line(sim):
 
 def test_a_suite_that_cannot_supply_task_knowledge_says_so(monkeypatch):
     info = suites.SUITES["sim"]
-    monkeypatch.setitem(suites.SUITES, "sim", type(info)(info.name, info.build, info.trained_on, knows_tasks=False))
+    blind = type(info)(info.name, info.build, info.trained_on, knows_tasks=False)
+    monkeypatch.setitem(suites.SUITES, "sim", blind)
     with pytest.raises(ValueError, match="cannot supply task knowledge"):
         suites.load("sim", "test", 0).oracle()
 
@@ -65,7 +66,8 @@ def test_oracle_tells_the_goal_offset_in_each_reading():
 
 
 def test_tasknoise_demonstration_shares_the_trials_noise():
-    """On sim-tasknoise a demonstration ends where the goal lies in every trial's frame; on sim it does not."""
+    """On sim-tasknoise a demonstration ends where the goal lies in every trial's frame; on sim it
+    does not."""
     for name, exact in (("sim-tasknoise", True), ("sim", False)):
         suite = suites.load(name, "test", 0)
         errors = []

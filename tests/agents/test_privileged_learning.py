@@ -102,7 +102,8 @@ def test_bf16_and_float32_learn_alike() -> None:
     """The default precision on bf16 CPUs (autocast) learns what float32 learns: same seed and budget."""
     if not agents.precision.cpu_has_native_bf16():
         pytest.skip("this CPU has no native bfloat16 units")
-    runs = {amp: train_and_measure("sim-tasknoise", FAST_ITERATIONS, episodes=5, amp_bf16=amp) for amp in (False, True)}
+    runs = {amp: train_and_measure("sim-tasknoise", FAST_ITERATIONS, episodes=5, amp_bf16=amp)
+            for amp in (False, True)}
     print(f"bf16 vs float32: {runs}")
     f32, b16 = (runs[a].success["mrpl-privileged"] for a in (False, True))
     assert abs(f32 - b16) <= 0.15, (f32, b16)

@@ -19,7 +19,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 CHEAP_METHODS = ("he-ng", "he-dg", "random-search")
-COMMON = ["--profile", "smoke", "--backend", "serial"]
+COMMON = ["--profile", "smoke", "--backend", "serial", "--set", "run.skip=[]"]
+"""The grids below are the tests' own; the profile's skip list names cells outside them."""
 GRIDS = (
     [
         "--suites",

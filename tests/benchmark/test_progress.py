@@ -6,7 +6,7 @@ import io
 import time
 
 from benchmark import store
-from benchmark.cell import CellSpec
+from benchmark.cellspec import CellSpec
 from benchmark.config import RunConfig
 from benchmark.progress import Display, format_duration
 from benchmark.store import CellId

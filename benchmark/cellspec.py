@@ -1,0 +1,81 @@
+"""What a cell is: its identity, the settings its results depend on, and the content of config.json.
+
+A :class:`CellSpec` is everything a worker needs to run one cell, and picklable (the backends send
+it to other processes and hosts), so it holds no open resources. Its ``config`` is what the
+results depend on and nothing else: the run settings a cell's adaptation uses, and, for a cell
+that uses a trained model, those that trained it. Settings that cannot change a result (threads of
+the simulation, checkpoint spacing) stay out, so changing them never invalidates finished cells.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from benchmark import store
+from benchmark.config import RunConfig
+from benchmark.seeds import cell_seed, training_seed
+from benchmark.store import CellId
+
+TRAINING_FIELDS = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "task_seed")
+"""Run settings a trained model depends on (part of the config of every cell that uses one)."""
+ADAPTATION_FIELDS = ("adapt_trials", "test_tasks", "sessions", "task_seed", "torch_threads", "device")
+"""Run settings every cell's adaptation depends on."""
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """Everything a worker needs to run one cell (picklable, no open resources)."""
+
+    cell: CellId
+    profile_dir: str
+    run: RunConfig
+    method_config: dict[str, Any]
+    recipe: str | None
+    """The recipe whose trained model this cell uses; None for methods that learn nothing."""
+    trains: bool
+    """True in the ``sim`` cell of a recipe's owner: the one cell that meta-trains the recipe."""
+    protocols: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Owner cells: every method sharing the recipe, with its config, for periodic evaluation."""
+    owner: CellId | None = None
+    """The cell whose final checkpoint this cell loads (None for owners and baselines)."""
+    config: dict[str, Any] = field(default_factory=dict)
+    """The content of config.json: what the results depend on."""
+    code: dict[str, Any] = field(default_factory=dict)
+    """Git commit and dirty flag of the code, taken once by the driver (for the manifest)."""
+
+    @property
+    def folder(self) -> Path:
+        return store.cell_dir(Path(self.profile_dir), self.cell)
+
+    @property
+    def deps(self) -> tuple[CellId, ...]:
+        return (self.owner,) if self.owner is not None else ()
+
+    @property
+    def seed(self) -> int:
+        return cell_seed(self.cell.seed, self.cell.suite, self.cell.method)
+
+
+def cell_config(cell: CellId, run: RunConfig, method_config: dict[str, Any], recipe: str | None,
+                recipe_config: dict[str, Any] | None) -> dict[str, Any]:
+    """The content of config.json: the cell's identity, the run settings its results depend on,
+    its method config and, for a method that loads a trained model, the config that trained it."""
+    settings = asdict(run)
+    fields = list(ADAPTATION_FIELDS)
+    if recipe is not None:
+        fields += [f for f in TRAINING_FIELDS if f not in fields]
+    config: dict[str, Any] = {
+        "suite": cell.suite,
+        "method": cell.method,
+        "seed": cell.seed,
+        "cell_seed": cell_seed(cell.seed, cell.suite, cell.method),
+        "run": {name: settings[name] for name in sorted(fields)},
+        "method_config": method_config,
+        "recipe": recipe,
+    }
+    if recipe is not None:
+        config["training_seed"] = training_seed(cell.seed, recipe)
+        config["recipe_config"] = recipe_config
+    return config

@@ -1,0 +1,69 @@
+"""What a cell's ``manifest.json`` records: where, when, with what and how long a cell ran.
+
+The manifest is the one file of a cell that may differ between two equal runs (times, host), so
+it holds what describes the run but cannot change its results, and the completion marker does
+not hash it.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import platform
+import socket
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from benchmark.cellspec import CellSpec
+
+PACKAGES = ("mrpl-bench", "numpy", "scipy", "torch", "mujoco", "dm-control", "pandas", "ray")
+"""The distributions whose versions a manifest records."""
+
+
+def manifest(spec: CellSpec, started: float, resumed_from: int | None) -> dict[str, Any]:
+    """The manifest of ``spec``'s cell, which started at ``started`` (seconds since the epoch) and,
+    when it resumed training from a checkpoint, did so at iteration ``resumed_from``."""
+    import torch
+
+    return {
+        "cell": str(spec.cell),
+        "seed": spec.cell.seed,
+        "cell_seed": spec.seed,
+        "packages": package_versions(),
+        "code": spec.code,
+        "host": socket.gethostname(),
+        "cpu": cpu_model(),
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "torch_threads": torch.get_num_threads(),
+        "device": spec.run.device,
+        "precision": "bfloat16" if spec.method_config.get("amp_bf16") else "float32",
+        "start": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
+        "wall_s": round(time.time() - started, 3),
+        "resumed_from_iteration": resumed_from,
+    }
+
+
+def package_versions(names: Sequence[str] = PACKAGES) -> dict[str, str | None]:
+    """The installed version of each distribution in ``names`` (None where it is not installed)."""
+    versions: dict[str, str | None] = {}
+    for name in names:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def cpu_model() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()

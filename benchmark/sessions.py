@@ -1,0 +1,109 @@
+"""Adaptation sessions: Algorithm 2's protocol through the Adapter, and the seeds every session uses.
+
+A session is one agent adapting to one task over a number of trials, each rolled out through the
+session's own freshly seeded sampler, so no session depends on what ran before it. The cell's
+adaptation and periodic evaluation and ``render`` all build their agents and sessions here, so a
+rendered trial is the one the cell logged, and a privileged method is handed the task oracle in
+one place only.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from benchmark.seeds import derive_seed, session_seed
+
+
+def adaptation_agent_seed(cell_seed: int, session: int) -> int:
+    """The seed of session ``session``'s agent in a cell. One agent per session serves every task:
+    an adapter's own draws (z, exploration) depend on its agent's seed and the task, so sessions
+    are independent and the order of the tasks does not matter."""
+    return derive_seed(cell_seed, "agent", session)
+
+
+def adaptation_rollout_seed(cell_seed: int, task_id: int, session: int) -> int:
+    """The seed of the sampler of session ``session`` on ``task_id`` in a cell."""
+    return session_seed(cell_seed, task_id, session)
+
+
+def evaluation_agent_seed(training_seed: int, method: str) -> int:
+    """The seed of the agent that evaluates protocol ``method`` during training."""
+    return derive_seed(training_seed, "eval", method)
+
+
+def evaluation_rollout_seed(training_seed: int, method: str, iteration: int, task_id: int) -> int:
+    """The seed of the sampler of the evaluation of ``method`` on ``task_id`` at ``iteration``."""
+    return derive_seed(training_seed, "eval", method, iteration, task_id)
+
+
+def make_agent(method: str, seed: int, device: str, config: dict[str, Any], state: dict[str, Any] | None,
+               task_suites: Sequence[Any] = ()):
+    """A fresh agent of ``method``, with a trained model's state loaded into it when given.
+
+    A method registered as privileged is handed the task oracle of ``task_suites`` (the suites whose
+    tasks it meets); any other method never sees it."""
+    from agents import registry
+
+    agent = registry.make(method, seed=seed, device=device, **config)
+    if registry.info(method).privileged:
+        oracles = [suite.oracle() for suite in task_suites]
+        agent.attach_oracle(oracles[0].merged(*oracles[1:]))
+    if state is not None:
+        agent.load_state_dict(copy.deepcopy(state))
+    return agent
+
+
+def adaptation_agent(method: str, cell_seed: int, session: int, device: str, config: dict[str, Any],
+                     state: dict[str, Any] | None, suite):
+    """The agent of session ``session`` of the cell with seed ``cell_seed`` on ``suite``."""
+    return make_agent(method, adaptation_agent_seed(cell_seed, session), device, config, state, (suite,))
+
+
+class Session:
+    """One adaptation session of ``agent`` on ``task_id``, rolling out through a sampler seeded by ``seed``.
+
+    The adapter reads the demonstration first if the method uses one; trial 0 is then the
+    zero-trial, and each trial's trajectory is observed before the next one is rolled out.
+    """
+
+    def __init__(self, agent, suite, task_id: int, seed: int, demonstration, threads: int = 1):
+        self.task_id = task_id
+        self.seed = seed
+        self.sampler = suite.sampler(seed, threads=threads)
+        self.adapter = agent.adapter(task_id, demonstration if agent.uses_demonstration else None)
+
+    def policy(self):
+        """The policy of the next trial."""
+        return self.adapter.policy()
+
+    def trial(self) -> tuple[Any, int]:
+        """Roll out the next trial and let the adapter observe it: (trajectory, adaptation env steps
+        used so far, this trial included)."""
+        trajectory = self.sampler.rollouts([self.task_id], self.adapter.policy(), 1)[0]
+        self.adapter.observe(trajectory)
+        return trajectory, int(self.sampler.env_steps)
+
+    def run(self, trials: int) -> list[tuple[Any, int]]:
+        """The next ``trials`` trials, as :meth:`trial` returns them."""
+        return [self.trial() for _ in range(trials)]
+
+
+def adaptation_session(agent, suite, task_id: int, cell_seed: int, session: int, demonstration,
+                       threads: int = 1) -> Session:
+    """Session ``session`` of the cell with seed ``cell_seed`` on ``task_id``."""
+    return Session(agent, suite, task_id, adaptation_rollout_seed(cell_seed, task_id, session),
+                   demonstration, threads)
+
+
+def trial_rows(task_id: int, label: str, session: int, trial: int, env_steps: int, trajectory) -> list[tuple]:
+    """The adapt.csv rows of one trial (return, success, insertion step, peak force)."""
+    peak = trajectory.info.get("peak_force") if trajectory.info else None
+    peak_force = float(np.max(peak)) if peak is not None and len(peak) else None
+    metrics = (("return", trajectory.episode_return), ("success", 1.0 if trajectory.succeeded else 0.0),
+               ("insertion_step", trajectory.insertion_step), ("peak_force", peak_force))
+    return [(task_id, label, session, trial, env_steps, name, None if value is None else float(value))
+            for name, value in metrics]
