@@ -76,5 +76,14 @@ Modules: ``interface`` (the seams), ``registry``, ``mrpl`` (+ ``mrpl_learner``, 
 from agents.interface import Adapter, Agent, Sampler
 from agents.registry import build_config, config_class, make, names, recipe_of, register
 
-__all__ = ["Adapter", "Agent", "Sampler", "build_config", "config_class", "make", "names", "recipe_of",
-           "register"]
+__all__ = [
+    "Adapter",
+    "Agent",
+    "Sampler",
+    "build_config",
+    "config_class",
+    "make",
+    "names",
+    "recipe_of",
+    "register",
+]

@@ -138,14 +138,32 @@ class MRPLConfig:
     """Protocol ``pearl`` only: trials that use a prior z before the posterior takes over."""
 
     def __post_init__(self) -> None:
-        positive = ["latent_size", "batch_size", "context_batch_size", "meta_batch", "horizon",
-                    "num_tasks_sample", "replay_capacity", "lr", "reward_scale", "obs_scale"]
+        positive = [
+            "latent_size",
+            "batch_size",
+            "context_batch_size",
+            "meta_batch",
+            "horizon",
+            "num_tasks_sample",
+            "replay_capacity",
+            "lr",
+            "reward_scale",
+            "obs_scale",
+        ]
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ValueError(f"MRPLConfig.{name} must be positive, got {getattr(self, name)!r}")
-        nonneg = ["num_initial_steps", "num_steps_prior", "num_steps_posterior",
-                  "num_extra_rl_steps_posterior", "num_train_steps_per_itr", "kl_weight",
-                  "policy_mean_reg", "policy_std_reg", "num_exploration_trials"]
+        nonneg = [
+            "num_initial_steps",
+            "num_steps_prior",
+            "num_steps_posterior",
+            "num_extra_rl_steps_posterior",
+            "num_train_steps_per_itr",
+            "kl_weight",
+            "policy_mean_reg",
+            "policy_std_reg",
+            "num_exploration_trials",
+        ]
         for name in nonneg:
             if getattr(self, name) < 0:
                 raise ValueError(f"MRPLConfig.{name} must be >= 0, got {getattr(self, name)!r}")
@@ -155,8 +173,9 @@ class MRPLConfig:
         for name in ("policy_hidden", "critic_hidden", "encoder_hidden"):
             sizes = getattr(self, name)
             if not sizes or any(int(k) <= 0 for k in sizes):
-                raise ValueError(f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, "
-                                 f"got {sizes!r}")
+                raise ValueError(
+                    f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, got {sizes!r}"
+                )
 
 
 @dataclass(frozen=True)
@@ -185,23 +204,37 @@ def recipe_for(variant: MRPLVariant) -> str:
 
 def base_actions(trajectory: Trajectory) -> np.ndarray:
     """pi_H(s_t, t) for every row t of a trajectory (t is the row index: episodes start at step 0)."""
-    return np.stack([pi_h(obs, t) for t, obs in enumerate(trajectory.obs)]) if len(trajectory) else \
-        np.zeros((0, 3))
+    return (
+        np.stack([pi_h(obs, t) for t, obs in enumerate(trajectory.obs)])
+        if len(trajectory)
+        else np.zeros((0, 3))
+    )
 
 
 def transition_rows(trajectory: Trajectory, residual: bool) -> np.ndarray:
     """Replay rows (obs, u, r, s', done, base) in metres; u = u' - pi_H(s, t) when residual."""
     base = base_actions(trajectory) if residual else np.zeros_like(trajectory.actions)
     done = trajectory.success.astype(float)[:, None]
-    rows = np.concatenate([trajectory.obs, trajectory.actions - base, trajectory.rewards[:, None],
-                           trajectory.next_obs, done, base], axis=1)
+    rows = np.concatenate(
+        [
+            trajectory.obs,
+            trajectory.actions - base,
+            trajectory.rewards[:, None],
+            trajectory.next_obs,
+            done,
+            base,
+        ],
+        axis=1,
+    )
     assert rows.shape[1] == ROW_DIM
     return rows
 
 
 def _seed_generator(*entropy: int) -> torch.Generator:
-    seed = int(np.random.SeedSequence(list(entropy)).generate_state(2, np.uint32).astype(np.uint64)
-               @ np.array([1, 2**32], dtype=np.uint64))
+    seed = int(
+        np.random.SeedSequence(list(entropy)).generate_state(2, np.uint32).astype(np.uint64)
+        @ np.array([1, 2**32], dtype=np.uint64)
+    )
     return torch.Generator().manual_seed(seed)
 
 
@@ -216,8 +249,13 @@ class TCRPPolicy:
     ``generator``, or the mean action when ``deterministic``.
     """
 
-    def __init__(self, agent: MRPLAgent, z_by_task: dict[int, torch.Tensor] | None,
-                 generator: torch.Generator, deterministic: bool) -> None:
+    def __init__(
+        self,
+        agent: MRPLAgent,
+        z_by_task: dict[int, torch.Tensor] | None,
+        generator: torch.Generator,
+        deterministic: bool,
+    ) -> None:
         self._agent = agent
         self._z_by_task = z_by_task
         self._generator = generator
@@ -241,8 +279,11 @@ class TCRPPolicy:
         agent = self._agent
         obs = np.asarray(obs, dtype=np.float64)
         x = torch.as_tensor(obs, dtype=torch.float32).to(agent.device) * agent.scales.position
-        noise = None if self._deterministic else \
-            torch.randn(len(obs), 3, generator=self._generator).to(agent.device)
+        noise = (
+            None
+            if self._deterministic
+            else torch.randn(len(obs), 3, generator=self._generator).to(agent.device)
+        )
         with torch.no_grad():
             u = agent.learner.act(x, self._z, noise).cpu().double().numpy() * ACTION_LIMIT
         return u + pi_h(obs, step) if agent.variant.residual else u
@@ -277,7 +318,8 @@ class MRPLAdapter(Adapter):
         agent = self._agent
         eps = torch.randn(agent.config.latent_size, generator=self._generator)
         use_prior = not self._context or (
-            agent.variant.protocol == "pearl" and self._trials < agent.config.num_exploration_trials)
+            agent.variant.protocol == "pearl" and self._trials < agent.config.num_exploration_trials
+        )
         if use_prior:
             return eps
         with torch.no_grad():
@@ -286,8 +328,12 @@ class MRPLAdapter(Adapter):
 
     def policy(self) -> Policy:
         z = self.latent()
-        return TCRPPolicy(self._agent, {self._task_id: z}, self._action_generator,
-                          deterministic=self._agent.config.deterministic_adaptation)
+        return TCRPPolicy(
+            self._agent,
+            {self._task_id: z},
+            self._action_generator,
+            deterministic=self._agent.config.deterministic_adaptation,
+        )
 
     def observe(self, trial: Trajectory) -> None:
         if trial.task_id != self._task_id:
@@ -299,8 +345,14 @@ class MRPLAdapter(Adapter):
 class MRPLAgent(Agent):
     """MRPL-family agent: Algorithm 1 in ``train_iteration``, Algorithm 2 in ``adapter``."""
 
-    def __init__(self, config: MRPLConfig | None = None, *, variant: str | MRPLVariant = "mrpl",
-                 seed: int = 0, device: str | torch.device = "cpu") -> None:
+    def __init__(
+        self,
+        config: MRPLConfig | None = None,
+        *,
+        variant: str | MRPLVariant = "mrpl",
+        seed: int = 0,
+        device: str | torch.device = "cpu",
+    ) -> None:
         if isinstance(variant, str):
             if variant not in VARIANTS:
                 raise KeyError(f"unknown MRPL variant '{variant}' (known: {', '.join(VARIANTS)})")
@@ -316,13 +368,23 @@ class MRPLAgent(Agent):
         cfg = self.config
         self.scales = Scales(position=cfg.obs_scale, action_limit=ACTION_LIMIT, reward_scale=cfg.reward_scale)
         self.learner = MRPLLearner(
-            latent_size=cfg.latent_size, policy_hidden=tuple(cfg.policy_hidden),
-            critic_hidden=tuple(cfg.critic_hidden), encoder_hidden=tuple(cfg.encoder_hidden), lr=cfg.lr,
-            gamma=cfg.gamma, tau=cfg.tau, kl_weight=cfg.kl_weight, policy_mean_reg=cfg.policy_mean_reg,
-            policy_std_reg=cfg.policy_std_reg, clip_aware_critic=cfg.clip_aware_critic,
+            latent_size=cfg.latent_size,
+            policy_hidden=tuple(cfg.policy_hidden),
+            critic_hidden=tuple(cfg.critic_hidden),
+            encoder_hidden=tuple(cfg.encoder_hidden),
+            lr=cfg.lr,
+            gamma=cfg.gamma,
+            tau=cfg.tau,
+            kl_weight=cfg.kl_weight,
+            policy_mean_reg=cfg.policy_mean_reg,
+            policy_std_reg=cfg.policy_std_reg,
+            clip_aware_critic=cfg.clip_aware_critic,
             amp_bf16=resolve_amp(cfg.amp_bf16, str(self.device)),
-            target_entropy=cfg.target_entropy, scales=self.scales,
-            generator=_seed_generator(self.seed, _INIT_STREAM), device=self.device)
+            target_entropy=cfg.target_entropy,
+            scales=self.scales,
+            generator=_seed_generator(self.seed, _INIT_STREAM),
+            device=self.device,
+        )
         self._rng = np.random.default_rng(np.random.SeedSequence([self.seed, _TRAIN_STREAM]))
         self._generator = _seed_generator(self.seed, _TRAIN_STREAM)
         self.rl_buffer = TaskReplay(cfg.replay_capacity)
@@ -360,8 +422,9 @@ class MRPLAgent(Agent):
         self.env_steps += sum(steps.values())
         return steps
 
-    def _collect(self, sampler: Sampler, task_ids: Sequence[int], num_steps: int, posterior: bool,
-                 to_context: bool) -> None:
+    def _collect(
+        self, sampler: Sampler, task_ids: Sequence[int], num_steps: int, posterior: bool, to_context: bool
+    ) -> None:
         """At least ``num_steps`` env steps per task (whole episodes), all tasks stepped together.
 
         Prior z: a fresh prior draw per episode, as many episodes at once as the budget needs.
@@ -429,7 +492,7 @@ class MRPLAgent(Agent):
         n = max(1, cfg.num_train_steps_per_itr) if totals else 1
         stats = {key: float(value) / n for key, value in totals.items()}
         stats["env_steps"] = float(self.env_steps - steps_before)
-        if self._episodes:   # how the exploration rollouts of this iteration went
+        if self._episodes:  # how the exploration rollouts of this iteration went
             stats["rollout_success"] = float(np.mean([e[0] for e in self._episodes]))
             stats["rollout_return"] = float(np.mean([e[1] for e in self._episodes]))
         stats["updates"] = float(self.updates)
@@ -460,15 +523,17 @@ class MRPLAgent(Agent):
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         if state.get("recipe") != self.recipe:
-            raise ValueError(f"cannot load a '{state.get('recipe')}' model into '{self.name}' "
-                             f"(recipe '{self.recipe}')")
+            raise ValueError(
+                f"cannot load a '{state.get('recipe')}' model into '{self.name}' (recipe '{self.recipe}')"
+            )
         net_fields = ("latent_size", "policy_hidden", "critic_hidden", "encoder_hidden")
         mine = asdict(self.config)
         theirs = state["config"]
         diff = [f for f in net_fields if tuple(np.atleast_1d(mine[f])) != tuple(np.atleast_1d(theirs[f]))]
         if diff:
-            raise ValueError(f"cannot load into '{self.name}': network shape fields differ: "
-                             f"{', '.join(diff)}")
+            raise ValueError(
+                f"cannot load into '{self.name}': network shape fields differ: {', '.join(diff)}"
+            )
         self.learner.load_state_dict(state["learner"])
         self.rl_buffer.load_state_dict(state["rl_buffer"])
         self.context_buffer.load_state_dict(state["context_buffer"])

@@ -79,19 +79,37 @@ class Scales:
     def context(self, rows: torch.Tensor) -> torch.Tensor:
         """Stored rows (..., >=10) in metres -> normalised (s, u, r, s') context (..., 10)."""
         c = rows[..., CONTEXT]
-        scale = torch.tensor([self.position] * 3 + [1.0 / self.action_limit] * 3 + [self.position] * 4,
-                             dtype=c.dtype, device=c.device)
+        scale = torch.tensor(
+            [self.position] * 3 + [1.0 / self.action_limit] * 3 + [self.position] * 4,
+            dtype=c.dtype,
+            device=c.device,
+        )
         return c * scale
 
 
 class MRPLLearner:
     """The five networks (encoder, policy, twin Q, V, target V), one Adam, and the batched update."""
 
-    def __init__(self, *, latent_size: int, policy_hidden: tuple[int, ...], critic_hidden: tuple[int, ...],
-                 encoder_hidden: tuple[int, ...], lr: float, gamma: float, tau: float, kl_weight: float,
-                 policy_mean_reg: float, policy_std_reg: float, clip_aware_critic: bool, amp_bf16: bool,
-                 scales: Scales, generator: torch.Generator, device: torch.device,
-                 target_entropy: float | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        latent_size: int,
+        policy_hidden: tuple[int, ...],
+        critic_hidden: tuple[int, ...],
+        encoder_hidden: tuple[int, ...],
+        lr: float,
+        gamma: float,
+        tau: float,
+        kl_weight: float,
+        policy_mean_reg: float,
+        policy_std_reg: float,
+        clip_aware_critic: bool,
+        amp_bf16: bool,
+        scales: Scales,
+        generator: torch.Generator,
+        device: torch.device,
+        target_entropy: float | None = None,
+    ) -> None:
         self.device = device
         self.latent_size = latent_size
         self.gamma, self.tau, self.kl_weight = gamma, tau, kl_weight
@@ -101,8 +119,9 @@ class MRPLLearner:
         self.scales = scales
         g, d = generator, device
         self.encoder = ContextEncoder(CONTEXT_DIM, encoder_hidden, latent_size, generator=g, device=d)
-        self.policy = TanhGaussianPolicy(OBS_DIM + latent_size, policy_hidden, ACTION_DIM, generator=g,
-                                         device=d)
+        self.policy = TanhGaussianPolicy(
+            OBS_DIM + latent_size, policy_hidden, ACTION_DIM, generator=g, device=d
+        )
         self.qf = EnsembleMLP(2, OBS_DIM + ACTION_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
         self.vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
         self.target_vf = MLP(OBS_DIM + latent_size, critic_hidden, 1, generator=g, device=d)
@@ -111,10 +130,15 @@ class MRPLLearner:
         # Entropy temperature: fixed at 1 (PEARL, the paper) unless a target entropy is given, in
         # which case log(alpha) is learned as in SAC's later version.
         self.target_entropy = target_entropy
-        self.log_alpha = torch.nn.Parameter(torch.zeros((), device=device),
-                                            requires_grad=target_entropy is not None)
-        groups = [{"params": self.encoder.parameters()}, {"params": self.policy.parameters()},
-                  {"params": self.qf.parameters()}, {"params": self.vf.parameters()}]
+        self.log_alpha = torch.nn.Parameter(
+            torch.zeros((), device=device), requires_grad=target_entropy is not None
+        )
+        groups = [
+            {"params": self.encoder.parameters()},
+            {"params": self.policy.parameters()},
+            {"params": self.qf.parameters()},
+            {"params": self.vf.parameters()},
+        ]
         if target_entropy is not None:
             groups.append({"params": [self.log_alpha]})
         self.optimizer = torch.optim.Adam(
@@ -133,8 +157,9 @@ class MRPLLearner:
             return contextlib.nullcontext()
         return torch.autocast(device_type=self.device.type, dtype=torch.bfloat16)
 
-    def posterior(self, context: torch.Tensor, mask: torch.Tensor | None = None
-                  ) -> tuple[torch.Tensor, torch.Tensor]:
+    def posterior(
+        self, context: torch.Tensor, mask: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """q(z | c) for (..., N, 10) normalised context rows: (mu, var), each (..., latent).
 
         ``mask`` (..., N), 1 for real rows and 0 for padding, drops rows from the product."""
@@ -142,7 +167,7 @@ class MRPLLearner:
             mu_n, var_n = self.encoder(context)
         if mask is None:
             return product_of_gaussians(mu_n, var_n)
-        precision = mask.unsqueeze(-1).to(var_n.dtype) / var_n      # padding rows: zero precision
+        precision = mask.unsqueeze(-1).to(var_n.dtype) / var_n  # padding rows: zero precision
         post_var = precision.sum(-2).reciprocal()
         return post_var * (mu_n * precision).sum(-2), post_var
 
@@ -160,8 +185,13 @@ class MRPLLearner:
 
     # --- the training step -----------------------------------------------------------------------
 
-    def update(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, generator: torch.Generator,
-               told: ToldLatents | None = None) -> dict[str, torch.Tensor]:
+    def update(
+        self,
+        rl_rows: torch.Tensor,
+        context_rows: torch.Tensor,
+        generator: torch.Generator,
+        told: ToldLatents | None = None,
+    ) -> dict[str, torch.Tensor]:
         """One gradient step on a meta-batch.
 
         ``rl_rows`` (T, B, ROW_DIM) from each task's B_rl, ``context_rows`` (T, C, ROW_DIM) from its
@@ -189,9 +219,14 @@ class MRPLLearner:
         out.update(extras)
         return out
 
-    def losses(self, rl_rows: torch.Tensor, context_rows: torch.Tensor, z_noise: torch.Tensor,
-               a_noise: torch.Tensor, told: ToldLatents | None = None
-               ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    def losses(
+        self,
+        rl_rows: torch.Tensor,
+        context_rows: torch.Tensor,
+        z_noise: torch.Tensor,
+        a_noise: torch.Tensor,
+        told: ToldLatents | None = None,
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """The four losses of one step (stacked in ``LOSS_NAMES`` order) from one set of forward passes.
 
         ``z_noise`` (T, latent) and ``a_noise`` (T*B, 3) are the standard-normal draws of the
@@ -227,7 +262,7 @@ class MRPLLearner:
 
         with self.autocast():
             new_action, log_pi, pre_mean, log_std = self.policy(torch.cat([obs, z_free], -1), a_noise)
-            q_pred = self.qf(torch.cat([obs, action, z], -1)).float()                 # (2, TB, 1)
+            q_pred = self.qf(torch.cat([obs, action, z], -1)).float()  # (2, TB, 1)
             v_pred = self.vf(torch.cat([obs, z_free], -1)).float()
             with torch.no_grad():
                 v_next = self.target_vf(torch.cat([next_obs, z_free], -1)).float()
@@ -238,24 +273,31 @@ class MRPLLearner:
             else:
                 new_action_q = new_action
             q_new = self.qf(torch.cat([obs, new_action_q, z_free], -1), self.qf.detached_params()).float()
-        min_q_new = q_new.min(dim=0).values                                               # (TB, 1)
+        min_q_new = q_new.min(dim=0).values  # (TB, 1)
         log_pi = log_pi.unsqueeze(-1)
         alpha = self.log_alpha.detach().exp()
 
         q_target = (reward + not_done * self.gamma * v_next).detach()
-        qf_loss = (q_pred - q_target).pow(2).mean(dim=(1, 2)).sum()                    # J_Q1 + J_Q2
-        vf_loss = (v_pred - (min_q_new - alpha * log_pi).detach()).pow(2).mean()        # eqs. 7-8
-        policy_loss = (alpha * log_pi - min_q_new).mean()                               # eq. 9
-        policy_loss = policy_loss + self.policy_mean_reg * pre_mean.pow(2).mean() \
+        qf_loss = (q_pred - q_target).pow(2).mean(dim=(1, 2)).sum()  # J_Q1 + J_Q2
+        vf_loss = (v_pred - (min_q_new - alpha * log_pi).detach()).pow(2).mean()  # eqs. 7-8
+        policy_loss = (alpha * log_pi - min_q_new).mean()  # eq. 9
+        policy_loss = (
+            policy_loss
+            + self.policy_mean_reg * pre_mean.pow(2).mean()
             + self.policy_std_reg * log_std.pow(2).mean()
+        )
         kl_loss = encoder_term
         if self.target_entropy is None:
             alpha_loss = torch.zeros((), device=kl.device)
         else:
             alpha_loss = -(self.log_alpha * (log_pi.detach() + self.target_entropy)).mean()
         losses = torch.stack([qf_loss, vf_loss, policy_loss, kl_loss, alpha_loss])
-        extras = {"kl": kl.detach(), "q_mean": q_pred.detach().mean(), "log_pi_mean": log_pi.detach().mean(),
-                  "alpha": alpha}
+        extras = {
+            "kl": kl.detach(),
+            "q_mean": q_pred.detach().mean(),
+            "log_pi_mean": log_pi.detach().mean(),
+            "alpha": alpha,
+        }
         return losses, extras
 
     # --- state -----------------------------------------------------------------------------------

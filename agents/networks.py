@@ -28,8 +28,9 @@ LAST_LAYER_INIT = 3e-3
 """Half-width of the uniform init of output layers (SAC/PEARL): outputs start near zero."""
 
 
-def _uniform(shape: Sequence[int], bound: float, generator: torch.Generator,
-             device: torch.device) -> torch.Tensor:
+def _uniform(
+    shape: Sequence[int], bound: float, generator: torch.Generator, device: torch.device
+) -> torch.Tensor:
     """U(-bound, bound) drawn on CPU from ``generator`` (bit-identical on every device), then moved."""
     values = torch.empty(*shape, dtype=torch.float32).uniform_(-bound, bound, generator=generator)
     return values.to(device)
@@ -42,8 +43,15 @@ class MLP(nn.Module):
     small (``LAST_LAYER_INIT``) so that value estimates and policy residuals start near zero.
     """
 
-    def __init__(self, in_dim: int, hidden: Sequence[int], out_dim: int, *, generator: torch.Generator,
-                 device: torch.device | str = "cpu") -> None:
+    def __init__(
+        self,
+        in_dim: int,
+        hidden: Sequence[int],
+        out_dim: int,
+        *,
+        generator: torch.Generator,
+        device: torch.device | str = "cpu",
+    ) -> None:
         super().__init__()
         device = torch.device(device)
         sizes = [in_dim, *hidden, out_dim]
@@ -72,8 +80,16 @@ class EnsembleMLP(nn.Module):
     actor's loss must move the actions, not the critics).
     """
 
-    def __init__(self, members: int, in_dim: int, hidden: Sequence[int], out_dim: int, *,
-                 generator: torch.Generator, device: torch.device | str = "cpu") -> None:
+    def __init__(
+        self,
+        members: int,
+        in_dim: int,
+        hidden: Sequence[int],
+        out_dim: int,
+        *,
+        generator: torch.Generator,
+        device: torch.device | str = "cpu",
+    ) -> None:
         super().__init__()
         device = torch.device(device)
         self.members = members
@@ -88,8 +104,9 @@ class EnsembleMLP(nn.Module):
             self.weights.append(nn.Parameter(w))
             self.biases.append(nn.Parameter(b))
 
-    def forward(self, x: torch.Tensor, params: tuple[list[torch.Tensor], list[torch.Tensor]] | None = None
-                ) -> torch.Tensor:
+    def forward(
+        self, x: torch.Tensor, params: tuple[list[torch.Tensor], list[torch.Tensor]] | None = None
+    ) -> torch.Tensor:
         weights, biases = params if params is not None else (list(self.weights), list(self.biases))
         if x.dim() == 2:
             x = x.unsqueeze(0).expand(self.members, *x.shape)
@@ -112,14 +129,22 @@ class TanhGaussianPolicy(nn.Module):
     (-1, 1) units, as in SAC/PEARL, so the entropy bonus does not depend on the metre scale.
     """
 
-    def __init__(self, in_dim: int, hidden: Sequence[int], action_dim: int, *, generator: torch.Generator,
-                 device: torch.device | str = "cpu") -> None:
+    def __init__(
+        self,
+        in_dim: int,
+        hidden: Sequence[int],
+        action_dim: int,
+        *,
+        generator: torch.Generator,
+        device: torch.device | str = "cpu",
+    ) -> None:
         super().__init__()
         self.action_dim = action_dim
         self.net = MLP(in_dim, hidden, 2 * action_dim, generator=generator, device=device)
 
-    def forward(self, x: torch.Tensor, noise: torch.Tensor | None
-                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    def forward(
+        self, x: torch.Tensor, noise: torch.Tensor | None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """Returns (action in (-1, 1), log-prob (N,), mean, log_std); ``noise=None`` gives tanh(mean).
 
         ``noise`` is standard normal of shape (N, action_dim), drawn by the caller from its own
@@ -144,8 +169,15 @@ class TanhGaussianPolicy(nn.Module):
 class ContextEncoder(nn.Module):
     """TEN: maps each context transition (s, u, r, s') to a Gaussian factor N(mu_n, var_n) over z."""
 
-    def __init__(self, in_dim: int, hidden: Sequence[int], latent_dim: int, *, generator: torch.Generator,
-                 device: torch.device | str = "cpu") -> None:
+    def __init__(
+        self,
+        in_dim: int,
+        hidden: Sequence[int],
+        latent_dim: int,
+        *,
+        generator: torch.Generator,
+        device: torch.device | str = "cpu",
+    ) -> None:
         super().__init__()
         self.latent_dim = latent_dim
         self.net = MLP(in_dim, hidden, 2 * latent_dim, generator=generator, device=device)

@@ -79,8 +79,9 @@ class PrivilegedConfig(MRPLConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.latent_size != 2:
-            raise ValueError(f"PrivilegedConfig.latent_size must be 2 (the 2-D goal offset), "
-                             f"got {self.latent_size}")
+            raise ValueError(
+                f"PrivilegedConfig.latent_size must be 2 (the 2-D goal offset), got {self.latent_size}"
+            )
         if self.blur is not None and not (np.isfinite(self.blur) and self.blur >= 0):
             raise ValueError(f"PrivilegedConfig.blur must be None or a finite number >= 0, got {self.blur!r}")
         if self.demos_per_task < 1:
@@ -135,8 +136,12 @@ class PrivilegedAdapter(MRPLAdapter):
         return mu.cpu().float()
 
     def policy(self) -> Policy:
-        return TCRPPolicy(self._agent, {self._task_id: self.latent()}, self._action_generator,
-                          deterministic=self._agent.config.deterministic_adaptation)
+        return TCRPPolicy(
+            self._agent,
+            {self._task_id: self.latent()},
+            self._action_generator,
+            deterministic=self._agent.config.deterministic_adaptation,
+        )
 
 
 class PrivilegedAgent(MRPLAgent):
@@ -148,14 +153,23 @@ class PrivilegedAgent(MRPLAgent):
 
     privileged = True
 
-    def __init__(self, config: PrivilegedConfig | None = None, *, variant: str = "mrpl-privileged",
-                 seed: int = 0, device: str | torch.device = "cpu") -> None:
+    def __init__(
+        self,
+        config: PrivilegedConfig | None = None,
+        *,
+        variant: str = "mrpl-privileged",
+        seed: int = 0,
+        device: str | torch.device = "cpu",
+    ) -> None:
         if variant not in VARIANTS:
             raise KeyError(f"unknown privileged variant '{variant}' (known: {', '.join(VARIANTS)})")
         chosen = VARIANTS[variant]
-        super().__init__(config or PrivilegedConfig(), seed=seed, device=device,
-                         variant=MRPLVariant(residual=True, use_demonstration=chosen.use_demonstration,
-                                             protocol="mrpl"))
+        super().__init__(
+            config or PrivilegedConfig(),
+            seed=seed,
+            device=device,
+            variant=MRPLVariant(residual=True, use_demonstration=chosen.use_demonstration, protocol="mrpl"),
+        )
         self.name = variant
         self.privileged_variant = chosen
         self.recipe = chosen.recipe
@@ -171,15 +185,18 @@ class PrivilegedAgent(MRPLAgent):
 
     def _need_oracle(self):
         if self._oracle is None:
-            raise OracleMissingError(f"method '{self.name}' is privileged and needs a task oracle "
-                                     f"(attach_oracle), which this caller did not provide")
+            raise OracleMissingError(
+                f"method '{self.name}' is privileged and needs a task oracle "
+                f"(attach_oracle), which this caller did not provide"
+            )
         return self._oracle
 
     def true_latents(self, task_ids: list[int]) -> torch.Tensor:
         """The exact told z of each task (mm), (T, 2)."""
         oracle = self._need_oracle()
-        return torch.tensor(np.array([oracle.goal_offset(t) for t in task_ids]) * LATENT_UNIT,
-                            dtype=torch.float32)
+        return torch.tensor(
+            np.array([oracle.goal_offset(t) for t in task_ids]) * LATENT_UNIT, dtype=torch.float32
+        )
 
     def _blurred_latents(self, task_ids: list[int]) -> torch.Tensor:
         """The z the policy and critics are told in training: the truth plus U(-b, b) per axis."""
@@ -187,8 +204,13 @@ class PrivilegedAgent(MRPLAgent):
         if not self.privileged_variant.blurred:
             return truth
         oracle = self._need_oracle()
-        widths = np.array([self.config.blur if self.config.blur is not None else oracle.reset_uncertainty(t)
-                           for t in task_ids], dtype=float)
+        widths = np.array(
+            [
+                self.config.blur if self.config.blur is not None else oracle.reset_uncertainty(t)
+                for t in task_ids
+            ],
+            dtype=float,
+        )
         blur = self._rng.uniform(-1.0, 1.0, size=(len(task_ids), 2)) * widths[:, None] * LATENT_UNIT
         return truth + torch.as_tensor(blur, dtype=torch.float32)
 
@@ -218,20 +240,23 @@ class PrivilegedAgent(MRPLAgent):
             lengths = self._demo_lengths[task]
             k = int(self._rng.integers(len(lengths)))
             start = sum(lengths[:k])
-            demo = self.demo_buffer.rows(task)[start:start + lengths[k]]
-            rows[i, :len(demo)] = demo
-            mask[i, :len(demo)] = 1.0
+            demo = self.demo_buffer.rows(task)[start : start + lengths[k]]
+            rows[i, : len(demo)] = demo
+            mask[i, : len(demo)] = 1.0
             n_own = int(self._rng.integers(cfg.own_context_rows + 1))
-            rows[i, len(demo):len(demo) + n_own] = own[i, :n_own]
-            mask[i, len(demo):len(demo) + n_own] = 1.0
+            rows[i, len(demo) : len(demo) + n_own] = own[i, :n_own]
+            mask[i, len(demo) : len(demo) + n_own] = 1.0
         return torch.from_numpy(rows), torch.from_numpy(mask)
 
     def _update(self, batch_tasks: list[int]) -> dict[str, torch.Tensor]:
         cfg = self.config
         rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
         context, mask = self._encoder_context(batch_tasks)
-        told = ToldLatents(latents=self._blurred_latents(batch_tasks).to(self.device),
-                           targets=self.true_latents(batch_tasks).to(self.device), mask=mask.to(self.device))
+        told = ToldLatents(
+            latents=self._blurred_latents(batch_tasks).to(self.device),
+            targets=self.true_latents(batch_tasks).to(self.device),
+            mask=mask.to(self.device),
+        )
         return self.learner.update(rl.to(self.device), context.to(self.device), self._generator, told)
 
     # --- Algorithm 2 ---------------------------------------------------------------------------------

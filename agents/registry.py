@@ -47,7 +47,7 @@ class MethodInfo:
 
 @dataclass(frozen=True)
 class _Entry:
-    factory: Factory | str          # a callable, or "module:attribute" imported lazily
+    factory: Factory | str  # a callable, or "module:attribute" imported lazily
     config_cls: type | str
     info: MethodInfo
 
@@ -64,8 +64,9 @@ def _resolve(ref: Any, name: str, what: str) -> Any:
     try:
         return getattr(importlib.import_module(module), attr)
     except Exception as err:  # the method's own import failure, reported as such
-        raise ImportError(f"method '{name}': cannot import its {what} {ref} "
-                          f"({type(err).__name__}: {err})") from err
+        raise ImportError(
+            f"method '{name}': cannot import its {what} {ref} ({type(err).__name__}: {err})"
+        ) from err
 
 
 def _declared(factory: Factory | str, flag: str, given: bool | None, default: bool) -> bool:
@@ -77,10 +78,18 @@ def _declared(factory: Factory | str, flag: str, given: bool | None, default: bo
     return default
 
 
-def register(name: str, factory: Factory | str, config_cls: type | str, recipe: str | None = None, *,
-             trains: bool | None = None, uses_demonstration: bool | None = None,
-             privileged: bool | None = None, display_name: str | None = None,
-             overwrite: bool = False) -> None:
+def register(
+    name: str,
+    factory: Factory | str,
+    config_cls: type | str,
+    recipe: str | None = None,
+    *,
+    trains: bool | None = None,
+    uses_demonstration: bool | None = None,
+    privileged: bool | None = None,
+    display_name: str | None = None,
+    overwrite: bool = False,
+) -> None:
     """Register a method under ``name``.
 
     ``factory(config, seed=..., device=...)`` returns an ``agents.interface.Agent``; ``config_cls``
@@ -103,9 +112,14 @@ def register(name: str, factory: Factory | str, config_cls: type | str, recipe: 
     shown = display_name or name
     if is_privileged and not shown.endswith(PRIVILEGED_MARK):
         shown += PRIVILEGED_MARK
-    info = MethodInfo(name=name, recipe=recipe or name, trains=_declared(factory, "trains", trains, True),
-                      uses_demonstration=_declared(factory, "uses_demonstration", uses_demonstration, False),
-                      privileged=is_privileged, display_name=shown)
+    info = MethodInfo(
+        name=name,
+        recipe=recipe or name,
+        trains=_declared(factory, "trains", trains, True),
+        uses_demonstration=_declared(factory, "uses_demonstration", uses_demonstration, False),
+        privileged=is_privileged,
+        display_name=shown,
+    )
     _REGISTRY[name] = _Entry(factory, config_cls, info)
 
 
@@ -145,8 +159,10 @@ def build_config(name: str, **overrides: Any) -> Any:
     cls = config_class(name)
 
     def unknown(keys: list[str], fields: list[str]) -> KeyError:
-        return KeyError(f"unknown config field(s) {', '.join(sorted(keys))} for method '{name}' "
-                        f"(fields: {', '.join(fields) or 'none'})")
+        return KeyError(
+            f"unknown config field(s) {', '.join(sorted(keys))} for method '{name}' "
+            f"(fields: {', '.join(fields) or 'none'})"
+        )
 
     return build(cls, overrides, cls.__name__, TypeError, unknown=unknown, wrap=False)
 
@@ -163,12 +179,15 @@ def make(name: str, seed: int = 0, device: str = "cpu", **config: Any) -> Agent:
         raise TypeError(f"method '{name}': factory returned {type(agent).__name__}, not an agents.Agent")
     declared = entry.info
     if getattr(agent, "recipe", declared.recipe) != declared.recipe:
-        raise ValueError(f"method '{name}': agent says recipe '{agent.recipe}', "
-                         f"registry says '{declared.recipe}'")
+        raise ValueError(
+            f"method '{name}': agent says recipe '{agent.recipe}', registry says '{declared.recipe}'"
+        )
     for flag in ("trains", "uses_demonstration", "privileged"):
         if bool(getattr(agent, flag, False)) != getattr(declared, flag):
-            raise ValueError(f"method '{name}': agent says {flag}={bool(getattr(agent, flag, False))}, "
-                             f"its registration says {getattr(declared, flag)} (pass {flag}= to register)")
+            raise ValueError(
+                f"method '{name}': agent says {flag}={bool(getattr(agent, flag, False))}, "
+                f"its registration says {getattr(declared, flag)} (pass {flag}= to register)"
+            )
     agent.name = name
     agent.recipe = declared.recipe
     return agent
@@ -221,8 +240,16 @@ def _register_builtins() -> None:
         module, _, cls = agent_ref.partition(":")
         variants = cls in ("MRPLAgent", "PrivilegedAgent")
         factory = _variant_factory(module, cls, name) if variants else agent_ref
-        register(name, factory, config_ref, recipe=recipe, trains=trains, uses_demonstration=demo,
-                 privileged=privileged, display_name=shown)
+        register(
+            name,
+            factory,
+            config_ref,
+            recipe=recipe,
+            trains=trains,
+            uses_demonstration=demo,
+            privileged=privileged,
+            display_name=shown,
+        )
 
 
 _register_builtins()

@@ -17,11 +17,11 @@ import torch
 
 COLUMNS: dict[str, slice] = {
     "obs": slice(0, 3),
-    "action": slice(3, 6),      # the agent's own action: u = u' - pi_H(s, t) for residual agents
+    "action": slice(3, 6),  # the agent's own action: u = u' - pi_H(s, t) for residual agents
     "reward": slice(6, 7),
     "next_obs": slice(7, 10),
-    "done": slice(10, 11),      # 1 where the episode ended by success (no bootstrap beyond it)
-    "base": slice(11, 14),      # pi_H(s, t) that was added to the action (zeros without residual)
+    "done": slice(10, 11),  # 1 where the episode ended by success (no bootstrap beyond it)
+    "base": slice(11, 14),  # pi_H(s, t) that was added to the action (zeros without residual)
 }
 """Column layout of a stored transition."""
 ROW_DIM = 14
@@ -50,7 +50,7 @@ class TaskReplay:
         if rows.ndim != 2 or rows.shape[1] != ROW_DIM:
             raise ValueError(f"replay rows must have shape (n, {ROW_DIM}), got {rows.shape}")
         if len(rows) > self.capacity:
-            rows = rows[-self.capacity:]
+            rows = rows[-self.capacity :]
         buf = self._rows.get(task_id)
         size, nxt = self._size.get(task_id, 0), self._next.get(task_id, 0)
         if buf is None or (len(buf) < self.capacity and size + len(rows) > len(buf)):
@@ -102,8 +102,9 @@ class TaskReplay:
         self._rows, self._size, self._next = {}, {}, {}
         for task, rows, nxt in zip(state["tasks"], state["rows"], state["next"], strict=True):
             array = rows.numpy().astype(np.float32, copy=True)
-            buf = np.zeros((max(len(array), 1024) if len(array) < self.capacity else self.capacity, ROW_DIM),
-                           np.float32)
+            buf = np.zeros(
+                (max(len(array), 1024) if len(array) < self.capacity else self.capacity, ROW_DIM), np.float32
+            )
             buf = buf[: min(len(buf), self.capacity)]
             buf[: len(array)] = array
             self._rows[int(task)] = buf

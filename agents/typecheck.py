@@ -81,8 +81,15 @@ def checked(value: Any, hint: Any, where: str, error: type[Exception] = TypeErro
     raise error(f"{where} has a type that cannot be set from a configuration ({hint}), got {value!r}")
 
 
-def build(cls: type, values: Mapping[str, Any], where: str, error: type[Exception] = TypeError, *,
-          unknown: Callable[[list[str], list[str]], Exception] | None = None, wrap: bool = True) -> Any:
+def build(
+    cls: type,
+    values: Mapping[str, Any],
+    where: str,
+    error: type[Exception] = TypeError,
+    *,
+    unknown: Callable[[list[str], list[str]], Exception] | None = None,
+    wrap: bool = True,
+) -> Any:
     """An instance of dataclass ``cls`` from ``values``, every key a field and every value checked.
 
     Unknown keys fail first, before any value is checked: with ``unknown(keys, fields)`` when

@@ -104,7 +104,8 @@ class LocalBackend:
 
     def _new_pool(self) -> concurrent.futures.ProcessPoolExecutor:
         return concurrent.futures.ProcessPoolExecutor(
-            max_workers=self.capacity, mp_context=multiprocessing.get_context("spawn"))
+            max_workers=self.capacity, mp_context=multiprocessing.get_context("spawn")
+        )
 
     def submit(self, spec: CellSpec) -> concurrent.futures.Future:
         try:
@@ -134,22 +135,33 @@ class RayBackend:
     machine; on a cluster, a shared filesystem).
     """
 
-    def __init__(self, workers: int | None = None, address: str | None = None,
-                 connect_timeout: float = CONNECT_TIMEOUT):
+    def __init__(
+        self, workers: int | None = None, address: str | None = None, connect_timeout: float = CONNECT_TIMEOUT
+    ):
         try:
             import ray
         except ImportError:
             raise ConfigError("--backend ray needs Ray: install the 'ray' extra") from None
         self.ray = ray
         repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        runtime_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(
-            p for p in (repo, os.getcwd(), os.environ.get("PYTHONPATH")) if p)}}
+        runtime_env = {
+            "env_vars": {
+                "PYTHONPATH": os.pathsep.join(
+                    p for p in (repo, os.getcwd(), os.environ.get("PYTHONPATH")) if p
+                )
+            }
+        }
         if address:
             join_cluster(ray, address, connect_timeout, runtime_env=runtime_env, log_to_driver=True)
         else:
-            ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
-                     _node_ip_address="127.0.0.1", runtime_env=runtime_env, log_to_driver=True,
-                     configure_logging=False)
+            ray.init(
+                num_cpus=workers or os.cpu_count() or 1,
+                include_dashboard=False,
+                _node_ip_address="127.0.0.1",
+                runtime_env=runtime_env,
+                log_to_driver=True,
+                configure_logging=False,
+            )
         self.task = ray.remote(num_cpus=1, max_retries=1)(_pool_cell)
         self.capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
 
@@ -204,8 +216,11 @@ def join_cluster(ray, address: str, timeout: float, **init_args: Any) -> None:
 
     def watchdog() -> None:
         if not joined.wait(max(1.0, deadline - time.monotonic())):
-            print(f"error: could not join the Ray cluster at {address} within {timeout:g} s; {hint}",
-                  file=sys.stderr, flush=True)
+            print(
+                f"error: could not join the Ray cluster at {address} within {timeout:g} s; {hint}",
+                file=sys.stderr,
+                flush=True,
+            )
             os._exit(2)
 
     threading.Thread(target=watchdog, name="ray-join-watchdog", daemon=True).start()
@@ -217,8 +232,12 @@ def join_cluster(ray, address: str, timeout: float, **init_args: Any) -> None:
         joined.set()
 
 
-def check_options(name: str, workers: int | None = None, address: str | None = None,
-                  connect_timeout: float = CONNECT_TIMEOUT) -> None:
+def check_options(
+    name: str,
+    workers: int | None = None,
+    address: str | None = None,
+    connect_timeout: float = CONNECT_TIMEOUT,
+) -> None:
     """Check the backend options without starting anything (the CLI does this before any write)."""
     if name not in BACKENDS:
         raise ConfigError(f"unknown backend {name!r} (known: {', '.join(BACKENDS)})")
@@ -229,14 +248,20 @@ def check_options(name: str, workers: int | None = None, address: str | None = N
     if address and name != "ray":
         raise ConfigError("--address is only for --backend ray")
     if address and workers is not None:
-        raise ConfigError("--workers does not apply to a Ray cluster (--address): it runs as many cells "
-                          "at once as it has CPUs")
+        raise ConfigError(
+            "--workers does not apply to a Ray cluster (--address): it runs as many cells "
+            "at once as it has CPUs"
+        )
     if not connect_timeout > 0:
         raise ConfigError(f"--connect-timeout must be a positive number of seconds, got {connect_timeout}")
 
 
-def make_backend(name: str, workers: int | None = None, address: str | None = None,
-                 connect_timeout: float = CONNECT_TIMEOUT):
+def make_backend(
+    name: str,
+    workers: int | None = None,
+    address: str | None = None,
+    connect_timeout: float = CONNECT_TIMEOUT,
+):
     """The backend called ``name``; ``workers`` defaults to the number of cores."""
     check_options(name, workers, address, connect_timeout)
     backend = {"serial": SerialBackend, "local": LocalBackend, "ray": RayBackend}[name]
@@ -266,8 +291,9 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
             if blocked:
                 pending.remove(spec)
                 failed[spec.cell] = f"needs the trained model of {blocked[0]}, which failed"
-                store.write_progress(Path(spec.profile_dir), spec.cell, state="failed",
-                                     error=failed[spec.cell])
+                store.write_progress(
+                    Path(spec.profile_dir), spec.cell, state="failed", error=failed[spec.cell]
+                )
                 display.finished(spec, 0.0, failed[spec.cell])
             elif all(d in complete for d in spec.deps) and len(running) < backend.capacity:
                 pending.remove(spec)
@@ -292,8 +318,11 @@ def execute(specs: Sequence[CellSpec], backend, display: Display) -> list[Failur
                 if stopped is None and disk_failure(err):
                     stopped = Failure(spec.cell, failed[spec.cell], fatal=True)
                 # recorded here too: a worker that died could not say so itself
-                store.write_progress(Path(spec.profile_dir), spec.cell, state="failed",
-                                     error=failed[spec.cell])
+                store.write_progress(
+                    Path(spec.profile_dir), spec.cell, state="failed", error=failed[spec.cell]
+                )
                 display.finished(spec, time.time() - started, failed[spec.cell])
-    return [stopped if stopped is not None and cell == stopped.cell else Failure(cell, error)
-            for cell, error in failed.items()]
+    return [
+        stopped if stopped is not None and cell == stopped.cell else Failure(cell, error)
+        for cell, error in failed.items()
+    ]

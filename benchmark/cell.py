@@ -62,8 +62,15 @@ class CellRunner:
 
     def progress(self, **fields: Any) -> None:
         self.phase_note.update(fields)
-        store.write_progress(self.profile_dir, self.spec.cell, state="running", host=socket.gethostname(),
-                             pid=os.getpid(), started=self.started, **self.phase_note)
+        store.write_progress(
+            self.profile_dir,
+            self.spec.cell,
+            state="running",
+            host=socket.gethostname(),
+            pid=os.getpid(),
+            started=self.started,
+            **self.phase_note,
+        )
 
     # -- main ----------------------------------------------------------------------------------
 
@@ -78,8 +85,11 @@ class CellRunner:
         if store.check_config(self.folder, spec.config, spec.cell, replace=self.report):
             state = store.inspect_cell(self.folder)  # a stale unfinished cell was removed: afresh
         if state.state in ("corrupt", "partial"):
-            start = "the start" if state.checkpoint_iteration is None else \
-                f"its last good checkpoint (at most iteration {state.checkpoint_iteration})"
+            start = (
+                "the start"
+                if state.checkpoint_iteration is None
+                else f"its last good checkpoint (at most iteration {state.checkpoint_iteration})"
+            )
             self.report(f"cell {spec.cell}: {state.reason}; recomputing from {start}")
             store.clear_results(self.folder)
         self.progress(phase="starting")
@@ -96,13 +106,16 @@ class CellRunner:
             final = store.checkpoint_path(self.folder, self.run.iterations)
             files += ["train.csv", str(final.relative_to(self.folder))]
         elif spec.owner is not None:
-            trained_state = store.load_trained_state(self.profile_dir, spec.owner, self.run.iterations,
-                                                     f"cell {spec.cell}")
+            trained_state = store.load_trained_state(
+                self.profile_dir, spec.owner, self.run.iterations, f"cell {spec.cell}"
+            )
         adapt_rows = self.adapt(suites, trained_state)
         store.write_atomic(self.folder / "adapt.csv", store.csv_bytes(store.ADAPT_COLUMNS, adapt_rows))
         files.append("adapt.csv")
-        store.write_atomic(self.folder / store.MANIFEST,
-                           store.canonical_json(manifest(spec, self.started, self.resumed_from)))
+        store.write_atomic(
+            self.folder / store.MANIFEST,
+            store.canonical_json(manifest(spec, self.started, self.resumed_from)),
+        )
         store.mark_done(self.folder, files)
         store.clear_progress(self.profile_dir, spec.cell)
         return self.folder
@@ -115,12 +128,15 @@ class CellRunner:
         seed = training_seed(spec.cell.seed, spec.recipe)
         train_suite = suites.load(spec.cell.suite, "train", run.task_seed)
         test_suite = suites.load(spec.cell.suite, "test", run.task_seed)
-        agent = make_agent(spec.cell.method, seed, run.device, spec.method_config, None,
-                           (train_suite, test_suite))
+        agent = make_agent(
+            spec.cell.method, seed, run.device, spec.method_config, None, (train_suite, test_suite)
+        )
         sampler = train_suite.sampler(derive_seed(seed, "train-sampler"), threads=run.sim_threads)
         if run.train_tasks > len(sampler.task_ids):
-            raise ValueError(f"run.train_tasks={run.train_tasks}, but {spec.cell.suite} has only "
-                             f"{len(sampler.task_ids)} training tasks")
+            raise ValueError(
+                f"run.train_tasks={run.train_tasks}, but {spec.cell.suite} has only "
+                f"{len(sampler.task_ids)} training tasks"
+            )
         sampler.task_ids = list(sampler.task_ids)[: run.train_tasks]
         checkpoint = store.load_latest_checkpoint(self.folder, CHECKPOINT_KEYS, self.report)
         if checkpoint is not None:
@@ -130,14 +146,20 @@ class CellRunner:
             start = int(checkpoint["iteration"])
             self.resumed_from = start
             if start > run.iterations:
-                raise store.StoreError(f"cell {spec.cell} has a checkpoint at iteration {start}, "
-                                       f"beyond run.iterations={run.iterations}")
+                raise store.StoreError(
+                    f"cell {spec.cell} has a checkpoint at iteration {start}, "
+                    f"beyond run.iterations={run.iterations}"
+                )
         else:
             start = 0
             rows = self.evaluate(agent, test_suite, 0, int(sampler.env_steps), seed)
         for iteration in range(start + 1, run.iterations + 1):
-            self.progress(phase="train", iteration=iteration, iterations=run.iterations,
-                          env_steps=int(sampler.env_steps))
+            self.progress(
+                phase="train",
+                iteration=iteration,
+                iterations=run.iterations,
+                env_steps=int(sampler.env_steps),
+            )
             diagnostics = agent.train_iteration(sampler)
             env_steps = int(sampler.env_steps)
             for name in sorted(diagnostics):
@@ -145,9 +167,17 @@ class CellRunner:
             if iteration % run.eval_every == 0 or iteration == run.iterations:
                 rows += self.evaluate(agent, test_suite, iteration, env_steps, seed)
             if iteration % run.checkpoint_every == 0 or iteration == run.iterations:
-                store.save_checkpoint(self.folder, iteration, {
-                    "iteration": iteration, "env_steps": env_steps, "agent": agent.state_dict(),
-                    "sampler": sampler.state_dict(), "rows": [list(r) for r in rows]})
+                store.save_checkpoint(
+                    self.folder,
+                    iteration,
+                    {
+                        "iteration": iteration,
+                        "env_steps": env_steps,
+                        "agent": agent.state_dict(),
+                        "sampler": sampler.state_dict(),
+                        "rows": [list(r) for r in rows],
+                    },
+                )
         return rows, agent.state_dict()
 
     def evaluate(self, agent, test_suite, iteration: int, env_steps: int, seed: int) -> list[tuple]:
@@ -158,15 +188,28 @@ class CellRunner:
         rows = []
         tasks = list(test_suite.task_ids)[: self.run.eval_tasks]
         for method in sorted(self.spec.protocols):
-            evaluator = make_agent(method, evaluation_agent_seed(seed, method), self.run.device,
-                                   self.spec.protocols[method], state, (test_suite,))
+            evaluator = make_agent(
+                method,
+                evaluation_agent_seed(seed, method),
+                self.run.device,
+                self.spec.protocols[method],
+                state,
+                (test_suite,),
+            )
             for task_id in tasks:
-                session = Session(evaluator, test_suite, task_id,
-                                  evaluation_rollout_seed(seed, method, iteration, task_id),
-                                  test_suite.demonstration(task_id), self.run.sim_threads)
+                session = Session(
+                    evaluator,
+                    test_suite,
+                    task_id,
+                    evaluation_rollout_seed(seed, method, iteration, task_id),
+                    test_suite.demonstration(task_id),
+                    self.run.sim_threads,
+                )
                 last = session.run(self.run.eval_trials)[-1][0]
-                rows += [(iteration, env_steps, method, task_id, "eval_return", float(last.episode_return)),
-                         (iteration, env_steps, method, task_id, "eval_success", float(last.succeeded))]
+                rows += [
+                    (iteration, env_steps, method, task_id, "eval_return", float(last.episode_return)),
+                    (iteration, env_steps, method, task_id, "eval_success", float(last.succeeded)),
+                ]
         return rows
 
     # -- adaptation ----------------------------------------------------------------------------
@@ -176,16 +219,21 @@ class CellRunner:
         spec, run = self.spec, self.run
         suite = suites.load(spec.cell.suite, "test", run.task_seed)
         tasks = list(suite.task_ids)[: run.test_tasks]
-        agents = [adaptation_agent(spec.cell.method, spec.seed, session, run.device, spec.method_config,
-                                   trained_state, suite) for session in range(run.sessions)]
+        agents = [
+            adaptation_agent(
+                spec.cell.method, spec.seed, session, run.device, spec.method_config, trained_state, suite
+            )
+            for session in range(run.sessions)
+        ]
         rows = []
         for index, task_id in enumerate(tasks):
             self.progress(phase="adapt", task=index + 1, tasks=len(tasks))
             demonstration = suite.demonstration(task_id)
             label = suite.label(task_id)
             for session, agent in enumerate(agents):
-                trials = adaptation_session(agent, suite, task_id, spec.seed, session, demonstration,
-                                            run.sim_threads).run(run.adapt_trials)
+                trials = adaptation_session(
+                    agent, suite, task_id, spec.seed, session, demonstration, run.sim_threads
+                ).run(run.adapt_trials)
                 for trial, (trajectory, steps) in enumerate(trials):
                     rows += trial_rows(task_id, label, session, trial, steps, trajectory)
         return rows
@@ -201,9 +249,15 @@ def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str
     try:
         return str(runner.execute())
     except BaseException as err:
-        store.write_progress(Path(spec.profile_dir), spec.cell, state="failed", host=socket.gethostname(),
-                             pid=os.getpid(), started=runner.started,
-                             error=f"{type(err).__name__}: {err}".splitlines()[0])
+        store.write_progress(
+            Path(spec.profile_dir),
+            spec.cell,
+            state="failed",
+            host=socket.gethostname(),
+            pid=os.getpid(),
+            started=runner.started,
+            error=f"{type(err).__name__}: {err}".splitlines()[0],
+        )
         raise
 
 
@@ -213,5 +267,6 @@ def import_modules(names: Sequence[str]) -> None:
         try:
             importlib.import_module(name)
         except Exception as err:  # noqa: BLE001 - any failure of a user's module is reported as such
-            raise ValueError(f"cannot import module {name!r} of run.imports: "
-                             f"{type(err).__name__}: {err}") from None
+            raise ValueError(
+                f"cannot import module {name!r} of run.imports: {type(err).__name__}: {err}"
+            ) from None

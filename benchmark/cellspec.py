@@ -58,8 +58,13 @@ class CellSpec:
         return cell_seed(self.cell.seed, self.cell.suite, self.cell.method)
 
 
-def cell_config(cell: CellId, run: RunConfig, method_config: dict[str, Any], recipe: str | None,
-                recipe_config: dict[str, Any] | None) -> dict[str, Any]:
+def cell_config(
+    cell: CellId,
+    run: RunConfig,
+    method_config: dict[str, Any],
+    recipe: str | None,
+    recipe_config: dict[str, Any] | None,
+) -> dict[str, Any]:
     """The content of config.json: the cell's identity, the run settings its results depend on,
     its method config and, for a method that loads a trained model, the config that trained it."""
     settings = asdict(run)

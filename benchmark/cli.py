@@ -55,19 +55,32 @@ def _run_fields_epilog() -> str:
     lines = ["run settings (profile [run] table, or --set run.<field>=<value>):"]
     for name, text in field_help(RunConfig).items():
         lines.append(f"  run.{name}: {text}")
-    lines.append("method settings: --set methods.<method>.<field>=<value>, fields of the method's config "
-                 "class (python -m benchmark fields <method> --profile <profile>)")
+    lines.append(
+        "method settings: --set methods.<method>.<field>=<value>, fields of the method's config "
+        "class (python -m benchmark fields <method> --profile <profile>)"
+    )
     return "\n".join(lines)
 
 
 def _import_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--import", dest="imports", nargs="+", metavar="MODULE",
-                        help="modules to import first, e.g. one that registers your method (run.imports)")
+    parser.add_argument(
+        "--import",
+        dest="imports",
+        nargs="+",
+        metavar="MODULE",
+        help="modules to import first, e.g. one that registers your method (run.imports)",
+    )
 
 
 def _set_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a profile field, e.g. run.iterations=3 or methods.mrpl.batch_size=64")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a profile field, e.g. run.iterations=3 or methods.mrpl.batch_size=64",
+    )
 
 
 def _grid_options(parser: argparse.ArgumentParser, profile_default: str | None = DEFAULT_PROFILE) -> None:
@@ -80,8 +93,12 @@ def _grid_options(parser: argparse.ArgumentParser, profile_default: str | None =
     parser.add_argument("--methods", nargs="+", metavar="METHOD", help="methods instead of the profile's")
     parser.add_argument("--seeds", nargs="+", metavar="SEED", help="integer seeds instead of the profile's")
     parser.add_argument("--device", help="torch device of the agents: cpu or cuda (sets run.device)")
-    parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS,
-                        help="results root; cells go to <results>/<profile>/<suite>/<method>/seed=<n>/")
+    parser.add_argument(
+        "--results",
+        type=Path,
+        default=DEFAULT_RESULTS,
+        help="results root; cells go to <results>/<profile>/<suite>/<method>/seed=<n>/",
+    )
     _import_option(parser)
     _set_option(parser)
 
@@ -91,18 +108,27 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
 
     _grid_options(parser)
     parser.add_argument("--backend", default="local", help="serial, local (a process pool; default) or ray")
-    parser.add_argument("--workers", type=int,
-                        help="parallel cells of the local backend or a local Ray (default: the cores)")
+    parser.add_argument(
+        "--workers", type=int, help="parallel cells of the local backend or a local Ray (default: the cores)"
+    )
     parser.add_argument("--address", help="Ray cluster to join (--backend ray); default: local Ray")
-    parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="SECONDS",
-                        help=f"give up joining the Ray cluster at --address after this long "
-                             f"(default {CONNECT_TIMEOUT:g})")
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"give up joining the Ray cluster at --address after this long (default {CONNECT_TIMEOUT:g})",
+    )
 
 
 def _output_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=None,
-                        help=f"output folder (default: <results>/<profile>/{FIGURES_FOLDER}; "
-                             f"--out paper_figures regenerates the committed figures)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"output folder (default: <results>/<profile>/{FIGURES_FOLDER}; "
+        f"--out paper_figures regenerates the committed figures)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -110,17 +136,23 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     formatter = argparse.RawDescriptionHelpFormatter
 
-    run = commands.add_parser("run", help="run a profile's grid of cells (resumes, skips finished cells)",
-                              epilog=_run_fields_epilog(), formatter_class=formatter)
+    run = commands.add_parser(
+        "run",
+        help="run a profile's grid of cells (resumes, skips finished cells)",
+        epilog=_run_fields_epilog(),
+        formatter_class=formatter,
+    )
     _run_options(run)
 
     status = commands.add_parser("status", help="cells done, running, failed and remaining")
     _grid_options(status, profile_default=None)
 
     render = commands.add_parser("render", help="snapshot, strip of frames or video of a policy on a task")
-    render.add_argument("--profile", default=None,
-                        help=f"profile folder (default: the profile last run into --results, "
-                             f"else {DEFAULT_PROFILE})")
+    render.add_argument(
+        "--profile",
+        default=None,
+        help=f"profile folder (default: the profile last run into --results, else {DEFAULT_PROFILE})",
+    )
     render.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
     render.add_argument("--suite", default="sim")
     render.add_argument("--method", default="mrpl")
@@ -128,32 +160,53 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--task", default=None, help="test task id or label (default: the first test task)")
     render.add_argument("--trial", type=int, default=0, help="adaptation trial to show (0 = the zero-trial)")
     render.add_argument("--device", default="cpu")
-    render.add_argument("--frames", default=None, metavar="start|end|strip",
-                        help="what a .png shows: the episode's start, its end (default) or a strip of frames")
-    render.add_argument("--strip-count", type=int, default=6, metavar="N",
-                        help="frames in a --frames strip, spread evenly from start to end (default 6)")
+    render.add_argument(
+        "--frames",
+        default=None,
+        metavar="start|end|strip",
+        help="what a .png shows: the episode's start, its end (default) or a strip of frames",
+    )
+    render.add_argument(
+        "--strip-count",
+        type=int,
+        default=6,
+        metavar="N",
+        help="frames in a --frames strip, spread evenly from start to end (default 6)",
+    )
     render.add_argument("--out", type=Path, required=True, help="a .png (picture) or .mp4/.gif (video) file")
 
-    for name, text in (("figures", "all figures, tables and the claims report from the results"),
-                       ("table", "Table I (CSV, Markdown, LaTeX) from the results")):
+    for name, text in (
+        ("figures", "all figures, tables and the claims report from the results"),
+        ("table", "Table I (CSV, Markdown, LaTeX) from the results"),
+    ):
         sub = commands.add_parser(name, help=text)
         sub.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
-        sub.add_argument("--profile", default=None,
-                         help="profile folder to read, by name or path below --results (default: the only "
-                              "one, else the one last run into --results)")
+        sub.add_argument(
+            "--profile",
+            default=None,
+            help="profile folder to read, by name or path below --results (default: the only "
+            "one, else the one last run into --results)",
+        )
         _output_options(sub)
         _import_option(sub)
 
-    reproduce = commands.add_parser("reproduce", help="run a profile, then the figures, tables and claims",
-                                    epilog=_run_fields_epilog(), formatter_class=formatter)
+    reproduce = commands.add_parser(
+        "reproduce",
+        help="run a profile, then the figures, tables and claims",
+        epilog=_run_fields_epilog(),
+        formatter_class=formatter,
+    )
     _run_options(reproduce)
     _output_options(reproduce)
 
     fields = commands.add_parser("fields", help="the settings of the run or of a method, with their help")
     fields.add_argument("method", nargs="?", help="a method name (default: the run settings)")
-    fields.add_argument("--profile", default=DEFAULT_PROFILE,
-                        help=f"show this profile's values, as run --profile uses them (default "
-                             f"{DEFAULT_PROFILE}); '# default' marks the built-in default where it differs")
+    fields.add_argument(
+        "--profile",
+        default=DEFAULT_PROFILE,
+        help=f"show this profile's values, as run --profile uses them (default "
+        f"{DEFAULT_PROFILE}); '# default' marks the built-in default where it differs",
+    )
     _import_option(fields)
     _set_option(fields)
     return parser
@@ -180,10 +233,15 @@ def _profile_source(args: argparse.Namespace) -> str:
 
 
 def _profile(args: argparse.Namespace) -> Profile:
-    return load_profile(_profile_source(args), args.overrides,
-                        suites=tuple(args.suites) if args.suites else None,
-                        methods=tuple(args.methods) if args.methods else None, seeds=parse_seeds(args.seeds),
-                        device=args.device, imports=tuple(args.imports) if args.imports else None)
+    return load_profile(
+        _profile_source(args),
+        args.overrides,
+        suites=tuple(args.suites) if args.suites else None,
+        methods=tuple(args.methods) if args.methods else None,
+        seeds=parse_seeds(args.seeds),
+        device=args.device,
+        imports=tuple(args.imports) if args.imports else None,
+    )
 
 
 def _plan(profile: Profile, results: Path, check_disk: bool = True):
@@ -229,8 +287,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     finally:
         backend.close()
     done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
-    print(f"{done} of {len(specs)} cells complete in {profile_dir} ({time.time() - started:.1f} s)",
-          file=sys.stderr)
+    print(
+        f"{done} of {len(specs)} cells complete in {profile_dir} ({time.time() - started:.1f} s)",
+        file=sys.stderr,
+    )
     stopped = next((f for f in failures if f.fatal), None)
     others = [f for f in failures if not f.fatal]
     if others:
@@ -238,9 +298,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         for failure in others:
             print(f"  {failure.cell}: {failure.error}", file=sys.stderr)
     if stopped is not None:
-        print(f"error: run stopped: cell {stopped.cell} could not write its results ({stopped.error}); "
-              f"the {done} finished cell(s) are intact: free the disk and rerun the same command to resume",
-              file=sys.stderr)
+        print(
+            f"error: run stopped: cell {stopped.cell} could not write its results ({stopped.error}); "
+            f"the {done} finished cell(s) are intact: free the disk and rerun the same command to resume",
+            file=sys.stderr,
+        )
     return 1 if failures else 0
 
 
@@ -278,8 +340,19 @@ def cmd_render(args: argparse.Namespace) -> int:
     if profile is None:
         last = store.last_run(args.results)
         profile = last["profile"] if last else DEFAULT_PROFILE
-    path = render_policy(args.results, profile, args.suite, args.method, seed, args.task, args.trial,
-                         args.out, args.device, args.frames, args.strip_count)
+    path = render_policy(
+        args.results,
+        profile,
+        args.suite,
+        args.method,
+        seed,
+        args.task,
+        args.trial,
+        args.out,
+        args.device,
+        args.frames,
+        args.strip_count,
+    )
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -302,8 +375,11 @@ def profile_to_read(results: Path, profile: str | None) -> Path:
         except ValueError as err:
             if last is None or "several profiles" not in str(err):
                 raise
-        print(f"reading {results / last['profile']}, the profile last run into {results} "
-              f"(--profile names another)", file=sys.stderr)
+        print(
+            f"reading {results / last['profile']}, the profile last run into {results} "
+            f"(--profile names another)",
+            file=sys.stderr,
+        )
         profile = last["profile"]
     return find_profile_dir(results, profile)
 
@@ -320,8 +396,10 @@ def check_logs(profile_dir: Path) -> None:
         if state.state != "done":
             damaged.append(f"{folder.relative_to(profile_dir).as_posix()} ({state.reason})")
     if damaged:
-        raise store.StoreError(f"damaged results in {profile_dir}, nothing drawn: {'; '.join(damaged)}; "
-                               f"rerun python -m benchmark run with the same options to recompute them")
+        raise store.StoreError(
+            f"damaged results in {profile_dir}, nothing drawn: {'; '.join(damaged)}; "
+            f"rerun python -m benchmark run with the same options to recompute them"
+        )
 
 
 def _generate(results: Path, profile: str | None, out: Path | None, only_table: bool = False) -> int:
@@ -376,8 +454,10 @@ def toml_value(value: Any) -> str:
 
 
 def _defaults(cls: type) -> dict[str, Any]:
-    return {f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
-            for f in dataclasses.fields(cls)}
+    return {
+        f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        for f in dataclasses.fields(cls)
+    }
 
 
 def cmd_fields(args: argparse.Namespace) -> int:
@@ -399,8 +479,10 @@ def cmd_fields(args: argparse.Namespace) -> int:
             return 0
         values = method_config(profile, args.method)
     defaults = _defaults(cls)
-    print(f"# {prefix} settings of profile {profile.name} (what run --profile {args.profile} uses); "
-          f"'# default' marks the built-in value where the profile sets another")
+    print(
+        f"# {prefix} settings of profile {profile.name} (what run --profile {args.profile} uses); "
+        f"'# default' marks the built-in value where the profile sets another"
+    )
     for name, text in field_help(cls).items():
         line = f"{prefix}.{name} = {toml_value(values[name])}"
         if toml_value(values[name]) != toml_value(defaults[name]):
@@ -409,8 +491,15 @@ def cmd_fields(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "status": cmd_status, "render": cmd_render, "figures": cmd_figures,
-            "table": cmd_table, "reproduce": cmd_reproduce, "fields": cmd_fields}
+COMMANDS = {
+    "run": cmd_run,
+    "status": cmd_status,
+    "render": cmd_render,
+    "figures": cmd_figures,
+    "table": cmd_table,
+    "reproduce": cmd_reproduce,
+    "fields": cmd_fields,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -73,9 +73,19 @@ class RunConfig:
     "Python modules imported before the grid is built and in every worker (e.g. one registering a method)."
 
     def __post_init__(self) -> None:
-        positive = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks",
-                    "checkpoint_every",
-                    "adapt_trials", "test_tasks", "sessions", "torch_threads", "sim_threads")
+        positive = (
+            "iterations",
+            "train_tasks",
+            "eval_every",
+            "eval_trials",
+            "eval_tasks",
+            "checkpoint_every",
+            "adapt_trials",
+            "test_tasks",
+            "sessions",
+            "torch_threads",
+            "sim_threads",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ConfigError(f"run.{name} must be a positive integer, got {getattr(self, name)}")
@@ -124,9 +134,13 @@ def field_help(cls: type) -> dict[str, str]:
             continue
         body = node.body
         for stmt, after in zip(body, body[1:] + [None], strict=True):
-            if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name)
-                    and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
-                    and isinstance(after.value.value, str)):
+            if (
+                isinstance(stmt, ast.AnnAssign)
+                and isinstance(stmt.target, ast.Name)
+                and isinstance(after, ast.Expr)
+                and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)
+            ):
                 docs[stmt.target.id] = " ".join(after.value.value.split())
     return {f.name: docs.get(f.name, "") for f in dataclasses.fields(cls)}
 
@@ -214,8 +228,11 @@ def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any)
     for method, table in methods.items():
         if not isinstance(table, dict):
             raise ConfigError(f"methods.{method} must be a table of fields")
-    return Profile(name=Path(name).stem if name.endswith(".toml") else name, run=run,
-                   method_overrides={m: dict(t) for m, t in methods.items()})
+    return Profile(
+        name=Path(name).stem if name.endswith(".toml") else name,
+        run=run,
+        method_overrides={m: dict(t) for m, t in methods.items()},
+    )
 
 
 def method_config(profile: Profile, method: str) -> dict[str, Any]:
@@ -252,8 +269,9 @@ def check_names(profile: Profile) -> tuple[list[str], list[str]]:
             raise ConfigError(f"unknown method {method!r} (known: {', '.join(known_methods)})")
     for method in profile.method_overrides:
         if method not in known_methods:
-            raise ConfigError(f"unknown method {method!r} in [methods.{method}] "
-                              f"(known: {', '.join(known_methods)})")
+            raise ConfigError(
+                f"unknown method {method!r} in [methods.{method}] (known: {', '.join(known_methods)})"
+            )
     from tasks import suites as task_suites
 
     suites = list(profile.run.suites)
@@ -281,10 +299,13 @@ def check_task_counts(run: RunConfig) -> None:
         for field_name, split, what in (("train_tasks", "train", "training"), ("eval_tasks", "test", "test")):
             available = size(name, split)
             if getattr(run, field_name) > available:
-                raise ConfigError(f"run.{field_name}={getattr(run, field_name)}, but suite {name} has "
-                                  f"{available} {what} tasks")
+                raise ConfigError(
+                    f"run.{field_name}={getattr(run, field_name)}, but suite {name} has "
+                    f"{available} {what} tasks"
+                )
     sizes = {name: size(name, "test") for name in task_suites.names()}
     if run.test_tasks > max(sizes.values()):
         listed = ", ".join(f"{name}: {n}" for name, n in sizes.items())
-        raise ConfigError(f"run.test_tasks={run.test_tasks}, but no suite has that many test tasks "
-                          f"({listed})")
+        raise ConfigError(
+            f"run.test_tasks={run.test_tasks}, but no suite has that many test tasks ({listed})"
+        )

@@ -50,10 +50,12 @@ def method_info(profile: Profile, method: str) -> MethodInfo:
 
 def code_version() -> dict[str, Any]:
     """The git commit of the code and whether the working tree differs from it (None outside git)."""
+
     def git(*args: str) -> str | None:
         try:
-            return subprocess.run(["git", *args], cwd=REPO_ROOT, capture_output=True, text=True,
-                                  timeout=30, check=True).stdout.strip()
+            return subprocess.run(
+                ["git", *args], cwd=REPO_ROOT, capture_output=True, text=True, timeout=30, check=True
+            ).stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return None
 
@@ -98,14 +100,21 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
     for suite in suites:
         for method in methods:
             if registry.info(method).privileged and not task_suites.info(suite).knows_tasks:
-                raise ConfigError(f"method {method} is privileged, but suite {suite} cannot supply the task "
-                                  f"knowledge it needs")
-    for entry in run.skip:   # entries outside a narrowed grid (--suites, --methods) simply do not apply
+                raise ConfigError(
+                    f"method {method} is privileged, but suite {suite} cannot supply the task "
+                    f"knowledge it needs"
+                )
+    for entry in run.skip:  # entries outside a narrowed grid (--suites, --methods) simply do not apply
         suite, sep, method = entry.partition("/")
         if not sep or suite not in task_suites.SUITES or method not in registry.names():
             raise ConfigError(f"run.skip entry {entry!r} is not suite/method with a known suite and method")
-    wanted: list[CellId] = [CellId(s, m, seed) for s in suites for m in methods for seed in run.seeds
-                            if f"{s}/{m}" not in run.skip]
+    wanted: list[CellId] = [
+        CellId(s, m, seed)
+        for s in suites
+        for m in methods
+        for seed in run.seeds
+        if f"{s}/{m}" not in run.skip
+    ]
     cells: dict[CellId, None] = {}
     for cell in wanted:
         recipe = info(cell.method).recipe
@@ -126,14 +135,30 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         if trains:
             protocols = {m: info(m).config for m in registry.names() if info(m).recipe == recipe}
         config = cell_config(cell, run, method.config, recipe, info(recipe).config if recipe else None)
-        specs.append(CellSpec(
-            cell=cell, profile_dir=str(profile_dir), run=run, method_config=method.config, recipe=recipe,
-            trains=trains, protocols=protocols, config=config, code=code,
-            owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed)))
+        specs.append(
+            CellSpec(
+                cell=cell,
+                profile_dir=str(profile_dir),
+                run=run,
+                method_config=method.config,
+                recipe=recipe,
+                trains=trains,
+                protocols=protocols,
+                config=config,
+                code=code,
+                owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed),
+            )
+        )
     suite_order = {s: i for i, s in enumerate(task_suites.names())}
     method_order = {m: i for i, m in enumerate(registry.names())}
-    specs.sort(key=lambda s: (not s.trains, suite_order.get(s.cell.suite, 9),
-                              method_order.get(s.cell.method, 99), s.cell.seed))
+    specs.sort(
+        key=lambda s: (
+            not s.trains,
+            suite_order.get(s.cell.suite, 9),
+            method_order.get(s.cell.method, 99),
+            s.cell.seed,
+        )
+    )
     if check_disk:
         for spec in specs:
             store.check_config(spec.folder, spec.config, spec.cell)

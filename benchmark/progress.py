@@ -86,8 +86,10 @@ class Display:
         if error is None:
             self.done += 1
             self.durations[spec.trains].append(seconds)
-            self.line(f"[{self.done + self.failed}/{len(self.specs)}] {spec.cell} done in "
-                      f"{format_duration(seconds)}")
+            self.line(
+                f"[{self.done + self.failed}/{len(self.specs)}] {spec.cell} done in "
+                f"{format_duration(seconds)}"
+            )
         else:
             self.failed += 1
             self.line(f"[{self.done + self.failed}/{len(self.specs)}] {spec.cell} FAILED: {error}")
@@ -115,8 +117,9 @@ class Display:
         for spec, info in running[:2]:
             text = f"{spec.cell} {info.get('phase', '')}"
             if info.get("phase") in ("train", "evaluate") and info.get("iterations"):
-                text += (f" it {info.get('iteration')}/{info.get('iterations')}"
-                         f" env {info.get('env_steps', 0):,}")
+                text += (
+                    f" it {info.get('iteration')}/{info.get('iterations')} env {info.get('env_steps', 0):,}"
+                )
             elif info.get("phase") == "adapt":
                 text += f" task {info.get('task')}/{info.get('tasks')}"
             parts.append(text)
@@ -180,8 +183,11 @@ def describe_cell(spec: CellSpec, now: float) -> tuple[str, str]:
         return "running", detail
     if info and info.get("state") == "failed":
         return "failed", info.get("error", "")
-    if (state.state == "corrupt" and store.unshipped_checkpoints(spec.folder)
-            and store.inspect_logs(spec.folder).state == "done"):
+    if (
+        state.state == "corrupt"
+        and store.unshipped_checkpoints(spec.folder)
+        and store.inspect_logs(spec.folder).state == "done"
+    ):
         # the logs figures read are intact; only the trained model is absent (run retrains it)
         return "done", "logs complete, checkpoint not shipped"
     detail = ""
@@ -204,6 +210,7 @@ def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None =
         kind, detail = describe_cell(spec, now)
         counts[kind] += 1
         print(f"{kind:9s} {spec.cell}  {detail}".rstrip(), file=stream)
-    print(", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells in {where}",
-          file=stream)
+    print(
+        ", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells in {where}", file=stream
+    )
     return 0

@@ -85,9 +85,19 @@ def side_by_side(images: list[np.ndarray], gap: int = SEPARATOR) -> np.ndarray:
     return np.concatenate(parts, axis=1)
 
 
-def render_policy(results: Path, profile: str, suite_name: str, method: str, seed: int, task: str | None,
-                  trial: int, out: Path, device: str = "cpu", frames: str | None = None,
-                  strip_count: int = 6) -> Path:
+def render_policy(
+    results: Path,
+    profile: str,
+    suite_name: str,
+    method: str,
+    seed: int,
+    task: str | None,
+    trial: int,
+    out: Path,
+    device: str = "cpu",
+    frames: str | None = None,
+    strip_count: int = 6,
+) -> Path:
     """Render ``method``'s policy of trial ``trial`` on ``task`` (an id or a label) to ``out``.
 
     A ``.png`` shows ``frames``: ``start``, ``end`` (the default) or ``strip`` (``strip_count``
@@ -115,8 +125,9 @@ def render_policy(results: Path, profile: str, suite_name: str, method: str, see
     # the agent and the sampler of session 0 of the cell, and the trials before the one shown
     own_seed = cell_seed(seed, suite_name, method)
     agent = adaptation_agent(method, own_seed, 0, device, config["method_config"], state, suite)
-    session = adaptation_session(agent, suite, task_id, own_seed, 0, suite.demonstration(task_id),
-                                 run.sim_threads)
+    session = adaptation_session(
+        agent, suite, task_id, own_seed, 0, suite.demonstration(task_id), run.sim_threads
+    )
     session.run(trial)
     policy = session.policy()
     policy.reset([task_id])
@@ -145,4 +156,3 @@ def render_policy(results: Path, profile: str, suite_name: str, method: str, see
     chosen = [pictures[i] for i in strip_indices(len(pictures) - 1, strip_count)]
     imageio.imwrite(out, side_by_side(chosen), format="png")
     return out
-

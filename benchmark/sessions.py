@@ -40,8 +40,14 @@ def evaluation_rollout_seed(training_seed: int, method: str, iteration: int, tas
     return derive_seed(training_seed, "eval", method, iteration, task_id)
 
 
-def make_agent(method: str, seed: int, device: str, config: dict[str, Any], state: dict[str, Any] | None,
-               task_suites: Sequence[Any] = ()):
+def make_agent(
+    method: str,
+    seed: int,
+    device: str,
+    config: dict[str, Any],
+    state: dict[str, Any] | None,
+    task_suites: Sequence[Any] = (),
+):
     """A fresh agent of ``method``, with a trained model's state loaded into it when given.
 
     A method registered as privileged is handed the task oracle of ``task_suites`` (the suites whose
@@ -57,8 +63,15 @@ def make_agent(method: str, seed: int, device: str, config: dict[str, Any], stat
     return agent
 
 
-def adaptation_agent(method: str, cell_seed: int, session: int, device: str, config: dict[str, Any],
-                     state: dict[str, Any] | None, suite):
+def adaptation_agent(
+    method: str,
+    cell_seed: int,
+    session: int,
+    device: str,
+    config: dict[str, Any],
+    state: dict[str, Any] | None,
+    suite,
+):
     """The agent of session ``session`` of the cell with seed ``cell_seed`` on ``suite``."""
     return make_agent(method, adaptation_agent_seed(cell_seed, session), device, config, state, (suite,))
 
@@ -92,18 +105,26 @@ class Session:
         return [self.trial() for _ in range(trials)]
 
 
-def adaptation_session(agent, suite, task_id: int, cell_seed: int, session: int, demonstration,
-                       threads: int = 1) -> Session:
+def adaptation_session(
+    agent, suite, task_id: int, cell_seed: int, session: int, demonstration, threads: int = 1
+) -> Session:
     """Session ``session`` of the cell with seed ``cell_seed`` on ``task_id``."""
-    return Session(agent, suite, task_id, adaptation_rollout_seed(cell_seed, task_id, session),
-                   demonstration, threads)
+    return Session(
+        agent, suite, task_id, adaptation_rollout_seed(cell_seed, task_id, session), demonstration, threads
+    )
 
 
 def trial_rows(task_id: int, label: str, session: int, trial: int, env_steps: int, trajectory) -> list[tuple]:
     """The adapt.csv rows of one trial (return, success, insertion step, peak force)."""
     peak = trajectory.info.get("peak_force") if trajectory.info else None
     peak_force = float(np.max(peak)) if peak is not None and len(peak) else None
-    metrics = (("return", trajectory.episode_return), ("success", 1.0 if trajectory.succeeded else 0.0),
-               ("insertion_step", trajectory.insertion_step), ("peak_force", peak_force))
-    return [(task_id, label, session, trial, env_steps, name, None if value is None else float(value))
-            for name, value in metrics]
+    metrics = (
+        ("return", trajectory.episode_return),
+        ("success", 1.0 if trajectory.succeeded else 0.0),
+        ("insertion_step", trajectory.insertion_step),
+        ("peak_force", peak_force),
+    )
+    return [
+        (task_id, label, session, trial, env_steps, name, None if value is None else float(value))
+        for name, value in metrics
+    ]

@@ -311,8 +311,9 @@ def clear_results(folder: Path) -> None:
             path.unlink()
 
 
-def check_config(folder: Path, config: dict[str, Any], cell: CellId,
-                 replace: Callable[[str], None] | None = None) -> bool:
+def check_config(
+    folder: Path, config: dict[str, Any], cell: CellId, replace: Callable[[str], None] | None = None
+) -> bool:
     """Whether the cell in ``folder`` may be computed with ``config``; True if it was replaced.
 
     A cell whose completion marker vouches for its config.json (the hash matches) and whose
@@ -336,12 +337,17 @@ def check_config(folder: Path, config: dict[str, Any], cell: CellId,
         return False
     diff = "config.json is unreadable" if existing is None else _first_difference(existing, wanted)
     if existing is not None and _config_vouched(folder):
-        raise StoreError(f"cell {cell} in {folder} was computed with another config ({diff}); "
-                         f"use another --results folder or remove that cell")
+        raise StoreError(
+            f"cell {cell} in {folder} was computed with another config ({diff}); "
+            f"use another --results folder or remove that cell"
+        )
     if replace is None:
         return False
-    why = "never finished, under another config" if not (folder / DONE).exists() else \
-        "config.json differs from what was written"
+    why = (
+        "never finished, under another config"
+        if not (folder / DONE).exists()
+        else "config.json differs from what was written"
+    )
     remove_cell(folder)
     replace(f"cell {cell}: {why} ({diff}); starting it afresh")
     return True
@@ -392,8 +398,12 @@ def to_safe(value: Any) -> Any:
         array = np.asarray(value)
         if array.dtype.hasobject:
             raise StoreError("a state dict holds a numpy object array, which cannot be checkpointed safely")
-        return {_NDARRAY: np.ascontiguousarray(array).tobytes(), "dtype": array.dtype.str,
-                "shape": list(array.shape), "scalar": isinstance(value, np.generic)}
+        return {
+            _NDARRAY: np.ascontiguousarray(array).tobytes(),
+            "dtype": array.dtype.str,
+            "shape": list(array.shape),
+            "scalar": isinstance(value, np.generic),
+        }
     if isinstance(value, str):
         # one object per distinct string: pickle's memo then writes the same bytes whether a string
         # was created in this run or came back from a checkpoint
@@ -492,8 +502,10 @@ def load_trained_state(profile_dir: Path, owner: CellId, iterations: int, needed
     path = checkpoint_path(folder, iterations)
     if state.state != "done":
         if not path.exists() and inspect_logs(folder).state == "done":
-            raise StoreError(f"cell {owner} has its logs but not its trained model {path.name} (checkpoints "
-                             f"are not shipped with published results): run the cell to retrain it")
+            raise StoreError(
+                f"cell {owner} has its logs but not its trained model {path.name} (checkpoints "
+                f"are not shipped with published results): run the cell to retrain it"
+            )
         raise StoreError(f"{needed_by} needs the trained model of {owner}, which is {state.state}")
     return load_checkpoint(path, CHECKPOINT_KEYS)["agent"]
 

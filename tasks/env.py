@@ -60,8 +60,19 @@ from tasks.episode import (
 )
 from tasks.scene import compile_scene
 
-__all__ = ["MAX_STEPS", "MM", "SUCCESS_DEPTH", "EpisodeInit", "PegInHoleEnv", "PegInHoleTask", "TaskSpec",
-           "apply_episode", "clip_action", "draw_episode", "reset_data"]
+__all__ = [
+    "MAX_STEPS",
+    "MM",
+    "SUCCESS_DEPTH",
+    "EpisodeInit",
+    "PegInHoleEnv",
+    "PegInHoleTask",
+    "TaskSpec",
+    "apply_episode",
+    "clip_action",
+    "draw_episode",
+    "reset_data",
+]
 
 
 class PegInHoleTask(control.Task):
@@ -93,8 +104,13 @@ class PegInHoleTask(control.Task):
         self.init = draw_episode(self.spec, self._rng)
         apply_episode(physics.model.ptr, self.peg_body, self.init)
         reset_data(physics.model.ptr, physics.data.ptr, self.init)
-        self.episode = Episodes([self.spec], [self.init], [(np.zeros(1, dtype=np.int64), self.stepper)],
-                                self.tare, count_warnings=True)
+        self.episode = Episodes(
+            [self.spec],
+            [self.init],
+            [(np.zeros(1, dtype=np.int64), self.stepper)],
+            self.tare,
+            count_warnings=True,
+        )
 
     def before_step(self, action, physics) -> None:
         """Run the step (Algorithm 3 and the episode rules) on the clipped ``action`` (3,)."""
@@ -102,8 +118,9 @@ class PegInHoleTask(control.Task):
 
     def get_observation(self, physics) -> OrderedDict:
         ep = self.episode
-        return OrderedDict(state=ep.state()[0], wrench=ep.wrench[0].copy(),
-                           peak_force=np.float64(ep.peak_force[0]))
+        return OrderedDict(
+            state=ep.state()[0], wrench=ep.wrench[0].copy(), peak_force=np.float64(ep.peak_force[0])
+        )
 
     def observation_spec(self, physics) -> OrderedDict:
         return OrderedDict(

@@ -85,9 +85,13 @@ def draw_episode(spec: TaskSpec, rng: np.random.Generator) -> EpisodeInit:
     u = rng.uniform(-1.0, 1.0, size=7)
     noise = np.array([u[0], u[1], 0.0]) * spec.state_noise + np.array([*spec.fixed_noise, 0.0])
     grasp = np.array([u[2] * spec.grasp_error, u[3] * spec.grasp_error, u[4] * spec.grasp_yaw])
-    start = np.array([spec.hole_error[0] + u[5] * spec.start_offset,
-                      spec.hole_error[1] + u[6] * spec.start_offset,
-                      HOLE_DEPTH + spec.start_height])
+    start = np.array(
+        [
+            spec.hole_error[0] + u[5] * spec.start_offset,
+            spec.hole_error[1] + u[6] * spec.start_offset,
+            HOLE_DEPTH + spec.start_height,
+        ]
+    )
     return EpisodeInit(noise=noise, grasp=grasp, start=start)
 
 
@@ -170,9 +174,14 @@ class Episodes:
     warnings each step raised (a per-step cost the batched rollouts skip).
     """
 
-    def __init__(self, specs_: Sequence[TaskSpec], inits: Sequence[EpisodeInit],
-                 steppers: Sequence[tuple[np.ndarray, executor.Stepper]], tare: np.ndarray,
-                 count_warnings: bool = False) -> None:
+    def __init__(
+        self,
+        specs_: Sequence[TaskSpec],
+        inits: Sequence[EpisodeInit],
+        steppers: Sequence[tuple[np.ndarray, executor.Stepper]],
+        tare: np.ndarray,
+        count_warnings: bool = False,
+    ) -> None:
         n = len(specs_)
         self.n = n
         self.frame = EpisodeFrame(specs_, inits)
@@ -247,9 +256,15 @@ class Episodes:
         self.terminal |= alive & success & self.stop_on_success
         self.alive = alive & ~(success & self.stop_on_success) & (self.length < self.limit)
         self.last = StepOutcome(
-            live=live, actions=a, state=self.frame.state(self.ee), reward=self.frame.reward(self.ee),
-            success=success, true_rel=self.frame.true_rel(self.ee), wrench=self.wrench.copy(),
-            peak_force=self.peak_force.copy())
+            live=live,
+            actions=a,
+            state=self.frame.state(self.ee),
+            reward=self.frame.reward(self.ee),
+            success=success,
+            true_rel=self.frame.true_rel(self.ee),
+            wrench=self.wrench.copy(),
+            peak_force=self.peak_force.copy(),
+        )
         return self.last
 
     def discount(self, row: int) -> float | None:
@@ -269,18 +284,25 @@ class Episodes:
             raise RuntimeError("no step taken yet")
         ins = int(self.insertion_step[row])
         return dict(
-            success=bool(out.success[row]), insertion_step=ins if ins else None,
-            peak_force=float(out.peak_force[row]), guard=bool(self.guard[row]), lifted=bool(self.lifted[row]),
-            substeps=int(self.substeps[row]), warnings=int(self.warnings[row]),
-            action=out.actions[row].copy(), true_rel_pos=out.true_rel[row].copy(),
+            success=bool(out.success[row]),
+            insertion_step=ins if ins else None,
+            peak_force=float(out.peak_force[row]),
+            guard=bool(self.guard[row]),
+            lifted=bool(self.lifted[row]),
+            substeps=int(self.substeps[row]),
+            warnings=int(self.warnings[row]),
+            action=out.actions[row].copy(),
+            true_rel_pos=out.true_rel[row].copy(),
         )
 
     def privileged(self, row: int) -> dict:
         """What the simulator knows of ``row`` and a policy must not see: ``true_rel_pos`` (tip minus its
         fully inserted position, m), ``true_goal_state`` (that position in the state frame: the expert's
         goal), ``grasp_error`` (x, y in m, yaw in rad) and ``state_noise`` (this reset's offset, m)."""
-        ee = self.ee[row:row + 1]
+        ee = self.ee[row : row + 1]
         return dict(
-            true_rel_pos=self.frame.true_rel(ee)[0], true_goal_state=self.frame.true_goal_state()[row].copy(),
-            grasp_error=self.inits[row].grasp.copy(), state_noise=self.inits[row].noise.copy(),
+            true_rel_pos=self.frame.true_rel(ee)[0],
+            true_goal_state=self.frame.true_goal_state()[row].copy(),
+            grasp_error=self.inits[row].grasp.copy(),
+            state_noise=self.inits[row].noise.copy(),
         )

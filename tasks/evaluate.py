@@ -48,15 +48,25 @@ class Evaluation:
     mean_return: float
 
     def __str__(self) -> str:
-        rows = [f"{s.task_id:>4} {s.label:>10}  success {s.success_rate:.2f}  return {s.mean_return:.4f}"
-                for s in self.per_task.values()]
-        head = (f"{self.suite}/{self.split}, {self.episodes} episodes per task, seed {self.seed}: "
-                f"success {self.success_rate:.3f}, return {self.mean_return:.4f}")
+        rows = [
+            f"{s.task_id:>4} {s.label:>10}  success {s.success_rate:.2f}  return {s.mean_return:.4f}"
+            for s in self.per_task.values()
+        ]
+        head = (
+            f"{self.suite}/{self.split}, {self.episodes} episodes per task, seed {self.seed}: "
+            f"success {self.success_rate:.3f}, return {self.mean_return:.4f}"
+        )
         return "\n".join([head, *rows])
 
 
-def evaluate(policy: Policy, suite: Suite, episodes: int = 10, seed: int = 0,
-             task_ids: Sequence[int] | None = None, batched: bool = True) -> Evaluation:
+def evaluate(
+    policy: Policy,
+    suite: Suite,
+    episodes: int = 10,
+    seed: int = 0,
+    task_ids: Sequence[int] | None = None,
+    batched: bool = True,
+) -> Evaluation:
     """Run ``episodes`` episodes of ``policy`` on every task of ``suite`` (or its ``task_ids``); score them.
 
     See the module docstring; ``batched`` only picks the stepping (the numbers are the same).
@@ -64,21 +74,28 @@ def evaluate(policy: Policy, suite: Suite, episodes: int = 10, seed: int = 0,
     if isinstance(episodes, bool) or not isinstance(episodes, int | np.integer) or episodes < 1:
         raise ValueError(f"episodes must be a positive int, got {episodes!r}")
     if not isinstance(policy, Policy):
-        raise TypeError(f"policy must implement tasks.policy.Policy (reset, act), "
-                        f"got {type(policy).__name__}")
+        raise TypeError(
+            f"policy must implement tasks.policy.Policy (reset, act), got {type(policy).__name__}"
+        )
     ids = list(suite.task_ids if task_ids is None else [int(t) for t in task_ids])
     if not ids or len(set(ids)) != len(ids):
         raise ValueError(f"task_ids must be distinct and not empty, got {ids}")
     trajs = suite.sampler(seed, batched=batched).rollouts(ids, policy, int(episodes))
     per_task = {}
     for k, task_id in enumerate(ids):
-        own = trajs[k * episodes:(k + 1) * episodes]  # task-major order
+        own = trajs[k * episodes : (k + 1) * episodes]  # task-major order
         per_task[task_id] = TaskScore(
-            task_id=task_id, label=suite.label(task_id),
+            task_id=task_id,
+            label=suite.label(task_id),
             success_rate=float(np.mean([t.succeeded for t in own])),
-            mean_return=float(np.mean([t.episode_return for t in own])), episodes=int(episodes))
+            mean_return=float(np.mean([t.episode_return for t in own])),
+            episodes=int(episodes),
+        )
     return Evaluation(
-        suite=suite.name, split=suite.split, episodes=int(episodes), seed=int(seed),
+        suite=suite.name,
+        split=suite.split,
+        episodes=int(episodes),
+        seed=int(seed),
         per_task=MappingProxyType(per_task),
         success_rate=float(np.mean([t.succeeded for t in trajs])),
         mean_return=float(np.mean([t.episode_return for t in trajs])),

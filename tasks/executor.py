@@ -158,8 +158,9 @@ class StepReport:
     lifted: np.ndarray  # (n,) bool, the peg was lifted by A_Z
 
 
-def execute(stepper: Stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray,
-            tare: np.ndarray) -> StepReport:
+def execute(
+    stepper: Stepper, ids: np.ndarray, actions: np.ndarray, filt: np.ndarray, tare: np.ndarray
+) -> StepReport:
     """Run Algorithm 3 for the displacements ``actions`` (n, 3) on simulations ``ids``.
 
     ``filt`` (n, 6) is the filter state carried across steps (updated in place); ``tare`` (n, 6)
@@ -176,7 +177,8 @@ def execute(stepper: Stepper, ids: np.ndarray, actions: np.ndarray, filt: np.nda
     if _separate_sims(stepper):
         for k in range(n):
             peak[k], substeps[k], guard[k], lifted[k] = _execute_one(
-                stepper, ids[k:k + 1], actions[k], filt[k], tare[k])
+                stepper, ids[k : k + 1], actions[k], filt[k], tare[k]
+            )
         return StepReport(wrench=filt.copy(), peak_force=peak, substeps=substeps, guard=guard, lifted=lifted)
     goal = stepper.qpos3(ids) + actions
     stepper.set_target(ids, goal)
@@ -234,8 +236,9 @@ def _run(stepper: Stepper, ids, goal, filt, tare, peak, substeps, guard, use_gua
         active = active[~done]
 
 
-def _execute_one(stepper: SeparateSims, one: np.ndarray, action, filt_row,
-                 tare_row) -> tuple[float, int, bool, bool]:
+def _execute_one(
+    stepper: SeparateSims, one: np.ndarray, action, filt_row, tare_row
+) -> tuple[float, int, bool, bool]:
     """Algorithm 3 for simulation ``one[0]`` on Python floats (the ``SeparateSims`` path of ``execute``)."""
     d = stepper.data(int(one[0]))
     q = d.qpos[:3].tolist()

@@ -157,8 +157,9 @@ def union_outline(polys: Sequence[np.ndarray], center: Sequence[float] = (0.0, 0
     return outline
 
 
-def hole_pieces(outline: np.ndarray, half_extent: float,
-                center: Sequence[float] = (0.0, 0.0)) -> list[np.ndarray]:
+def hole_pieces(
+    outline: np.ndarray, half_extent: float, center: Sequence[float] = (0.0, 0.0)
+) -> list[np.ndarray]:
     """Convex pieces of the square block [-half_extent, half_extent]^2 minus the cavity ``outline``.
 
     One piece per outline edge (see the module docstring). ``outline`` must be CCW and
@@ -184,8 +185,11 @@ def hole_pieces(outline: np.ndarray, half_extent: float,
         a, b = outline[i], outline[(i + 1) % n]
         a0 = np.arctan2(rel[i, 1], rel[i, 0])
         sweep = (np.arctan2(rel[(i + 1) % n, 1], rel[(i + 1) % n, 0]) - a0) % (2 * np.pi)
-        inner = [corners[k] for k in np.argsort((corner_ang - a0) % (2 * np.pi))
-                 if 0 < (corner_ang[k] - a0) % (2 * np.pi) < sweep]
+        inner = [
+            corners[k]
+            for k in np.argsort((corner_ang - a0) % (2 * np.pi))
+            if 0 < (corner_ang[k] - a0) % (2 * np.pi) < sweep
+        ]
         piece = np.array([a, b, on_square(b - c), *reversed(inner), on_square(a - c)])
         pieces.append(as_convex_polygon(piece, f"hole piece {i}"))
     return pieces

@@ -41,8 +41,9 @@ try:
     import gymnasium
     from gymnasium import spaces
 except ImportError as e:  # pragma: no cover - exercised only without gymnasium
-    raise ImportError("tasks.gym_env needs gymnasium (pip install gymnasium); "
-                      "the rest of tasks does not") from e
+    raise ImportError(
+        "tasks.gym_env needs gymnasium (pip install gymnasium); the rest of tasks does not"
+    ) from e
 
 from tasks import render, suites
 from tasks.controllers import ACTION_LIMIT
@@ -58,15 +59,24 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, suite: str, split: str = "test", task_id: int | None = None, suite_seed: int = 0,
-                 render_mode: str | None = None) -> None:
+    def __init__(
+        self,
+        suite: str,
+        split: str = "test",
+        task_id: int | None = None,
+        suite_seed: int = 0,
+        render_mode: str | None = None,
+    ) -> None:
         tasks = suites.load(suite, split, suite_seed)
         if task_id is None:
-            raise TypeError(f"PegInHoleGymEnv needs a task_id; suite {suite!r} split {split!r} has "
-                            f"{list(tasks)[0]}..{list(tasks)[-1]}")
+            raise TypeError(
+                f"PegInHoleGymEnv needs a task_id; suite {suite!r} split {split!r} has "
+                f"{list(tasks)[0]}..{list(tasks)[-1]}"
+            )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                             f"got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
         self.task_id = int(task_id)
         self.label = tasks.label(self.task_id)
         self.dm_env = tasks.env(self.task_id)
@@ -75,8 +85,9 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-ACTION_LIMIT, ACTION_LIMIT, shape=(3,), dtype=np.float64)
         self._running = False
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self.dm_env.reseed(self.np_random)
         ts = self.dm_env.reset()
@@ -91,8 +102,11 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         terminated = ts.last() and ts.discount == 0.0
         truncated = ts.last() and not terminated
         self._running = not ts.last()
-        info = {**self.dm_env.last_info, "wrench": ts.observation["wrench"].copy(),
-                **self.dm_env.privileged_info()}
+        info = {
+            **self.dm_env.last_info,
+            "wrench": ts.observation["wrench"].copy(),
+            **self.dm_env.privileged_info(),
+        }
         return ts.observation["state"].copy(), float(ts.reward), bool(terminated), bool(truncated), info
 
     def privileged_info(self) -> dict[str, np.ndarray]:

@@ -85,12 +85,23 @@ class PegSpec:
     def key(self) -> tuple:
         """A hashable identity of the geometry (for caching compiled models)."""
         cav = None if self.cavity_pieces is None else tuple(p.round(12).tobytes() for p in self.cavity_pieces)
-        return (tuple(p.round(12).tobytes() for p in self.pieces), round(self.clearance, 12),
-                round(self.chamfer, 12), cav, round(self.round_radius, 12))
+        return (
+            tuple(p.round(12).tobytes() for p in self.pieces),
+            round(self.clearance, 12),
+            round(self.chamfer, 12),
+            cav,
+            round(self.round_radius, 12),
+        )
 
 
-def define_peg(name: str, polygons: object, clearance: float, chamfer: float = 0.0,
-               cavity: object = None, round_radius: float = 0.0) -> PegSpec:
+def define_peg(
+    name: str,
+    polygons: object,
+    clearance: float,
+    chamfer: float = 0.0,
+    cavity: object = None,
+    round_radius: float = 0.0,
+) -> PegSpec:
     """Build a peg from a convex polygon or a list of convex polygons (metres) and a total clearance.
 
     The union must be star-shaped about the origin (the peg axis). ``chamfer`` (m, 45 degrees,
@@ -111,8 +122,14 @@ def define_peg(name: str, polygons: object, clearance: float, chamfer: float = 0
         inradius = geometry.polygon_distance_inside(pieces[0], np.zeros(2)) if len(pieces) == 1 else -1.0
         if not round_radius > 0 or inradius < round_radius * (1 - 1e-9):
             raise ValueError(f"peg {name!r}: round_radius needs one polygon with inradius >= it")
-    spec = PegSpec(name=name, pieces=pieces, clearance=float(clearance), chamfer=float(chamfer),
-                   cavity_pieces=cav, round_radius=float(round_radius))
+    spec = PegSpec(
+        name=name,
+        pieces=pieces,
+        clearance=float(clearance),
+        chamfer=float(chamfer),
+        cavity_pieces=cav,
+        round_radius=float(round_radius),
+    )
     outline = geometry.union_outline(spec.cavity())  # raises if the hole cannot be built
     if chamfer > 0:
         try:
@@ -174,8 +191,9 @@ def gear(root_diameter: float, teeth: int, tooth_width: float, tooth_height: flo
     for k in range(teeth):
         a = 2 * np.pi * k / teeth
         # A tooth from well inside the root circle out to the tip radius.
-        tooth = geometry.rectangle(tooth_height + r * 0.3, tooth_width,
-                                   center=(r + tooth_height / 2 - r * 0.15, 0))
+        tooth = geometry.rectangle(
+            tooth_height + r * 0.3, tooth_width, center=(r + tooth_height / 2 - r * 0.15, 0)
+        )
         rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
         out.append(tooth @ rot.T)
     return out
@@ -200,8 +218,22 @@ _SHAPES = {
     "G": lambda: gear(14 * MM, 8, 3 * MM, 2 * MM),
 }
 
-PEGS14_LABELS = ("S-2", "S-0.6", "R-2", "R-0.6", "SC-2", "SC-0.6", "T-2", "T-0.6", "H-2", "H-0.6",
-                 "G-2", "G-0.6", "USB", "RJ45")
+PEGS14_LABELS = (
+    "S-2",
+    "S-0.6",
+    "R-2",
+    "R-0.6",
+    "SC-2",
+    "SC-0.6",
+    "T-2",
+    "T-0.6",
+    "H-2",
+    "H-0.6",
+    "G-2",
+    "G-0.6",
+    "USB",
+    "RJ45",
+)
 
 
 def peg(label: str, chamfer: float = 0.0) -> PegSpec:
@@ -217,8 +249,9 @@ def peg(label: str, chamfer: float = 0.0) -> PegSpec:
     shape, _, clr = label.partition("-")
     if shape not in _SHAPES or clr not in ("2", "0.6"):
         raise KeyError(f"unknown peg {label!r}; known: {', '.join(PEGS14_LABELS)}")
-    return define_peg(label, _SHAPES[shape](), float(clr) * MM, chamfer,
-                      round_radius=8 * MM if shape == "R" else 0.0)
+    return define_peg(
+        label, _SHAPES[shape](), float(clr) * MM, chamfer, round_radius=8 * MM if shape == "R" else 0.0
+    )
 
 
 def sim_peg(shape: str, size: float, hole_size: float = 17 * MM) -> PegSpec:
@@ -231,5 +264,6 @@ def sim_peg(shape: str, size: float, hole_size: float = 17 * MM) -> PegSpec:
     if hole_size <= size:
         raise ValueError(f"sim peg: hole size {hole_size} must exceed peg size {size}")
     pieces = round_(size) if shape == "circle" else square(size)
-    return define_peg(f"sim-{shape}", pieces, hole_size - size,
-                      round_radius=size / 2 if shape == "circle" else 0.0)
+    return define_peg(
+        f"sim-{shape}", pieces, hole_size - size, round_radius=size / 2 if shape == "circle" else 0.0
+    )

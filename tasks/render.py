@@ -27,16 +27,24 @@ def frame(env: PegInHoleEnv, camera: str = "side", width: int = 320, height: int
     return env.physics.render(height=height, width=width, camera_id=camera)
 
 
-def snapshot(env: PegInHoleEnv, path: str | Path, camera: str = "side", width: int = 320,
-             height: int = 240) -> Path:
+def snapshot(
+    env: PegInHoleEnv, path: str | Path, camera: str = "side", width: int = 320, height: int = 240
+) -> Path:
     """Write the current state of ``env`` as a PNG to ``path``; returns the path."""
     path = Path(path)
     imageio.imwrite(path, frame(env, camera, width, height), format="png")
     return path
 
 
-def episode_video(env: PegInHoleEnv, act: Callable[[np.ndarray, int], np.ndarray], path: str | Path,
-                  camera: str = "side", fps: int = 10, width: int = 320, height: int = 240) -> Path:
+def episode_video(
+    env: PegInHoleEnv,
+    act: Callable[[np.ndarray, int], np.ndarray],
+    path: str | Path,
+    camera: str = "side",
+    fps: int = 10,
+    width: int = 320,
+    height: int = 240,
+) -> Path:
     """Run one episode of ``env`` with ``act(state, step)`` and write it as .mp4 or .gif to ``path``."""
     path = Path(path)
     if path.suffix not in (".mp4", ".gif"):

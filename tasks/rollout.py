@@ -40,8 +40,14 @@ from tasks.trajectory import Trajectory
 class RolloutSampler:
     """Rollouts on a fixed set of tasks, with its own seeded generator and an env-step counter."""
 
-    def __init__(self, tasks: dict[int, TaskSpec], task_ids: Sequence[int], rng: np.random.Generator,
-                 batched: bool = True, threads: int = 2) -> None:
+    def __init__(
+        self,
+        tasks: dict[int, TaskSpec],
+        task_ids: Sequence[int],
+        rng: np.random.Generator,
+        batched: bool = True,
+        threads: int = 2,
+    ) -> None:
         unknown = [t for t in task_ids if t not in tasks]
         if unknown:
             raise KeyError(f"RolloutSampler: unknown task ids {unknown}")
@@ -131,8 +137,14 @@ class _Sims:
             self.steppers.append((np.array(rows), executor.BatchStepper(batch)))
 
 
-def run_episodes(rows: list[int], specs_: list[TaskSpec], inits: list[EpisodeInit], policy: Policy,
-                 batched: bool = True, threads: int = 2) -> list[Trajectory]:
+def run_episodes(
+    rows: list[int],
+    specs_: list[TaskSpec],
+    inits: list[EpisodeInit],
+    policy: Policy,
+    batched: bool = True,
+    threads: int = 2,
+) -> list[Trajectory]:
     """Roll ``policy`` out on one episode per row (task ``rows[i]``, reset ``inits[i]``)."""
     n = len(rows)
     sims = _Sims(specs_, inits, batched, threads)
@@ -168,10 +180,19 @@ def run_episodes(rows: list[int], specs_: list[TaskSpec], inits: list[EpisodeIni
     trajs = []
     for i in range(n):
         T = eps.length[i]
-        trajs.append(Trajectory(
-            task_id=rows[i], obs=obs[:T, i].copy(), actions=act[:T, i].copy(), rewards=rew[:T, i].copy(),
-            next_obs=obs[1:T + 1, i].copy(), success=suc[:T, i].copy(),
-            info={"peak_force": peak[:T, i].copy(), "true_rel_pos": rel[:T, i].copy(),
-                  "wrench": wrench[:T, i].copy()},
-        ))
+        trajs.append(
+            Trajectory(
+                task_id=rows[i],
+                obs=obs[:T, i].copy(),
+                actions=act[:T, i].copy(),
+                rewards=rew[:T, i].copy(),
+                next_obs=obs[1 : T + 1, i].copy(),
+                success=suc[:T, i].copy(),
+                info={
+                    "peak_force": peak[:T, i].copy(),
+                    "true_rel_pos": rel[:T, i].copy(),
+                    "wrench": wrench[:T, i].copy(),
+                },
+            )
+        )
     return trajs

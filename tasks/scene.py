@@ -86,8 +86,9 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
     wb.add("camera", name="side", pos=side, xyaxes=_look_at(side, (0, 0, 0.025)))
     wb.add("camera", name="top", pos=(0, 0, 0.11), xyaxes=(1, 0, 0, 0, 1, 0))
     # Table top (and the hole's floor) fills z < 0.
-    wb.add("geom", name="table", type="box", size=(0.2, 0.2, 0.01), pos=(0, 0, -0.01),
-           rgba=(0.55, 0.45, 0.35, 1))
+    wb.add(
+        "geom", name="table", type="box", size=(0.2, 0.2, 0.01), pos=(0, 0, -0.01), rgba=(0.55, 0.45, 0.35, 1)
+    )
 
     # The block: a ring of convex pieces around the cavity out to a square of half size
     # ``ring``, then four boxes out to BLOCK_HALF. Short pieces have small bounding volumes, so
@@ -103,25 +104,40 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
             a, b = outline[i], outline[(i + 1) % len(outline)]
             normal = np.array([b[1] - a[1], a[0] - b[0]]) / np.linalg.norm(b - a)
             top = geometry.clip_halfplane(piece, a + normal * peg.chamfer, normal)
-            verts = np.concatenate([_prism_vertices(piece, 0.0, HOLE_DEPTH - peg.chamfer),
-                                    np.c_[top, np.full(len(top), HOLE_DEPTH)]])
+            verts = np.concatenate(
+                [
+                    _prism_vertices(piece, 0.0, HOLE_DEPTH - peg.chamfer),
+                    np.c_[top, np.full(len(top), HOLE_DEPTH)],
+                ]
+            )
         root.asset.add("mesh", name=f"hole{i}", vertex=verts.ravel())
         wb.add("geom", name=f"hole{i}", type="mesh", mesh=f"hole{i}", rgba=blue)
     half_w = (BLOCK_HALF - ring) / 2
-    for k, (cx, cy, sx, sy) in enumerate([
-        (0, ring + half_w, BLOCK_HALF, half_w), (0, -ring - half_w, BLOCK_HALF, half_w),
-        (ring + half_w, 0, half_w, ring), (-ring - half_w, 0, half_w, ring),
-    ]):
-        wb.add("geom", name=f"frame{k}", type="box", size=(sx, sy, HOLE_DEPTH / 2),
-               pos=(cx, cy, HOLE_DEPTH / 2), rgba=blue)
+    for k, (cx, cy, sx, sy) in enumerate(
+        [
+            (0, ring + half_w, BLOCK_HALF, half_w),
+            (0, -ring - half_w, BLOCK_HALF, half_w),
+            (ring + half_w, 0, half_w, ring),
+            (-ring - half_w, 0, half_w, ring),
+        ]
+    ):
+        wb.add(
+            "geom",
+            name=f"frame{k}",
+            type="box",
+            size=(sx, sy, HOLE_DEPTH / 2),
+            pos=(cx, cy, HOLE_DEPTH / 2),
+            rgba=blue,
+        )
 
     wrist = wb.add("body", name="wrist", pos=(0, 0, 0), gravcomp=1)
     wrist.add("inertial", pos=(0, 0, PIVOT_HEIGHT), mass=WRIST_MASS, diaginertia=(1e-3, 1e-3, 1e-3))
     for name, axis in zip(SLIDES, np.eye(3), strict=True):
         wrist.add("joint", name=name, type="slide", axis=axis)
     for name, axis in zip(HINGES, np.eye(3), strict=True):
-        wrist.add("joint", name=name, type="hinge", axis=axis, pos=(0, 0, PIVOT_HEIGHT),
-                  armature=ROT_ARMATURE)
+        wrist.add(
+            "joint", name=name, type="hinge", axis=axis, pos=(0, 0, PIVOT_HEIGHT), armature=ROT_ARMATURE
+        )
     pegb = wrist.add("body", name="peg", pos=(0, 0, 0), gravcomp=1)
     pegb.add("inertial", pos=(0, 0, PEG_LENGTH / 2), mass=PEG_MASS, diaginertia=(1e-5, 1e-5, 1e-5))
     pegb.add("site", name="ft", pos=(0, 0, PEG_LENGTH), size=(0.002,), group=4)
@@ -135,11 +151,15 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
         pegb.add("geom", name="pegvis0", type="cylinder", size=(r, lv), pos=(0, 0, 2 * lc + lv), **vis)
     else:
         for i, piece in enumerate(peg.pieces):
-            root.asset.add("mesh", name=f"peg{i}",
-                           vertex=_prism_vertices(piece, 0.0, PEG_CONTACT_LENGTH).ravel())
+            root.asset.add(
+                "mesh", name=f"peg{i}", vertex=_prism_vertices(piece, 0.0, PEG_CONTACT_LENGTH).ravel()
+            )
             pegb.add("geom", name=f"peg{i}", type="mesh", mesh=f"peg{i}", rgba=orange)
-            root.asset.add("mesh", name=f"pegvis{i}",
-                           vertex=_prism_vertices(piece, PEG_CONTACT_LENGTH, PEG_LENGTH).ravel())
+            root.asset.add(
+                "mesh",
+                name=f"pegvis{i}",
+                vertex=_prism_vertices(piece, PEG_CONTACT_LENGTH, PEG_LENGTH).ravel(),
+            )
             pegb.add("geom", name=f"pegvis{i}", type="mesh", mesh=f"pegvis{i}", **vis)
 
     kv = 2 * np.sqrt(STIFFNESS * (WRIST_MASS + PEG_MASS))

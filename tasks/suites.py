@@ -74,8 +74,10 @@ class Suite:
 
     def _spec(self, task_id: int) -> TaskSpec:
         if task_id not in self.tasks:
-            raise KeyError(f"suite {self.name!r} split {self.split!r} has no task {task_id!r}; "
-                           f"task ids are {self.task_ids[0]}..{self.task_ids[-1]}")
+            raise KeyError(
+                f"suite {self.name!r} split {self.split!r} has no task {task_id!r}; "
+                f"task ids are {self.task_ids[0]}..{self.task_ids[-1]}"
+            )
         return self.tasks[task_id]
 
     def label(self, task_id: int) -> str:
@@ -192,8 +194,13 @@ def _sim_split(name: str, split: str, seed: int, noise_per_task: bool) -> Suite:
             continue
         peg, label = pegs.sim_peg(shape, size), f"sim-{shape}"
         if noise_per_task:
-            tasks[tid] = TaskSpec(peg, label, hole_error=(err[0], err[1]), state_noise=0.0,
-                                  fixed_noise=(float(fixed[0]), float(fixed[1])))
+            tasks[tid] = TaskSpec(
+                peg,
+                label,
+                hole_error=(err[0], err[1]),
+                state_noise=0.0,
+                fixed_noise=(float(fixed[0]), float(fixed[1])),
+            )
         else:
             tasks[tid] = TaskSpec(peg, label, hole_error=(err[0], err[1]), state_noise=STATE_NOISE)
     return Suite(name, split, seed, tasks)
@@ -214,8 +221,14 @@ def _pegs14(split: str, seed: int) -> Suite:
     tasks = {}
     for tid, label in enumerate(pegs.PEGS14_LABELS):
         err = rng.uniform(-HOLE_ERROR, HOLE_ERROR, size=2)
-        tasks[tid] = TaskSpec(pegs.peg(label), label, hole_error=(err[0], err[1]), state_noise=0.0,
-                              grasp_error=1.0 * MM, grasp_yaw=float(np.deg2rad(1.0)))
+        tasks[tid] = TaskSpec(
+            pegs.peg(label),
+            label,
+            hole_error=(err[0], err[1]),
+            state_noise=0.0,
+            grasp_error=1.0 * MM,
+            grasp_yaw=float(np.deg2rad(1.0)),
+        )
     return Suite("pegs14", split, seed, tasks)
 
 

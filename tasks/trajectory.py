@@ -58,6 +58,4 @@ class Trajectory:
 
     def transitions(self) -> np.ndarray:
         """The (T, 10) context rows (s, u', r, s') used by the task encoder."""
-        return np.concatenate(
-            [self.obs, self.actions, self.rewards[:, None], self.next_obs], axis=1
-        )
+        return np.concatenate([self.obs, self.actions, self.rewards[:, None], self.next_obs], axis=1)

@@ -27,8 +27,9 @@ def readme(folder: Path, command: str, timeout: float = 900) -> subprocess.Compl
     args = command.split()
     assert args[:3] == ["python", "-m", "benchmark"], command
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(REPO))
-    return subprocess.run([sys.executable, *args[1:]], cwd=folder, env=env, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, *args[1:]], cwd=folder, env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def files(folder: Path) -> dict[str, bytes]:
@@ -48,8 +49,10 @@ def checkout(tmp_path_factory) -> Path:
 
 
 def test_smoke_run_writes_results_smoke(checkout):
-    cells = sorted(p.parent.relative_to(checkout / "results" / "smoke").as_posix()
-                   for p in (checkout / "results" / "smoke").glob("*/*/seed=*/DONE"))
+    cells = sorted(
+        p.parent.relative_to(checkout / "results" / "smoke").as_posix()
+        for p in (checkout / "results" / "smoke").glob("*/*/seed=*/DONE")
+    )
     assert "sim/mrpl/seed=0" in cells and "pegs14/he-dg/seed=0" in cells
     assert files(checkout / "results" / "reference") == files(REPO / "results" / "reference")
 
@@ -82,8 +85,10 @@ def test_status_of_the_reference_run_says_its_checkpoints_are_not_shipped(checko
 
 
 def test_render_a_snapshot_and_a_strip(checkout):
-    for command, name in (("python -m benchmark render --out snapshot.png", "snapshot.png"),
-                          ("python -m benchmark render --frames strip --out strip.png", "strip.png")):
+    for command, name in (
+        ("python -m benchmark render --out snapshot.png", "snapshot.png"),
+        ("python -m benchmark render --frames strip --out strip.png", "strip.png"),
+    ):
         out = readme(checkout, command)
         assert out.returncode == 0, out.stderr
         assert (checkout / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

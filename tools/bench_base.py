@@ -22,25 +22,41 @@ def measure(ref: str, out: Path, repo: Path) -> int:
     """Exit status of the base commit's benchmark run (0 also when it has no benchmarks yet)."""
     with tempfile.TemporaryDirectory(prefix="bench-base-") as tmp:
         tree = Path(tmp) / "tree"
-        subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), ref],
-                       check=True, capture_output=True, text=True)
+        subprocess.run(
+            ["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), ref],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
         try:
             env = {**os.environ, "PYTHONPATH": str(tree)}
             done = subprocess.run(
-                [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-m", "bench",
-                 "--benchmark-enable", f"--benchmark-json={out}"],
-                cwd=tree, env=env)
+                [
+                    sys.executable,
+                    "-m",
+                    "pytest",
+                    "-q",
+                    "-p",
+                    "no:cacheprovider",
+                    "-m",
+                    "bench",
+                    "--benchmark-enable",
+                    f"--benchmark-json={out}",
+                ],
+                cwd=tree,
+                env=env,
+            )
             return 0 if done.returncode == 5 else done.returncode
         finally:
-            subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)],
-                           capture_output=True)
+            subprocess.run(
+                ["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)], capture_output=True
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 2:
-        print("usage: python -m tools.bench_base REF OUT.json (empty REF: nothing to do)",
-              file=sys.stderr)
+        print("usage: python -m tools.bench_base REF OUT.json (empty REF: nothing to do)", file=sys.stderr)
         return 2
     ref, out = args
     if not ref:

@@ -92,9 +92,7 @@ def machine_difference(baseline: dict, current: dict) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m tools.bench_gate", description=__doc__.splitlines()[0]
-    )
+    parser = argparse.ArgumentParser(prog="python -m tools.bench_gate", description=__doc__.splitlines()[0])
     parser.add_argument("current", type=Path, help="pytest-benchmark JSON of this run")
     parser.add_argument(
         "--baseline",

@@ -42,7 +42,13 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     budget_paths = budgets.write(results, out_dir)
     _, claims_path = claims.write(results, out_dir)
     index = _write_index(results, out_dir, drawn)
-    paths = [p for d in drawn for p in d.paths] + table_paths + sensitivity_paths + budget_paths + [claims_path, index]
+    paths = (
+        [p for d in drawn for p in d.paths]
+        + table_paths
+        + sensitivity_paths
+        + budget_paths
+        + [claims_path, index]
+    )
     return paths
 
 

@@ -40,11 +40,20 @@ def verdicts(curve: pd.DataFrame) -> pd.DataFrame:
         last = float(np.mean(values[-2:])) if len(values) >= 2 else float("nan")
         before = float(np.mean(values[-4:-2])) if len(values) >= 4 else float("nan")
         ok = len(values) >= MIN_EVALUATIONS and abs(last - before) <= PLATEAU_TOLERANCE
-        records.append({"suite": suite, "recipe": recipe, "evaluations": len(values),
-                        "iterations": int(own["iteration"].max()), "last_two": last, "two_before": before,
-                        "plateau": bool(ok)})
-    return pd.DataFrame.from_records(records, columns=["suite", "recipe", "evaluations", "iterations", "last_two",
-                                                       "two_before", "plateau"])
+        records.append(
+            {
+                "suite": suite,
+                "recipe": recipe,
+                "evaluations": len(values),
+                "iterations": int(own["iteration"].max()),
+                "last_two": last,
+                "two_before": before,
+                "plateau": bool(ok),
+            }
+        )
+    return pd.DataFrame.from_records(
+        records, columns=["suite", "recipe", "evaluations", "iterations", "last_two", "two_before", "plateau"]
+    )
 
 
 def write(results: Results, out_dir: Path) -> list[Path]:
@@ -64,8 +73,10 @@ def write(results: Results, out_dir: Path) -> list[Path]:
         "|---|---|---|---|---|---|---|",
     ]
     for row in table.itertuples():
-        lines.append(f"| {row.suite} | {display_name(row.recipe)} | {row.iterations} | {row.evaluations} | "
-                     f"{row.last_two:.3f} | {row.two_before:.3f} | {'yes' if row.plateau else '**no**'} |")
+        lines.append(
+            f"| {row.suite} | {display_name(row.recipe)} | {row.iterations} | {row.evaluations} | "
+            f"{row.last_two:.3f} | {row.two_before:.3f} | {'yes' if row.plateau else '**no**'} |"
+        )
     md = out_dir / "budgets.md"
     md.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return [csv, md]

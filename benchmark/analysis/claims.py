@@ -249,22 +249,29 @@ def _privileged_starts_high(results: Results) -> Verdict:
     matrix = at_trial(results, "sim", "mrpl-privileged", "first", metric="success")
     interval = stats.bootstrap_interval(stats.mean, matrix.values)
     status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
-    return Verdict(status, f"MRPL-Privileged zero-trial success rate = {interval.format(percent=True)} "
-                           f"({_pool(interval)})")
+    return Verdict(
+        status,
+        f"MRPL-Privileged zero-trial success rate = {interval.format(percent=True)} ({_pool(interval)})",
+    )
 
 
 def _privileged_uses_demo(results: Results) -> Verdict:
     interval = _zero_trial_difference(results, "mrpl-privileged", "mrpl-privileged-nodemo")
     status = HOLDS if interval.low > 0 else FAILS
-    return Verdict(status, f"zero-trial success MRPL-Privileged - MRPL-Privileged-NoDemo = "
-                           f"{interval.format(percent=True)} ({_pool(interval)})")
+    return Verdict(
+        status,
+        f"zero-trial success MRPL-Privileged - MRPL-Privileged-NoDemo = "
+        f"{interval.format(percent=True)} ({_pool(interval)})",
+    )
 
 
 def _privileged_beats_hedg(results: Results) -> Verdict:
     interval = _zero_trial_difference(results, "mrpl-privileged", "he-dg")
     status = HOLDS if interval.low > 0 else FAILS
-    return Verdict(status, f"zero-trial success MRPL-Privileged - HE-DG = {interval.format(percent=True)} "
-                           f"({_pool(interval)})")
+    return Verdict(
+        status,
+        f"zero-trial success MRPL-Privileged - HE-DG = {interval.format(percent=True)} ({_pool(interval)})",
+    )
 
 
 PEG_BASELINES = ("pearl", "maml", "random-search", "he-ng", "he-dg")
@@ -483,8 +490,9 @@ def as_reading(results: Results, suite: str) -> Results:
         kept.loc[kept["suite"] == suite, "suite"] = "sim"
         return kept
 
-    return dataclasses.replace(results, train=swap(results.train), adapt=swap(results.adapt),
-                               trials=swap(results.trials))
+    return dataclasses.replace(
+        results, train=swap(results.train), adapt=swap(results.adapt), trials=swap(results.trials)
+    )
 
 
 def _uses_sim(claim: Claim) -> bool:
@@ -517,8 +525,10 @@ def _brackets(results: Results) -> list[str]:
     table = sensitivity.compute(results)
     lines = []
     for suite in SIM_READINGS:
-        shown = [(m, table.rate(suite, m)) for m in ("mrpl", "mrpl-nodemo", "he-dg", "mrpl-privileged",
-                                                     "oracle-demo", "oracle")]
+        shown = [
+            (m, table.rate(suite, m))
+            for m in ("mrpl", "mrpl-nodemo", "he-dg", "mrpl-privileged", "oracle-demo", "oracle")
+        ]
         shown = [(m, i) for m, i in shown if i is not None]
         if not shown:
             continue
@@ -547,7 +557,8 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         "`sim`-trained models only.",
         "",
         "| claim | verdict | statistic | "
-        + "".join(f"verdict on `{r}` | " for r in others) + "test | figure |",
+        + "".join(f"verdict on `{r}` | " for r in others)
+        + "test | figure |",
         "|---|---|---|" + "---|" * len(others) + "---|---|",
     ]
 
@@ -584,8 +595,9 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         "|---|" + "---|" * len(extension) + "---|",
     ]
     for index, claim in enumerate(EXTENSION_CLAIMS):
-        cells = "".join(f"**{extension[r][index][1].status}**: {extension[r][index][1].statistic} | "
-                        for r in extension)
+        cells = "".join(
+            f"**{extension[r][index][1].status}**: {extension[r][index][1].statistic} | " for r in extension
+        )
         lines.append(f"| {claim.text} | {cells}{claim.test} |")
     if results.incomplete:
         lines += [

@@ -151,8 +151,11 @@ def _legend(ax) -> None:
 def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
     references = _present_references(results, REFERENCE_ROWS)
-    train = training_curves(results.train, "sim", list(FIG3A_METHODS) + [m for m in references
-                                                                         if m in ("mrpl-privileged", "oracle")])
+    train = training_curves(
+        results.train,
+        "sim",
+        list(FIG3A_METHODS) + [m for m in references if m in ("mrpl-privileged", "oracle")],
+    )
     shown = list(FIG3B_METHODS) + references + _user_methods(results, "sim")
     adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
     missing = sorted(

@@ -37,10 +37,14 @@ _PALETTE_INDEX = {
 COLORS: dict[str, tuple[float, float, float]] = {m: _PALETTE[i] for m, i in _PALETTE_INDEX.items()}
 COLORS["random-search"] = (0.15, 0.15, 0.15)  # the palette's tan is too close to HE-DG's orange
 # Privileged reference rows: shades of purple and grey, apart from the palette above.
-COLORS.update({
-    "mrpl-privileged": (0.46, 0.17, 0.60), "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
-    "oracle": (0.35, 0.35, 0.35), "oracle-demo": (0.62, 0.62, 0.62),
-})
+COLORS.update(
+    {
+        "mrpl-privileged": (0.46, 0.17, 0.60),
+        "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
+        "oracle": (0.35, 0.35, 0.35),
+        "oracle-demo": (0.62, 0.62, 0.62),
+    }
+)
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
 MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hH", strict=True))
@@ -72,8 +76,11 @@ def demonstrations_used(method: str) -> int:
     """How many demonstrations ``method`` reads before its first trial (Fig. 3b shifts its curve)."""
     if method in registry.names():
         return int(registry.info(method).uses_demonstration)
-    warnings.warn(f"method {method!r} is not registered (pass --import with the module that registers it); "
-                  f"not shifting its curve", stacklevel=2)
+    warnings.warn(
+        f"method {method!r} is not registered (pass --import with the module that registers it); "
+        f"not shifting its curve",
+        stacklevel=2,
+    )
     return 0
 
 

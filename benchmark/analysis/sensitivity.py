@@ -29,7 +29,8 @@ from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
 
 SENSITIVITY_METHODS: tuple[str, ...] = (
-    "mrpl", "mrpl-nodemo", "mrpl-privileged", "mrpl-privileged-nodemo", "oracle", "oracle-demo", "he-dg", "he-ng",
+    "mrpl", "mrpl-nodemo", "mrpl-privileged", "mrpl-privileged-nodemo",
+    "oracle", "oracle-demo", "he-dg", "he-ng",
 )  # fmt: skip
 """The methods of the study, in the order it lists them."""
 READINGS: dict[str, str] = {
@@ -37,8 +38,18 @@ READINGS: dict[str, str] = {
     "sim-tasknoise": "noise fixed per task (the authors' code)",
 }
 """The two suites of the study and the reading of the state noise each implements."""
-COLUMNS = ("suite", "method", "privileged", "zero_trial_success", "low", "high", "n_runs", "n_seeds",
-           "n_tasks", "n_trials")
+COLUMNS = (
+    "suite",
+    "method",
+    "privileged",
+    "zero_trial_success",
+    "low",
+    "high",
+    "n_runs",
+    "n_seeds",
+    "n_tasks",
+    "n_trials",
+)
 
 
 @dataclass(frozen=True)
@@ -52,8 +63,13 @@ class Sensitivity:
         if own.empty:
             return None
         row = own.iloc[0]
-        return stats.Interval(float(row.zero_trial_success), float(row.low), float(row.high),
-                              (int(row.n_runs),), int(row.n_tasks))
+        return stats.Interval(
+            float(row.zero_trial_success),
+            float(row.low),
+            float(row.high),
+            (int(row.n_runs),),
+            int(row.n_tasks),
+        )
 
 
 def compute(results: Results) -> Sensitivity:
@@ -67,12 +83,20 @@ def compute(results: Results) -> Sensitivity:
                 continue
             matrix = score_matrix(rows, "success")
             interval = stats.bootstrap_interval(stats.mean, matrix.values)
-            records.append({
-                "suite": suite, "method": method, "privileged": is_privileged(method),
-                "zero_trial_success": interval.point, "low": interval.low, "high": interval.high,
-                "n_runs": matrix.values.shape[0], "n_seeds": matrix.n_seeds, "n_tasks": matrix.values.shape[1],
-                "n_trials": len(rows),
-            })
+            records.append(
+                {
+                    "suite": suite,
+                    "method": method,
+                    "privileged": is_privileged(method),
+                    "zero_trial_success": interval.point,
+                    "low": interval.low,
+                    "high": interval.high,
+                    "n_runs": matrix.values.shape[0],
+                    "n_seeds": matrix.n_seeds,
+                    "n_tasks": matrix.values.shape[1],
+                    "n_trials": len(rows),
+                }
+            )
     return Sensitivity(pd.DataFrame.from_records(records, columns=list(COLUMNS)))
 
 
@@ -86,10 +110,11 @@ def markdown(result: Sensitivity, profile: str) -> str:
         f"# Sensitivity of the zero-trial claim to the noise reading (profile `{profile}`)",
         "",
         "Zero-trial success (%) on the unseen test tasks, with its 95 % stratified-bootstrap CI "
-        f"(runs = seed x session resampled within tasks; {stats.REPS} replicates, seed {stats.BOOTSTRAP_SEED}). "
-        "Each model is trained on the suite it is evaluated on. Methods marked [privileged] use simulator "
-        "knowledge a real robot lacks (the task's goal offset in training, and for the oracle rows also at test "
-        "time): they are reference brackets, not competitors.",
+        f"(runs = seed x session resampled within tasks; {stats.REPS} replicates, "
+        f"seed {stats.BOOTSTRAP_SEED}). Each model is trained on the suite it is evaluated on. Methods "
+        "marked [privileged] use simulator knowledge a real robot lacks (the task's goal offset in "
+        "training, and for the oracle rows also at test time): they are reference brackets, not "
+        "competitors.",
         "",
         "| method | " + " | ".join(f"`{s}`: {r}" for s, r in READINGS.items()) + " |",
         "|---|" + "---|" * len(READINGS),
@@ -102,8 +127,10 @@ def markdown(result: Sensitivity, profile: str) -> str:
                 cells.append("no data")
             else:
                 own = result.rows[(result.rows["suite"] == suite) & (result.rows["method"] == method)].iloc[0]
-                cells.append(f"{_percent(interval.point)} [{_percent(interval.low)}, {_percent(interval.high)}] "
-                             f"({int(own.n_trials)} zero-trials)")
+                cells.append(
+                    f"{_percent(interval.point)} [{_percent(interval.low)}, {_percent(interval.high)}] "
+                    f"({int(own.n_trials)} zero-trials)"
+                )
         if any(c != "no data" for c in cells):
             lines.append(f"| {display_name(method)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -123,19 +150,30 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
                 if interval is None:
                     continue
                 x = j + (i - (len(methods) - 1) / 2) * width
-                ax.errorbar([x], [interval.point], yerr=[[interval.point - interval.low],
-                                                         [interval.high - interval.point]],
-                            fmt=marker(method), color=color(method), markersize=5, capsize=2, linewidth=1,
-                            label=display_name(method) if j == 0 else None)
+                ax.errorbar(
+                    [x],
+                    [interval.point],
+                    yerr=[[interval.point - interval.low], [interval.high - interval.point]],
+                    fmt=marker(method),
+                    color=color(method),
+                    markersize=5,
+                    capsize=2,
+                    linewidth=1,
+                    label=display_name(method) if j == 0 else None,
+                )
         ax.set_xticks(range(len(suites)), [f"{s}\n({READINGS[s]})" for s in suites], fontsize=7)
         ax.set_ylabel("zero-trial success")
         ax.set_ylim(-0.02, 1.02)
         sns.despine(fig=fig)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=6, ncols=2, frameon=True, loc="lower right")
-        _caption(fig, f"Zero-trial success on unseen tasks under the two readings of the state noise, mean and "
-                      f"95 % stratified-bootstrap CI (profile {profile}; see sensitivity.md for the counts). "
-                      "[privileged] rows use simulator knowledge.", width=120)
+        _caption(
+            fig,
+            f"Zero-trial success on unseen tasks under the two readings of the state noise, mean and "
+            f"95 % stratified-bootstrap CI (profile {profile}; see sensitivity.md for the counts). "
+            "[privileged] rows use simulator knowledge.",
+            width=120,
+        )
         return save(fig, out_dir, "sensitivity")
 
 

@@ -100,8 +100,16 @@ class OracleLatents:
         return mu.to(context.device), torch.full_like(mu, 1e-8).to(context.device)
 
 
-def critic_loss_given_latents(agent: Agent, oracle: OracleLatents, task_ids: list[int], *, shuffle: bool,
-                              batches: int = 20, meta_batch: int = 16, seed: int = 5) -> float:
+def critic_loss_given_latents(
+    agent: Agent,
+    oracle: OracleLatents,
+    task_ids: list[int],
+    *,
+    shuffle: bool,
+    batches: int = 20,
+    meta_batch: int = 16,
+    seed: int = 5,
+) -> float:
     """Mean twin-Q loss of the agent's critics on its own replay, with every task's true latent or with
     the latents of the same tasks shuffled among the rows' tasks (the same batches for both calls).
 
@@ -124,8 +132,9 @@ def critic_loss_given_latents(agent: Agent, oracle: OracleLatents, task_ids: lis
     return float(np.mean(values))
 
 
-def zero_trial_success(agent: Agent, suite: suites.Suite, episodes: int, seed: int,
-                       oracle: OracleLatents | None = None) -> float:
+def zero_trial_success(
+    agent: Agent, suite: suites.Suite, episodes: int, seed: int, oracle: OracleLatents | None = None
+) -> float:
     """Mean success of the first trial on every task of ``suite`` (``episodes`` resets each)."""
     sampler = suite.sampler(seed, threads=1)
     wins = []
@@ -167,9 +176,19 @@ def demo_posterior(agent: Agent, suite: suites.Suite) -> tuple[float, float, flo
     return r2[0], r2[1], snr
 
 
-def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed: int = 0, episodes: int = 1,
-        eval_every: int = 0, log=None, save: str | None = None, oracle: bool = False,
-        oracle_blur: float = 0.0) -> CheckResult:
+def run(
+    iterations: int,
+    config: dict[str, object],
+    *,
+    seed: int = 0,
+    suite_seed: int = 0,
+    episodes: int = 1,
+    eval_every: int = 0,
+    log=None,
+    save: str | None = None,
+    oracle: bool = False,
+    oracle_blur: float = 0.0,
+) -> CheckResult:
     torch.set_num_threads(1)
     train = suites.load("sim", "train", suite_seed)
     test = suites.load("sim", "test", suite_seed)
@@ -190,12 +209,14 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
             rate_mean = zero_trial_success(mean_action, test, episodes, seed=1000, oracle=mean_oracle)
             r2x, r2y, snr = (float("nan"),) * 3 if oracle else demo_posterior(agent, test)
             if log:
-                log(f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
+                log(
+                    f"it {it + 1} updates {agent.updates} env_steps {sampler.env_steps} "
                     f"wall {time.perf_counter() - start:.0f}s mrpl_zero_trial {rate:.2f} "
                     f"mean_action {rate_mean:.2f} demo_R2 {r2x:.2f}/{r2y:.2f} demo_snr {snr:.3f} "
                     f"qf {stats.get('qf_loss', float('nan')):.3f} kl {stats.get('kl', float('nan')):.2f} "
                     f"rollout_success {stats.get('rollout_success', float('nan')):.2f} "
-                    f"alpha {stats.get('alpha', 1.0):.3f}")
+                    f"alpha {stats.get('alpha', 1.0):.3f}"
+                )
             if save:
                 torch.save(agent.state_dict(), save)
     wall = time.perf_counter() - start
@@ -211,14 +232,17 @@ def run(iterations: int, config: dict[str, object], *, seed: int = 0, suite_seed
     if oracle_latents is not None:
         # What one demonstration tells: the hole its last state implies (its own reset's noise in it).
         oracle_latents.estimates = {t: tuple(-test.demonstration(t).next_obs[-1][:2]) for t in test.task_ids}
-        success["mrpl-oracle-demo-estimate"] = zero_trial_success(agent, test, episodes, seed=1000,
-                                                                  oracle=oracle_latents)
+        success["mrpl-oracle-demo-estimate"] = zero_trial_success(
+            agent, test, episodes, seed=1000, oracle=oracle_latents
+        )
         oracle_latents.estimates = {}
         if log:
             ids = list(train.task_ids)
-            log(f"critic loss with the true task latents "
+            log(
+                f"critic loss with the true task latents "
                 f"{critic_loss_given_latents(agent, oracle_latents, ids, shuffle=False):.3f}, with shuffled "
-                f"ones {critic_loss_given_latents(agent, oracle_latents, ids, shuffle=True):.3f}")
+                f"ones {critic_loss_given_latents(agent, oracle_latents, ids, shuffle=True):.3f}"
+            )
     return CheckResult(iterations, agent.updates, sampler.env_steps, wall, success, history)
 
 
@@ -237,8 +261,11 @@ def compare_precisions(iterations: int, config: dict[str, object], seed: int = 0
         final = zero_trial_success(agent, test, 1, seed=1000)
         curves["bf16" if amp else "float32"] = (rows, final, wall)
     for it in range(iterations):
-        cells = [f"{k}: qf {r[it]['qf_loss']:.2f} pi {r[it]['policy_loss']:.2f} "
-                 f"succ {r[it].get('rollout_success', float('nan')):.2f}" for k, (r, _, _) in curves.items()]
+        cells = [
+            f"{k}: qf {r[it]['qf_loss']:.2f} pi {r[it]['policy_loss']:.2f} "
+            f"succ {r[it].get('rollout_success', float('nan')):.2f}"
+            for k, (r, _, _) in curves.items()
+        ]
         log(f"it {it + 1} | " + " | ".join(cells))
     for k, (_, final, wall) in curves.items():
         log(f"{k}: zero-trial success {final:.2f} after {iterations} iterations, train wall {wall:.0f}s")
@@ -254,13 +281,22 @@ def main() -> None:
     parser.add_argument("--set", nargs="*", default=[], help="config overrides key=value (Python literals)")
     parser.add_argument("--compare-bf16", action="store_true", help="train in float32 and bf16, compare")
     parser.add_argument("--save", default=None, help="write the agent's state here at every evaluation")
-    parser.add_argument("--oracle", action="store_true",
-                        help="diagnostic: the true hole error as z in place of the encoder (OracleLatents)")
-    parser.add_argument("--oracle-blur", type=float, default=0.0,
-                        help="with --oracle: train on the hole error + U(-b, b) m per axis")
-    parser.add_argument("--tuned", action="store_true",
-                        help="start from TUNED_MRPL (256-transition batches), "
-                             "not FAST_MRPL (the default profile's)")
+    parser.add_argument(
+        "--oracle",
+        action="store_true",
+        help="diagnostic: the true hole error as z in place of the encoder (OracleLatents)",
+    )
+    parser.add_argument(
+        "--oracle-blur",
+        type=float,
+        default=0.0,
+        help="with --oracle: train on the hole error + U(-b, b) m per axis",
+    )
+    parser.add_argument(
+        "--tuned",
+        action="store_true",
+        help="start from TUNED_MRPL (256-transition batches), not FAST_MRPL (the default profile's)",
+    )
     args = parser.parse_args()
     import ast
 
@@ -270,9 +306,17 @@ def main() -> None:
     if args.compare_bf16:
         compare_precisions(args.iterations, config, seed=args.seed, log=lambda s: print(s, flush=True))
         return
-    result = run(args.iterations, config, seed=args.seed, episodes=args.episodes,
-                 eval_every=args.eval_every, log=lambda s: print(s, flush=True), save=args.save,
-                 oracle=args.oracle, oracle_blur=args.oracle_blur)
+    result = run(
+        args.iterations,
+        config,
+        seed=args.seed,
+        episodes=args.episodes,
+        eval_every=args.eval_every,
+        log=lambda s: print(s, flush=True),
+        save=args.save,
+        oracle=args.oracle,
+        oracle_blur=args.oracle_blur,
+    )
     print(f"done: {result}", flush=True)
 
 

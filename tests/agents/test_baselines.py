@@ -53,11 +53,11 @@ def test_random_search_tries_points_in_the_square_and_stops_at_ten(suite) -> Non
     attempts = policy.attempts()
     assert np.all((attempts >= 1) & (attempts <= 10))
     failed = np.array([not t.succeeded for t in trajectories])
-    assert np.all(attempts[failed] >= 5)          # a failed episode kept searching
-    assert np.any(attempts[~failed] > 1)          # some insertions succeeded only after a retry
+    assert np.all(attempts[failed] >= 5)  # a failed episode kept searching
+    assert np.any(attempts[~failed] > 1)  # some insertions succeeded only after a retry
     for traj, k in zip(trajectories, attempts, strict=True):
         assert np.abs(traj.actions).max() <= ACTION_LIMIT + 1e-12
-        if k > 1:   # it moved between points: horizontal travel beyond the first point
+        if k > 1:  # it moved between points: horizontal travel beyond the first point
             assert np.ptp(traj.obs[:, :2], axis=0).max() > 1e-4
 
 
@@ -76,8 +76,9 @@ def test_random_search_beats_pi_h_on_the_noisy_goal(suite) -> None:
     """Physical sanity: searching around the assumed goal inserts more often than pressing at it."""
     sampler_a, sampler_b = suite.sampler(7, threads=1), suite.sampler(7, threads=1)
     search = agents.make("random-search", seed=0)
-    rs = np.mean([sampler_a.rollouts([t], search.adapter(t, None).policy(), 1)[0].succeeded
-                  for t in suite.task_ids])
+    rs = np.mean(
+        [sampler_a.rollouts([t], search.adapter(t, None).policy(), 1)[0].succeeded for t in suite.task_ids]
+    )
     he_ng = agents.make("he-ng").adapter(0, None).policy()
     ng = np.mean([t.succeeded for t in sampler_b.rollouts(suite.task_ids, he_ng, 1)])
     assert rs > ng

@@ -18,9 +18,18 @@ from tasks.controllers import ACTION_LIMIT, pi_h
 torch.set_num_threads(1)
 
 TINY = {
-    "policy_hidden": (32, 32), "critic_hidden": (32, 32), "encoder_hidden": (32,), "latent_size": 3,
-    "meta_batch": 3, "batch_size": 16, "context_batch_size": 16, "num_initial_steps": 10, "horizon": 12,
-    "num_tasks_sample": 2, "num_steps_prior": 10, "num_steps_posterior": 10,
+    "policy_hidden": (32, 32),
+    "critic_hidden": (32, 32),
+    "encoder_hidden": (32,),
+    "latent_size": 3,
+    "meta_batch": 3,
+    "batch_size": 16,
+    "context_batch_size": 16,
+    "num_initial_steps": 10,
+    "horizon": 12,
+    "num_tasks_sample": 2,
+    "num_steps_prior": 10,
+    "num_steps_posterior": 10,
     "num_extra_rl_steps_posterior": 10,
     "num_train_steps_per_itr": 3,
 }
@@ -71,9 +80,17 @@ def test_residual_policy_adds_pi_h(test_suite: suites.Suite) -> None:
         agent = agents.make(name, seed=0, **TINY)
         policy = TCRPPolicy(agent, z, torch.Generator().manual_seed(0), deterministic=True)
         policy.reset([7] * len(obs))
-        for step in (0, 5):   # k_p differs between the align steps and the insert steps
-            net = agent.learner.act(torch.as_tensor(obs, dtype=torch.float32) * agent.scales.position,
-                                    torch.ones(len(obs), 3), None).double().numpy() * ACTION_LIMIT
+        for step in (0, 5):  # k_p differs between the align steps and the insert steps
+            net = (
+                agent.learner.act(
+                    torch.as_tensor(obs, dtype=torch.float32) * agent.scales.position,
+                    torch.ones(len(obs), 3),
+                    None,
+                )
+                .double()
+                .numpy()
+                * ACTION_LIMIT
+            )
             expected = net + (pi_h(obs, step) if residual else 0.0)
             np.testing.assert_allclose(policy.act(obs, step), expected, rtol=1e-6, atol=1e-12)
         assert np.abs(net).max() < ACTION_LIMIT
@@ -83,7 +100,7 @@ def test_demonstration_preprocessing_subtracts_pi_h(full_test_suite: suites.Suit
     task = full_test_suite.task_ids[0]
     demo = full_test_suite.demonstration(task)
     base = base_actions(demo)
-    assert np.all(base[:3, 2] == 0) and np.any(base[3:, 2] != 0)   # pi_H aligns first, then inserts
+    assert np.all(base[:3, 2] == 0) and np.any(base[3:, 2] != 0)  # pi_H aligns first, then inserts
     for name, expected in (("mrpl", demo.actions - base), ("mrpl-noresi", demo.actions)):
         adapter = agents.make(name, seed=0, **TINY).adapter(task, demo)
         context = adapter.context().double().numpy()
@@ -107,15 +124,17 @@ def test_adaptation_protocols(test_suite: suites.Suite) -> None:
     demo = test_suite.demonstration(task)
     sampler = test_suite.sampler(0, threads=1)
 
-    def prior_draw(agent: MRPLAgent) -> torch.Tensor:   # the adapter's first draw, used raw
+    def prior_draw(agent: MRPLAgent) -> torch.Tensor:  # the adapter's first draw, used raw
         from agents.mrpl import _ADAPT_STREAM, _seed_generator
+
         return torch.randn(3, generator=_seed_generator(agent.seed, _ADAPT_STREAM, task))
 
     mrpl = agents.make("mrpl", seed=3, **TINY)
     first = mrpl.adapter(task, demo).latent()
     assert torch.equal(first, mrpl.adapter(task, demo).latent())
-    assert not torch.equal(first, mrpl.adapter(test_suite.task_ids[2], test_suite.demonstration(
-        test_suite.task_ids[2])).latent())
+    assert not torch.equal(
+        first, mrpl.adapter(test_suite.task_ids[2], test_suite.demonstration(test_suite.task_ids[2])).latent()
+    )
     assert not torch.allclose(first, prior_draw(mrpl))
 
     for name in ("pearl", "mrpl-nodemo"):
@@ -142,9 +161,9 @@ def test_pearl_explores_with_the_prior_for_the_configured_trials(test_suite: sui
     for trial in range(3):
         policy = adapter.policy()
         z = policy._z_by_task[task]
-        if trial < 2:      # exploration trials: the raw prior draw, whatever the context holds
+        if trial < 2:  # exploration trials: the raw prior draw, whatever the context holds
             assert torch.equal(z, draws[trial])
-        else:              # then the posterior of both trials
+        else:  # then the posterior of both trials
             assert len(adapter.context()) == sum(len(t) for t in trials)
             mu, var = agent.learner.posterior(adapter.context())
             assert torch.allclose(z, mu + var.sqrt() * draws[2])
@@ -161,10 +180,18 @@ def test_every_registered_method_trains_and_adapts_through_the_interface(train_s
         except ImportError:
             names = [n for n in names if n != "maml"]
         else:
-            maml_tiny = {k: v for k, v in {"meta_batch_size": 2, "rollouts_per_task": 2,
-                                           "hidden_sizes": (16,), "num_inner_steps": 1, "cg_iters": 2,
-                                           "ls_max_steps": 3}.items()
-                         if k in fields}
+            maml_tiny = {
+                k: v
+                for k, v in {
+                    "meta_batch_size": 2,
+                    "rollouts_per_task": 2,
+                    "hidden_sizes": (16,),
+                    "num_inner_steps": 1,
+                    "cg_iters": 2,
+                    "ls_max_steps": 3,
+                }.items()
+                if k in fields
+            }
     for name in names:
         overrides = maml_tiny if name == "maml" else {}
         if agents.recipe_of(name).startswith("mrpl"):
@@ -241,7 +268,8 @@ def _fingerprint(agent: MRPLAgent) -> list:
 
 def _equal(a: list, b: list) -> bool:
     return len(a) == len(b) and all(
-        torch.equal(x, y) if isinstance(x, torch.Tensor) else x == y for x, y in zip(a, b, strict=True))
+        torch.equal(x, y) if isinstance(x, torch.Tensor) else x == y for x, y in zip(a, b, strict=True)
+    )
 
 
 @pytest.mark.parametrize("name", ["mrpl", "pearl"])
@@ -277,8 +305,9 @@ def test_nan_loss_stops_training_naming_iteration_and_loss(train_suite) -> None:
     with pytest.raises(NonFiniteLossError, match=r"iteration 1 .*vf_loss=nan"):
         agent.train_iteration(sampler)
     # The failed update changed no parameter: the last good checkpoint stays the one to keep.
-    for p, q in zip(good["learner"]["policy"].values(), agent.state_dict()["learner"]["policy"].values(),
-                    strict=True):
+    for p, q in zip(
+        good["learner"]["policy"].values(), agent.state_dict()["learner"]["policy"].values(), strict=True
+    ):
         assert torch.equal(p, q)
 
 

@@ -31,8 +31,8 @@ def test_product_of_gaussians_matches_closed_form() -> None:
     var_n = torch.rand(n, latent, generator=g, dtype=torch.float64) * 2 + 0.05
     mu, var = product_of_gaussians(mu_n, var_n)
     z = torch.randn(50, latent, generator=g, dtype=torch.float64) * 3
-    log_product = Normal(mu_n, var_n.sqrt()).log_prob(z[:, None, :]).sum(1)        # (50, latent)
-    log_post = Normal(mu, var.sqrt()).log_prob(z)                                     # (50, latent)
+    log_product = Normal(mu_n, var_n.sqrt()).log_prob(z[:, None, :]).sum(1)  # (50, latent)
+    log_post = Normal(mu, var.sqrt()).log_prob(z)  # (50, latent)
     difference = log_product - log_post
     assert torch.allclose(difference, difference[0].expand_as(difference), atol=1e-9)
     # And a case with a known answer: N equal factors shrink the variance N-fold, keep the mean.

@@ -12,11 +12,23 @@ torch.set_num_threads(1)
 
 
 def _learner(amp: bool = False, clip_aware: bool = True) -> MRPLLearner:
-    return MRPLLearner(latent_size=3, policy_hidden=(32, 32), critic_hidden=(32, 32), encoder_hidden=(24, 24),
-                       lr=3e-4, gamma=0.99, tau=0.005, kl_weight=0.1, policy_mean_reg=1e-3,
-                       policy_std_reg=1e-3,
-                       clip_aware_critic=clip_aware, amp_bf16=amp, scales=Scales(100.0, 0.002, 100.0),
-                       generator=torch.Generator().manual_seed(0), device=torch.device("cpu"))
+    return MRPLLearner(
+        latent_size=3,
+        policy_hidden=(32, 32),
+        critic_hidden=(32, 32),
+        encoder_hidden=(24, 24),
+        lr=3e-4,
+        gamma=0.99,
+        tau=0.005,
+        kl_weight=0.1,
+        policy_mean_reg=1e-3,
+        policy_std_reg=1e-3,
+        clip_aware_critic=clip_aware,
+        amp_bf16=amp,
+        scales=Scales(100.0, 0.002, 100.0),
+        generator=torch.Generator().manual_seed(0),
+        device=torch.device("cpu"),
+    )
 
 
 def _rows(tasks: int, n: int, seed: int) -> torch.Tensor:
@@ -50,8 +62,12 @@ def test_one_backward_gives_each_network_its_own_objective() -> None:
     losses, _ = learner.losses(rl, ctx, *_noise(3, 16))
     qf, vf, pol, kl, _ = losses
     total = _grads(learner, losses.sum())
-    expected = {"encoder": _grads(learner, qf + kl)["encoder"], "policy": _grads(learner, pol)["policy"],
-                "qf": _grads(learner, qf)["qf"], "vf": _grads(learner, vf)["vf"]}
+    expected = {
+        "encoder": _grads(learner, qf + kl)["encoder"],
+        "policy": _grads(learner, pol)["policy"],
+        "qf": _grads(learner, qf)["qf"],
+        "vf": _grads(learner, vf)["vf"],
+    }
     for name in total:
         for got, want in zip(total[name], expected[name], strict=True):
             assert torch.allclose(got, want, atol=1e-6), name
@@ -68,11 +84,16 @@ def test_meta_batch_is_one_pass_equal_to_the_per_task_loop() -> None:
     rl, ctx = _rows(tasks, batch, 2), _rows(tasks, 10, 3)
     z_noise, a_noise = _noise(tasks, batch)
     batched, _ = learner.losses(rl, ctx, z_noise, a_noise)
-    per_task = torch.stack([
-        learner.losses(rl[t:t + 1], ctx[t:t + 1], z_noise[t:t + 1], a_noise[t * batch:(t + 1) * batch])[0]
-        for t in range(tasks)])
+    per_task = torch.stack(
+        [
+            learner.losses(
+                rl[t : t + 1], ctx[t : t + 1], z_noise[t : t + 1], a_noise[t * batch : (t + 1) * batch]
+            )[0]
+            for t in range(tasks)
+        ]
+    )
     names = list(LOSS_NAMES)
-    for k in ("qf_loss", "vf_loss", "policy_loss"):   # means over rows: the mean of per-task means
+    for k in ("qf_loss", "vf_loss", "policy_loss"):  # means over rows: the mean of per-task means
         assert torch.allclose(batched[names.index(k)], per_task[:, names.index(k)].mean(), atol=1e-5), k
     kl = names.index("kl_loss")
     assert torch.allclose(batched[kl], per_task[:, kl].sum(), atol=1e-5)
@@ -104,11 +125,13 @@ def test_clip_aware_critic_sees_the_executed_residual() -> None:
     """Where pi_H alone saturates the action range, the residual that can act is clipped with it."""
     learner = _learner(clip_aware=True)
     rl = _rows(1, 64, 8)
-    rl[..., COLUMNS["base"]] = 0.004       # pi_H = +2 limits: any positive residual is clipped away
-    a, b = learner.losses(rl, _rows(1, 8, 9), *_noise(1, 64))[0], \
-        _learner(clip_aware=False).losses(rl, _rows(1, 8, 9), *_noise(1, 64))[0]
+    rl[..., COLUMNS["base"]] = 0.004  # pi_H = +2 limits: any positive residual is clipped away
+    a, b = (
+        learner.losses(rl, _rows(1, 8, 9), *_noise(1, 64))[0],
+        _learner(clip_aware=False).losses(rl, _rows(1, 8, 9), *_noise(1, 64))[0],
+    )
     assert not torch.allclose(a[2], b[2])  # the actor's objective differs
-    assert torch.allclose(a[0], b[0])      # the critics' targets do not depend on it
+    assert torch.allclose(a[0], b[0])  # the critics' targets do not depend on it
 
 
 def test_bf16_autocast_losses_track_float32() -> None:
@@ -123,12 +146,24 @@ def test_bf16_autocast_losses_track_float32() -> None:
 def test_learned_temperature_tracks_the_target_entropy() -> None:
     """With a target entropy far below the policy's, alpha falls; without one it stays at 1."""
     fixed = _learner()
-    learner = MRPLLearner(latent_size=3, policy_hidden=(32, 32), critic_hidden=(32, 32),
-                          encoder_hidden=(24, 24),
-                          lr=1e-2, gamma=0.99, tau=0.005, kl_weight=0.1, policy_mean_reg=1e-3,
-                          policy_std_reg=1e-3, clip_aware_critic=True, amp_bf16=False,
-                          scales=Scales(100.0, 0.002, 100.0), generator=torch.Generator().manual_seed(0),
-                          device=torch.device("cpu"), target_entropy=-30.0)
+    learner = MRPLLearner(
+        latent_size=3,
+        policy_hidden=(32, 32),
+        critic_hidden=(32, 32),
+        encoder_hidden=(24, 24),
+        lr=1e-2,
+        gamma=0.99,
+        tau=0.005,
+        kl_weight=0.1,
+        policy_mean_reg=1e-3,
+        policy_std_reg=1e-3,
+        clip_aware_critic=True,
+        amp_bf16=False,
+        scales=Scales(100.0, 0.002, 100.0),
+        generator=torch.Generator().manual_seed(0),
+        device=torch.device("cpu"),
+        target_entropy=-30.0,
+    )
     g = torch.Generator().manual_seed(0)
     for i in range(5):
         out = learner.update(_rows(2, 16, 20 + i), _rows(2, 16, 40 + i), g)

@@ -13,10 +13,22 @@ import agents
 from agents.privileged import LATENT_UNIT, OracleMissingError
 from tasks import suites
 
-TINY = {"policy_hidden": (32, 32), "critic_hidden": (32, 32), "encoder_hidden": (32,), "meta_batch": 4,
-        "batch_size": 16, "context_batch_size": 16, "num_initial_steps": 50, "num_tasks_sample": 2,
-        "num_steps_prior": 50, "num_extra_rl_steps_posterior": 50, "num_train_steps_per_itr": 3,
-        "demos_per_task": 2, "own_context_rows": 8, "amp_bf16": False}
+TINY = {
+    "policy_hidden": (32, 32),
+    "critic_hidden": (32, 32),
+    "encoder_hidden": (32,),
+    "meta_batch": 4,
+    "batch_size": 16,
+    "context_batch_size": 16,
+    "num_initial_steps": 50,
+    "num_tasks_sample": 2,
+    "num_steps_prior": 50,
+    "num_extra_rl_steps_posterior": 50,
+    "num_train_steps_per_itr": 3,
+    "demos_per_task": 2,
+    "own_context_rows": 8,
+    "amp_bf16": False,
+}
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +48,7 @@ def test_registry_marks_exactly_the_privileged_methods():
     for name in privileged:
         assert "[privileged]" in agents.registry.info(name).display_name
     assert agents.recipe_of("oracle-demo") == agents.recipe_of("mrpl-privileged-nodemo") == "mrpl-privileged"
-    assert not hasattr(agents.make("mrpl"), "attach_oracle")   # an ordinary method has no way to be told
+    assert not hasattr(agents.make("mrpl"), "attach_oracle")  # an ordinary method has no way to be told
 
 
 def test_without_an_oracle_training_fails_with_one_line(sim):
@@ -56,7 +68,7 @@ def test_a_suite_that_cannot_supply_task_knowledge_says_so(monkeypatch):
 def test_oracle_tells_the_goal_offset_in_each_reading():
     plain, fixed = suites.load("sim", "test", 0), suites.load("sim-tasknoise", "test", 0)
     for task in plain.task_ids[:5]:
-        assert np.array_equal(plain.spec(task).hole_error, fixed.spec(task).hole_error)   # the same draws
+        assert np.array_equal(plain.spec(task).hole_error, fixed.spec(task).hole_error)  # the same draws
         assert np.array_equal(plain.oracle().goal_offset(task), plain.spec(task).hole_error)
         assert plain.oracle().reset_uncertainty(task) == pytest.approx(0.001)
         noise = np.asarray(fixed.spec(task).fixed_noise)
@@ -91,9 +103,9 @@ def test_each_variant_is_told_what_it_should_be(sim):
         told[name] = agent.adapter(task, demo if agent.uses_demonstration else None).latent()
     assert torch.allclose(told["oracle"], truth)
     assert torch.allclose(told["oracle-demo"], torch.tensor(-demo.next_obs[-1][:2] * LATENT_UNIT).float())
-    assert not torch.allclose(told["oracle-demo"], truth, atol=1e-2)   # the demo's own noise is in it
+    assert not torch.allclose(told["oracle-demo"], truth, atol=1e-2)  # the demo's own noise is in it
     nodemo = agents.make("mrpl-privileged-nodemo", **TINY)
-    assert nodemo.adapter(task, None).context().shape == (0, 10)      # the prior, then trials only
+    assert nodemo.adapter(task, None).context().shape == (0, 10)  # the prior, then trials only
 
 
 def test_training_tells_the_critic_and_trains_the_encoder_to_regress(sim):
@@ -139,7 +151,8 @@ def test_resume_is_bit_identical(sim):
     for _ in range(2):
         second.train_iteration(s2)
     for key in ("encoder", "policy", "qf"):
-        for a, b in zip(whole.learner.state_dict()[key].values(), second.learner.state_dict()[key].values(),
-                        strict=True):
+        for a, b in zip(
+            whole.learner.state_dict()[key].values(), second.learner.state_dict()[key].values(), strict=True
+        ):
             assert torch.equal(a, b), key
     assert sampler.env_steps == s2.env_steps

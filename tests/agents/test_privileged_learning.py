@@ -53,8 +53,9 @@ def zero_trials(agent, suite: suites.Suite, episodes: int, seed: int) -> float:
     return float(np.mean(wins))
 
 
-def train_and_measure(suite_name: str, iterations: int, episodes: int, seed: int = 0,
-                      amp_bf16: bool = False) -> Measured:
+def train_and_measure(
+    suite_name: str, iterations: int, episodes: int, seed: int = 0, amp_bf16: bool = False
+) -> Measured:
     torch.set_num_threads(1)
     train, test = suites.load(suite_name, "train", 0), suites.load(suite_name, "test", 0)
     oracle = train.oracle().merged(test.oracle())
@@ -102,8 +103,10 @@ def test_bf16_and_float32_learn_alike() -> None:
     """The default precision on bf16 CPUs (autocast) learns what float32 learns: same seed and budget."""
     if not agents.precision.cpu_has_native_bf16():
         pytest.skip("this CPU has no native bfloat16 units")
-    runs = {amp: train_and_measure("sim-tasknoise", FAST_ITERATIONS, episodes=5, amp_bf16=amp)
-            for amp in (False, True)}
+    runs = {
+        amp: train_and_measure("sim-tasknoise", FAST_ITERATIONS, episodes=5, amp_bf16=amp)
+        for amp in (False, True)
+    }
     print(f"bf16 vs float32: {runs}")
     f32, b16 = (runs[a].success["mrpl-privileged"] for a in (False, True))
     assert abs(f32 - b16) <= 0.15, (f32, b16)

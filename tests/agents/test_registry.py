@@ -15,11 +15,28 @@ import agents
 from agents import registry
 from agents.interface import Agent
 
-BUILTINS = ["he-dg", "he-ng", "maml", "mrpl", "mrpl-nodemo", "mrpl-noresi", "mrpl-noresi-nodemo", "pearl",
-            "random-search"]
-RECIPES = {"mrpl": "mrpl", "mrpl-nodemo": "mrpl", "mrpl-noresi": "mrpl-noresi",
-           "mrpl-noresi-nodemo": "mrpl-noresi", "pearl": "mrpl-noresi", "maml": "maml", "he-ng": "he-ng",
-           "he-dg": "he-dg", "random-search": "random-search"}
+BUILTINS = [
+    "he-dg",
+    "he-ng",
+    "maml",
+    "mrpl",
+    "mrpl-nodemo",
+    "mrpl-noresi",
+    "mrpl-noresi-nodemo",
+    "pearl",
+    "random-search",
+]
+RECIPES = {
+    "mrpl": "mrpl",
+    "mrpl-nodemo": "mrpl",
+    "mrpl-noresi": "mrpl-noresi",
+    "mrpl-noresi-nodemo": "mrpl-noresi",
+    "pearl": "mrpl-noresi",
+    "maml": "maml",
+    "he-ng": "he-ng",
+    "he-dg": "he-dg",
+    "random-search": "random-search",
+}
 
 
 def test_builtin_names_and_recipes() -> None:
@@ -47,18 +64,21 @@ def test_unknown_names_and_fields_fail_in_one_line() -> None:
         agents.recipe_of("nope")
 
 
-@pytest.mark.parametrize(("field", "value", "error", "pattern"), [
-    ("batch_size", "256", TypeError, "MRPLConfig.batch_size must be an integer"),
-    ("batch_size", 2.5, TypeError, "integer"),
-    ("batch_size", True, TypeError, "integer"),
-    ("amp_bf16", 1, TypeError, "true or false"),
-    ("lr", "fast", TypeError, "number"),
-    ("policy_hidden", 300, TypeError, "must be a list"),
-    ("policy_hidden", (300, "x"), TypeError, "integer"),
-    ("batch_size", 0, ValueError, "must be positive"),
-    ("gamma", 1.5, ValueError, r"\[0, 1\]"),
-    ("policy_hidden", (), ValueError, "non-empty"),
-])
+@pytest.mark.parametrize(
+    ("field", "value", "error", "pattern"),
+    [
+        ("batch_size", "256", TypeError, "MRPLConfig.batch_size must be an integer"),
+        ("batch_size", 2.5, TypeError, "integer"),
+        ("batch_size", True, TypeError, "integer"),
+        ("amp_bf16", 1, TypeError, "true or false"),
+        ("lr", "fast", TypeError, "number"),
+        ("policy_hidden", 300, TypeError, "must be a list"),
+        ("policy_hidden", (300, "x"), TypeError, "integer"),
+        ("batch_size", 0, ValueError, "must be positive"),
+        ("gamma", 1.5, ValueError, r"\[0, 1\]"),
+        ("policy_hidden", (), ValueError, "non-empty"),
+    ],
+)
 def test_malformed_config_values_are_rejected(field, value, error, pattern) -> None:
     with pytest.raises(error, match=pattern):
         agents.make("mrpl", **{field: value})
@@ -111,8 +131,11 @@ def test_register_rejects_duplicates_and_non_dataclass_configs() -> None:
 
 
 def test_factory_must_return_an_agent() -> None:
-    agents.register("bad-factory-test", lambda config, seed, device: object(),
-                    dataclasses.make_dataclass("Empty", [], frozen=True))
+    agents.register(
+        "bad-factory-test",
+        lambda config, seed, device: object(),
+        dataclasses.make_dataclass("Empty", [], frozen=True),
+    )
     try:
         with pytest.raises(TypeError, match="not an agents.Agent"):
             agents.make("bad-factory-test")

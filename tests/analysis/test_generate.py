@@ -34,6 +34,12 @@ EXPECTED = [
     "table1_extended.csv",
     "table1_extended.md",
     "table1_extended.tex",
+    "sensitivity.csv",
+    "sensitivity.md",
+    "sensitivity.png",
+    "sensitivity.pdf",
+    "budgets.csv",
+    "budgets.md",
     "claims.md",
     "index.md",
 ]
@@ -180,7 +186,7 @@ def test_claims_need_the_methods_they_compare(generated):
     out, _, _ = generated
     text = (out / "claims.md").read_text()
     lines = [line for line in text.splitlines() if line.startswith("| ") and "verdict" not in line]
-    assert len(lines) == len(claims.CLAIMS)
+    assert len(lines) == len(claims.CLAIMS) + len(claims.EXTENSION_CLAIMS)
     assert all("**not enough data**" in line for line in lines)  # no MRPL, PEARL or MAML in this store
     assert "no finished sim cells of MRPL" in text
 

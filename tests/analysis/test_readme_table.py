@@ -21,7 +21,7 @@ def test_embed_replaces_only_the_block(tmp_path: Path) -> None:
     doc.write_text(f"intro\n{readme.BEGIN}\nold\n{readme.END}\noutro\n", encoding="utf-8")
     table = tmp_path / "t.md"
     table.write_text("| a |\n", encoding="utf-8")
-    assert readme.embed(doc, table) is True   # Table I: the whole file
+    assert readme.embed(doc, table) is True  # Table I: the whole file
     assert doc.read_text(encoding="utf-8") == f"intro\n{readme.BEGIN}\n| a |\n{readme.END}\noutro\n"
     assert readme.embed(doc, table) is False
     doc.write_text("no markers\n", encoding="utf-8")

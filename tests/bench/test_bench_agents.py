@@ -84,11 +84,15 @@ def test_mrpl_update_paper_size(benchmark, filled_agent_factory, amp: bool) -> N
         peak32 = matmul_gflops(torch.float32)
         gflops = flops * per_s / 1e9
         info = {
-            "threads": THREADS, "dtype": "bf16" if amp else "float32",
+            "threads": THREADS,
+            "dtype": "bf16" if amp else "float32",
             "parameters": learner.parameter_count(),
-            "tasks_x_batch": f"{len(tasks)}x{cfg.batch_size}", "context": cfg.context_batch_size,
-            "updates_per_s": round(per_s, 2), "gflop_per_update": round(flops / 1e9, 2),
-            "achieved_gflops": round(gflops, 1), "matmul_f32_gflops": round(peak32, 1),
+            "tasks_x_batch": f"{len(tasks)}x{cfg.batch_size}",
+            "context": cfg.context_batch_size,
+            "updates_per_s": round(per_s, 2),
+            "gflop_per_update": round(flops / 1e9, 2),
+            "achieved_gflops": round(gflops, 1),
+            "matmul_f32_gflops": round(peak32, 1),
             "fraction_of_f32_matmul": round(gflops / peak32, 3),
             "speedup_vs_authors": round(per_s / AUTHORS_UPDATES_PER_S, 2),
         }

@@ -92,10 +92,13 @@ def test_env_steps_per_second_and_overhead_over_raw_mj_step(benchmark, case):
         t_raw.append(total)
     t_env, t_raw = min(t_env), min(t_raw)
     substeps = sum(c[1] for calls in rec.episodes for c in calls)
-    benchmark.extra_info.update(env_steps_per_s=n / t_env, substeps_per_step=substeps / n,
-                                overhead=t_env / t_raw)
-    print(f"\n{case}: {n / t_env:.0f} env steps/s, {substeps / n:.0f} substeps/step, "
-          f"env / raw mj_step = {t_env / t_raw:.3f}")
+    benchmark.extra_info.update(
+        env_steps_per_s=n / t_env, substeps_per_step=substeps / n, overhead=t_env / t_raw
+    )
+    print(
+        f"\n{case}: {n / t_env:.0f} env steps/s, {substeps / n:.0f} substeps/step, "
+        f"env / raw mj_step = {t_env / t_raw:.3f}"
+    )
     assert steps > 0 and np.isfinite(t_env / t_raw)
 
 
@@ -118,8 +121,13 @@ def test_batched_rollouts_speedup_on_two_threads(benchmark):
         t_batched.append(time.perf_counter() - start)
     t_serial, t_batched = min(t_serial), min(t_batched)
     steps = sum(len(t) for t in serial)
-    benchmark.extra_info.update(speedup=t_serial / t_batched, serial_steps_per_s=steps / t_serial,
-                                batched_steps_per_s=steps / t_batched)
-    print(f"\nbatched on 2 threads: {steps / t_batched:.0f} env steps/s, serial {steps / t_serial:.0f}, "
-          f"speed-up {t_serial / t_batched:.2f}x")
+    benchmark.extra_info.update(
+        speedup=t_serial / t_batched,
+        serial_steps_per_s=steps / t_serial,
+        batched_steps_per_s=steps / t_batched,
+    )
+    print(
+        f"\nbatched on 2 threads: {steps / t_batched:.0f} env steps/s, serial {steps / t_serial:.0f}, "
+        f"speed-up {t_serial / t_batched:.2f}x"
+    )
     assert len(trajs) == len(again) == 2 * len(tasks)

@@ -6,10 +6,14 @@ from __future__ import annotations
 import pytest
 from benchmark_helpers import TINY, cli_args, run_cli, snapshot
 
-GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg",
-        "--suites", "sim", "pegs14", "--seeds", "1"]
-SETS = [*TINY, "methods.mrpl-noresi.policy_hidden=[32, 32]", "methods.mrpl-noresi.critic_hidden=[32, 32]",
-        "methods.mrpl-noresi.encoder_hidden=[32, 32]", "methods.maml.hidden_sizes=[16]"]
+GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg", "--suites", "sim", "pegs14", "--seeds", "1"]
+SETS = [
+    *TINY,
+    "methods.mrpl-noresi.policy_hidden=[32, 32]",
+    "methods.mrpl-noresi.critic_hidden=[32, 32]",
+    "methods.mrpl-noresi.encoder_hidden=[32, 32]",
+    "methods.maml.hidden_sizes=[16]",
+]
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +36,11 @@ def test_backend_agrees_with_serial_bit_for_bit(tmp_path, serial, backend):
 def test_failed_cell_is_summarised_and_others_complete(tmp_path):
     # a real failure: an absurd learning rate drives MRPL's losses to infinity, which stops training
     grid = ["--methods", "mrpl", "he-ng", "--suites", "sim", "pegs14", "--seeds", "0", "--backend", "serial"]
-    out = run_cli(cli_args(tmp_path, *grid, sets=[*TINY, "methods.mrpl.lr=1e30",
-                                                  "methods.mrpl.num_train_steps_per_itr=20"]))
+    out = run_cli(
+        cli_args(
+            tmp_path, *grid, sets=[*TINY, "methods.mrpl.lr=1e30", "methods.mrpl.num_train_steps_per_itr=20"]
+        )
+    )
     assert out.returncode == 1, out.stderr
     assert "cell(s) failed:" in out.stderr
     assert "sim/mrpl/seed=0: NonFiniteLossError" in out.stderr
@@ -41,8 +48,16 @@ def test_failed_cell_is_summarised_and_others_complete(tmp_path):
     assert (tmp_path / "smoke/sim/he-ng/seed=0/DONE").exists()
     assert (tmp_path / "smoke/pegs14/he-ng/seed=0/DONE").exists()
     assert not (tmp_path / "smoke/sim/mrpl/seed=0/DONE").exists()
-    status = run_cli(["status", *cli_args(tmp_path, *grid[:-2], sets=[*TINY, "methods.mrpl.lr=1e30",
-                                                                     "methods.mrpl.num_train_steps_per_itr=20"])[1:]])
+    status = run_cli(
+        [
+            "status",
+            *cli_args(
+                tmp_path,
+                *grid[:-2],
+                sets=[*TINY, "methods.mrpl.lr=1e30", "methods.mrpl.num_train_steps_per_itr=20"],
+            )[1:],
+        ]
+    )
     assert status.returncode == 0, status.stderr
     assert "failed    sim/mrpl/seed=0  NonFiniteLossError" in status.stdout
     assert "failed    pegs14/mrpl/seed=0  needs the trained model" in status.stdout

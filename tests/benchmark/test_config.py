@@ -36,27 +36,31 @@ def test_paper_profile_has_the_papers_scale():
 
 
 def test_overrides_reach_run_and_method_tables():
-    profile = load_profile("smoke", ["run.iterations=7", "methods.mrpl.batch_size=64", "run.device=cpu"],
-                           seeds=(4, 5))
+    profile = load_profile(
+        "smoke", ["run.iterations=7", "methods.mrpl.batch_size=64", "run.device=cpu"], seeds=(4, 5)
+    )
     assert profile.run.iterations == 7
     assert profile.run.seeds == (4, 5)
     assert profile.method_overrides["mrpl"]["batch_size"] == 64
 
 
-@pytest.mark.parametrize("override, words", [
-    ("run.iterations=0", "run.iterations must be a positive"),
-    ("run.adapt_trials=-3", "run.adapt_trials must be a positive"),
-    ("run.iteratons=3", "unknown field run.iteratons"),
-    ("run.iterations=2.5", "run.iterations must be an integer"),
-    ("run.iterations=\"3\"", "run.iterations must be an integer"),
-    ("run.seeds=[1, \"a\"]", "run.seeds[1] must be an integer"),
-    ("run.seeds=[-1]", "run.seeds must be non-negative"),
-    ("run.device=tpu", "run.device must be cpu or cuda"),
-    ("iterations=3", "malformed override key"),
-    ("run.iterations", "malformed override"),
-    ("run.iterations=[1,", "malformed value"),
-    ("nothing.at.all.x=1", "malformed override key"),
-])
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("run.iterations=0", "run.iterations must be a positive"),
+        ("run.adapt_trials=-3", "run.adapt_trials must be a positive"),
+        ("run.iteratons=3", "unknown field run.iteratons"),
+        ("run.iterations=2.5", "run.iterations must be an integer"),
+        ('run.iterations="3"', "run.iterations must be an integer"),
+        ('run.seeds=[1, "a"]', "run.seeds[1] must be an integer"),
+        ("run.seeds=[-1]", "run.seeds must be non-negative"),
+        ("run.device=tpu", "run.device must be cpu or cuda"),
+        ("iterations=3", "malformed override key"),
+        ("run.iterations", "malformed override"),
+        ("run.iterations=[1,", "malformed value"),
+        ("nothing.at.all.x=1", "malformed override key"),
+    ],
+)
 def test_bad_settings_are_one_line_errors_naming_them(override, words):
     with pytest.raises(ConfigError) as info:
         load_profile("smoke", [override])
@@ -110,11 +114,14 @@ def test_non_finite_floats_are_refused(value):
     assert parse_value("nan") != parse_value("nan")  # TOML reads it; the checker refuses it
 
 
-@pytest.mark.parametrize("override, words", [
-    ("run.train_tasks=41", "run.train_tasks=41, but suite sim has 40 training tasks"),
-    ("run.eval_tasks=21", "run.eval_tasks=21, but suite sim has 20 test tasks"),
-    ("run.test_tasks=21", "run.test_tasks=21, but no suite has that many test tasks"),
-])
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("run.train_tasks=41", "run.train_tasks=41, but suite sim has 40 training tasks"),
+        ("run.eval_tasks=21", "run.eval_tasks=21, but suite sim has 20 test tasks"),
+        ("run.test_tasks=21", "run.test_tasks=21, but no suite has that many test tasks"),
+    ],
+)
 def test_task_counts_beyond_the_suites_are_refused(override, words):
     check_task_counts(load_profile("smoke").run)
     check_task_counts(load_profile("smoke", ["run.train_tasks=40", "run.test_tasks=20"]).run)

@@ -34,8 +34,9 @@ def reference(tmp_path_factory):
     return snapshot(root / "smoke")
 
 
-def test_full_disk_stops_the_run_keeps_finished_cells_and_the_rerun_recomputes(tmp_path, capsys,
-                                                                              monkeypatch, reference):
+def test_full_disk_stops_the_run_keeps_finished_cells_and_the_rerun_recomputes(
+    tmp_path, capsys, monkeypatch, reference
+):
     real_write = store.write_atomic
     adapt_writes = []
 
@@ -58,8 +59,9 @@ def test_full_disk_stops_the_run_keeps_finished_cells_and_the_rerun_recomputes(t
     assert "No space left on device" in stop_lines[0] and "rerun the same command" in stop_lines[0]
     # the first cell is finished and intact, the second left no half-written file, the third never began
     assert store.inspect_cell(profile / "sim/he-ng/seed=0").state == "done"
-    assert {k: v for k, v in snapshot(profile).items() if k.startswith("sim/he-ng/seed=0/")} == \
-        {k: v for k, v in reference.items() if k.startswith("sim/he-ng/seed=0/")}
+    assert {k: v for k, v in snapshot(profile).items() if k.startswith("sim/he-ng/seed=0/")} == {
+        k: v for k, v in reference.items() if k.startswith("sim/he-ng/seed=0/")
+    }
     second = profile / "sim/he-ng/seed=1"
     assert store.inspect_cell(second).state == "partial"
     assert not any(p.name.startswith(".") for p in second.iterdir()), list(second.iterdir())

@@ -21,9 +21,12 @@ def test_each_suite_trains_its_own_models_and_pegs14_loads_sims(tmp_path):
     assert cells["sim-tasknoise/oracle-demo/seed=0"].owner == CellId("sim-tasknoise", "mrpl-privileged", 0)
     assert cells["pegs14/mrpl-privileged/seed=0"].owner == CellId("sim", "mrpl-privileged", 0)
     assert not cells["pegs14/mrpl/seed=0"].trains and cells["sim/mrpl/seed=0"].trains
-    assert "sim-tasknoise/maml/seed=0" not in cells                    # the smoke profile's skip list
-    assert set(cells["sim/mrpl-privileged/seed=0"].protocols) == {"mrpl-privileged", "mrpl-privileged-nodemo",
-                                                                   "oracle-demo"}
+    assert "sim-tasknoise/maml/seed=0" not in cells  # the smoke profile's skip list
+    assert set(cells["sim/mrpl-privileged/seed=0"].protocols) == {
+        "mrpl-privileged",
+        "mrpl-privileged-nodemo",
+        "oracle-demo",
+    }
 
 
 def test_skip_entries_are_checked_and_narrowed_grids_ignore_the_rest(tmp_path):
@@ -36,8 +39,9 @@ def test_skip_entries_are_checked_and_narrowed_grids_ignore_the_rest(tmp_path):
 
 def test_privileged_methods_need_a_suite_that_knows_its_tasks(tmp_path, monkeypatch):
     info = suites.SUITES["pegs14"]
-    monkeypatch.setitem(suites.SUITES, "pegs14", type(info)(info.name, info.build, info.trained_on,
-                                                            knows_tasks=False))
+    monkeypatch.setitem(
+        suites.SUITES, "pegs14", type(info)(info.name, info.build, info.trained_on, knows_tasks=False)
+    )
     with pytest.raises(ConfigError, match="privileged.*cannot supply"):
         _plan(tmp_path)
-    assert _plan(tmp_path, "run.skip=[]", methods=("mrpl", "he-dg"))   # ordinary methods still run there
+    assert _plan(tmp_path, "run.skip=[]", methods=("mrpl", "he-dg"))  # ordinary methods still run there

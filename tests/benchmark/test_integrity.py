@@ -79,8 +79,10 @@ def test_unfinished_cell_with_another_config_is_replaced_not_a_blocker(finished,
     assert main(cli_args(root, *grid, sets=sets)) == 0  # ... and is rerun with another setting
     err = capsys.readouterr().err
     notice = [line for line in err.splitlines() if "never finished" in line]
-    assert notice == ["cell sim/he-ng/seed=0: never finished, under another config "
-                      "(run.adapt_trials: 2 on disk, 3 requested); starting it afresh"], err
+    assert notice == [
+        "cell sim/he-ng/seed=0: never finished, under another config "
+        "(run.adapt_trials: 2 on disk, 3 requested); starting it afresh"
+    ], err
     assert store.inspect_cell(cell).state == "done"
     assert '"adapt_trials": 3' in (cell / "config.json").read_text()
 

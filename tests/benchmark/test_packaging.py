@@ -42,8 +42,9 @@ def test_constraints_pin_every_dependency_exactly_and_name_no_host():
     for name, version in EXACT.items():
         assert pins[name] == version, name
     project = _pyproject()["project"]
-    requirements = project["dependencies"] + [r for extra in project["optional-dependencies"].values()
-                                              for r in extra]
+    requirements = project["dependencies"] + [
+        r for extra in project["optional-dependencies"].values() for r in extra
+    ]
     missing = sorted({_name(r) for r in requirements} - set(pins))
     assert not missing, f"dependencies without an exact pin in constraints.txt: {missing}"
     assert PINNED <= set(pins)
@@ -72,8 +73,9 @@ def test_license_and_citation():
     assert citation["version"] == _pyproject()["project"]["version"] == "0.1.0"
     assert citation["license"] == "MIT" and citation["authors"]
     paper = citation["references"][0]
-    assert paper["title"] == ("Meta-Residual Policy Learning: Zero-Trial Robot Skill Adaptation via "
-                              "Knowledge Fusion")
+    assert paper["title"] == (
+        "Meta-Residual Policy Learning: Zero-Trial Robot Skill Adaptation via Knowledge Fusion"
+    )
     assert paper["authors"] and paper["type"] == "article"
     assert "/work" not in (REPO / "CITATION.cff").read_text()
 
@@ -81,8 +83,10 @@ def test_license_and_citation():
 def test_the_analysis_imports_only_the_working_part_of_rliable():
     """rliable.library needs arch, which fails to import under pandas 3; the statistics use only
     rliable.metrics (point estimates), and their own seeded bootstrap."""
-    code = ("import sys, benchmark.analysis.stats; print('rliable.library' in sys.modules, "
-            "'arch' in sys.modules, 'rliable.metrics' in sys.modules)")
+    code = (
+        "import sys, benchmark.analysis.stats; print('rliable.library' in sys.modules, "
+        "'arch' in sys.modules, 'rliable.metrics' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "False", "True"]

@@ -24,8 +24,13 @@ import pytest
 from benchmark_helpers import REPO, TINY, cli_args, run_cli, snapshot
 
 GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg", "--suites", "sim", "pegs14", "--seeds", "1"]
-SETS = [*TINY, "methods.mrpl-noresi.policy_hidden=[32, 32]", "methods.mrpl-noresi.critic_hidden=[32, 32]",
-        "methods.mrpl-noresi.encoder_hidden=[32, 32]", "methods.maml.hidden_sizes=[16]"]
+SETS = [
+    *TINY,
+    "methods.mrpl-noresi.policy_hidden=[32, 32]",
+    "methods.mrpl-noresi.critic_hidden=[32, 32]",
+    "methods.mrpl-noresi.encoder_hidden=[32, 32]",
+    "methods.maml.hidden_sizes=[16]",
+]
 WORKER_PORTS = 40
 """Ports reserved for the worker processes of each node (Ray's --min/max-worker-port range)."""
 
@@ -55,11 +60,24 @@ def _free_range(count: int) -> int:
 
 def _node_ports() -> list[str]:
     base = _free_range(WORKER_PORTS)
-    return ["--node-manager-port", str(_free_port()), "--object-manager-port", str(_free_port()),
-            "--min-worker-port", str(base), "--max-worker-port", str(base + WORKER_PORTS - 1),
-            "--dashboard-agent-listen-port", str(_free_port()),
-            "--dashboard-agent-grpc-port", str(_free_port()),
-            "--runtime-env-agent-port", str(_free_port()), "--metrics-export-port", str(_free_port())]
+    return [
+        "--node-manager-port",
+        str(_free_port()),
+        "--object-manager-port",
+        str(_free_port()),
+        "--min-worker-port",
+        str(base),
+        "--max-worker-port",
+        str(base + WORKER_PORTS - 1),
+        "--dashboard-agent-listen-port",
+        str(_free_port()),
+        "--dashboard-agent-grpc-port",
+        str(_free_port()),
+        "--runtime-env-agent-port",
+        str(_free_port()),
+        "--metrics-export-port",
+        str(_free_port()),
+    ]
 
 
 def _session_members(session: int) -> list[int]:
@@ -102,11 +120,14 @@ def _stop(sessions: list[subprocess.Popen]) -> None:
 
 
 def _cpus(address: str, env: dict[str, str]) -> float:
-    code = (f"import ray; ray.init(address={address!r}, log_to_driver=False); "
-            "print(ray.cluster_resources().get('CPU', 0))")
+    code = (
+        f"import ray; ray.init(address={address!r}, log_to_driver=False); "
+        "print(ray.cluster_resources().get('CPU', 0))"
+    )
     try:
-        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                             timeout=60)
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
+        )
     except subprocess.TimeoutExpired:
         return 0.0
     return float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 and out.stdout.strip() else 0.0
@@ -121,8 +142,14 @@ def cluster(tmp_path_factory, request):
     folder = tmp_path_factory.mktemp("ray-cluster")
     token = folder / "auth_token"
     token.write_text(secrets.token_hex(32))  # the cluster's own token: ~/.ray is left alone
-    env = dict(os.environ, RAY_AUTH_TOKEN_PATH=str(token), RAY_USAGE_STATS_ENABLED="0",
-               PYTHONPATH=str(REPO), MUJOCO_GL="egl", OMP_NUM_THREADS="1")
+    env = dict(
+        os.environ,
+        RAY_AUTH_TOKEN_PATH=str(token),
+        RAY_USAGE_STATS_ENABLED="0",
+        PYTHONPATH=str(REPO),
+        MUJOCO_GL="egl",
+        OMP_NUM_THREADS="1",
+    )
     port = _free_port()
     address = f"127.0.0.1:{port}"
     # Ray's socket paths must stay under 108 bytes: its session folder goes to a short /tmp name
@@ -135,12 +162,27 @@ def cluster(tmp_path_factory, request):
         shutil.rmtree(ray_tmp, ignore_errors=True)
 
     request.addfinalizer(stop)
-    head = [ray, "start", "--head", "--port", str(port), "--node-ip-address", "127.0.0.1",
-            "--include-dashboard", "false", "--dashboard-port", str(_free_port()),
-            "--ray-client-server-port", str(_free_port()), *_node_ports(), *common]
+    head = [
+        ray,
+        "start",
+        "--head",
+        "--port",
+        str(port),
+        "--node-ip-address",
+        "127.0.0.1",
+        "--include-dashboard",
+        "false",
+        "--dashboard-port",
+        str(_free_port()),
+        "--ray-client-server-port",
+        str(_free_port()),
+        *_node_ports(),
+        *common,
+    ]
     with open(folder / "head.log", "w") as log:
-        sessions.append(subprocess.Popen(head, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                         start_new_session=True))
+        sessions.append(
+            subprocess.Popen(head, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        )
     deadline = time.time() + 120
     while True:  # the head's port answers
         assert sessions[0].poll() is None, (folder / "head.log").read_text()[-3000:]
@@ -152,8 +194,9 @@ def cluster(tmp_path_factory, request):
             time.sleep(0.5)
     worker = [ray, "start", "--address", address, *_node_ports(), *common]
     with open(folder / "worker.log", "w") as log:
-        sessions.append(subprocess.Popen(worker, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                         start_new_session=True))
+        sessions.append(
+            subprocess.Popen(worker, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        )
     while _cpus(address, env) < 2:  # both nodes joined
         for process, name in zip(sessions, ("head", "worker"), strict=True):
             assert process.poll() is None, (folder / f"{name}.log").read_text()[-3000:]
@@ -166,9 +209,10 @@ def test_cluster_run_gives_the_local_backends_bytes(cluster, tmp_path):
     address, env = cluster
     local = run_cli(cli_args(tmp_path / "local", *GRID, "--backend", "local", "--workers", "2", sets=SETS))
     assert local.returncode == 0, local.stderr
-    remote = run_cli(cli_args(tmp_path / "cluster", *GRID, "--backend", "ray", "--address", address,
-                              sets=SETS),
-                     env={"RAY_AUTH_TOKEN_PATH": env["RAY_AUTH_TOKEN_PATH"], "RAY_USAGE_STATS_ENABLED": "0"})
+    remote = run_cli(
+        cli_args(tmp_path / "cluster", *GRID, "--backend", "ray", "--address", address, sets=SETS),
+        env={"RAY_AUTH_TOKEN_PATH": env["RAY_AUTH_TOKEN_PATH"], "RAY_USAGE_STATS_ENABLED": "0"},
+    )
     assert remote.returncode == 0, remote.stderr[-3000:]
     expected = snapshot(tmp_path / "local" / "smoke")
     logs = [name for name in expected if name.endswith(("adapt.csv", "train.csv"))]

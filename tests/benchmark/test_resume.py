@@ -25,8 +25,13 @@ def test_sigkill_mid_training_then_resume_is_bit_identical(tmp_path):
     killed = tmp_path / "killed"
     cell = killed / "smoke/sim/mrpl/seed=0"
     env = dict(os.environ, OMP_NUM_THREADS="1", MUJOCO_GL="egl", PYTHONPATH=str(REPO))
-    process = subprocess.Popen([sys.executable, "-m", "benchmark", *cli_args(killed, *GRID, sets=SETS)],
-                               cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "benchmark", *cli_args(killed, *GRID, sets=SETS)],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.time() + 300
         # wait until two checkpoints exist and training goes on: then kill it, mid-iteration

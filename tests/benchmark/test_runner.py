@@ -13,8 +13,19 @@ from benchmark_helpers import TINY, cli_args, run_cli, snapshot
 from benchmark import store
 from benchmark.cli import main
 
-GRID = ["--methods", "mrpl", "mrpl-nodemo", "he-ng", "--suites", "sim", "pegs14", "--seeds", "0",
-        "--backend", "serial"]
+GRID = [
+    "--methods",
+    "mrpl",
+    "mrpl-nodemo",
+    "he-ng",
+    "--suites",
+    "sim",
+    "pegs14",
+    "--seeds",
+    "0",
+    "--backend",
+    "serial",
+]
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +40,14 @@ def finished(tmp_path_factory):
 def test_grid_layout_and_shared_recipe(finished):
     root, files = finished
     cells = sorted({name.rsplit("/", 1)[0] for name in files})
-    assert cells == ["pegs14/he-ng/seed=0", "pegs14/mrpl-nodemo/seed=0", "pegs14/mrpl/seed=0",
-                     "sim/he-ng/seed=0", "sim/mrpl-nodemo/seed=0", "sim/mrpl/seed=0"]
+    assert cells == [
+        "pegs14/he-ng/seed=0",
+        "pegs14/mrpl-nodemo/seed=0",
+        "pegs14/mrpl/seed=0",
+        "sim/he-ng/seed=0",
+        "sim/mrpl-nodemo/seed=0",
+        "sim/mrpl/seed=0",
+    ]
     # only the recipe owner trains; it evaluates both protocols of the recipe
     assert [n for n in files if n.endswith("train.csv")] == ["sim/mrpl/seed=0/train.csv"]
     train = files["sim/mrpl/seed=0/train.csv"].decode().splitlines()
@@ -38,8 +55,10 @@ def test_grid_layout_and_shared_recipe(finished):
     evaluated = {line.split(",")[2] for line in train[1:] if ",eval_return," in line}
     assert evaluated == {"mrpl", "mrpl-nodemo"}
     assert {line.split(",")[0] for line in train[1:] if ",eval_return," in line} == {"0", "1", "2"}
-    assert sorted(p.name for p in (root / "smoke/sim/mrpl/seed=0/checkpoints").iterdir()) == \
-        ["iter_000001.pt", "iter_000002.pt"]
+    assert sorted(p.name for p in (root / "smoke/sim/mrpl/seed=0/checkpoints").iterdir()) == [
+        "iter_000001.pt",
+        "iter_000002.pt",
+    ]
     assert not (root / "smoke/sim/mrpl-nodemo/seed=0/checkpoints").exists()
     adapt = files["pegs14/mrpl/seed=0/adapt.csv"].decode().splitlines()
     assert adapt[0] == "task,label,session,trial,env_steps,metric,value"
@@ -67,8 +86,8 @@ def test_corrupt_and_partial_cells_are_recomputed_to_the_same_bytes(finished):
     root, files = finished
     profile = root / "smoke"
     train = profile / "sim/mrpl/seed=0/train.csv"
-    train.write_bytes(train.read_bytes()[:-25])                  # a truncated metrics file
-    (profile / "pegs14/he-ng/seed=0/DONE").unlink()              # a missing marker
+    train.write_bytes(train.read_bytes()[:-25])  # a truncated metrics file
+    (profile / "pegs14/he-ng/seed=0/DONE").unlink()  # a missing marker
     (profile / "sim/mrpl-nodemo/seed=0/adapt.csv").write_text("task,label\n1,2\n")  # garbage
     assert store.inspect_cell(profile / "sim/mrpl/seed=0").state == "corrupt"
     out = run_cli(cli_args(root, *GRID))
@@ -91,32 +110,35 @@ def test_damaged_trained_model_is_retrained_from_the_checkpoint_before(finished)
     assert snapshot(root / "smoke") == files
 
 
-@pytest.mark.parametrize("extra, words", [
-    (["--methods", "mrpl", "nosuch"], "unknown method 'nosuch'"),
-    (["--suites", "sim", "moon"], "unknown suite 'moon'"),
-    (["--seeds", "0", "x1"], "seeds must be integers, got 'x1'"),
-    (["--seeds", "1.5"], "seeds must be integers, got '1.5'"),
-    (["--set", "run.iterations=0"], "run.iterations must be a positive integer"),
-    (["--set", "run.adapt_trials=-1"], "run.adapt_trials must be a positive integer"),
-    (["--set", "run.itrations=3"], "unknown field run.itrations"),
-    (["--set", "methods.mrpl.batch_sise=3"], "unknown field methods.mrpl.batch_sise"),
-    (["--set", "methods.mrpl.batch_size=0"], "batch_size must be positive"),
-    (["--set", "methods.mrpl.batch_size=big"], "methods.mrpl.batch_size must be an integer"),
-    (["--set", "methods.nosuch.x=1"], "unknown method 'nosuch'"),
-    (["--set", "run.iterations"], "malformed override"),
-    (["--profile", "huge"], "unknown profile 'huge'"),
-    (["--backend", "cloud"], "unknown backend 'cloud'"),
-    (["--workers", "0"], "--workers must be a positive integer"),
-    (["--workers", "2"], "--workers does not apply to --backend serial"),
-    (["--set", "methods.mrpl.lr=nan"], "methods.mrpl.lr must be a finite number, got nan"),
-    (["--set", "methods.mrpl.lr=inf"], "methods.mrpl.lr must be a finite number, got inf"),
-    (["--set", "methods.maml.fast_lr=-inf"], "methods.maml.fast_lr must be a finite number"),
-    (["--set", "run.train_tasks=41"], "run.train_tasks=41, but suite sim has 40 training tasks"),
-    (["--set", "run.eval_tasks=50"], "run.eval_tasks=50, but suite sim has 20 test tasks"),
-    (["--set", "run.test_tasks=99"], "run.test_tasks=99, but no suite has that many test tasks (sim: 20"),
-    (["--address", "127.0.0.1:6379"], "--address is only for --backend ray"),
-    (["--connect-timeout", "0"], "--connect-timeout must be a positive number"),
-])
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (["--methods", "mrpl", "nosuch"], "unknown method 'nosuch'"),
+        (["--suites", "sim", "moon"], "unknown suite 'moon'"),
+        (["--seeds", "0", "x1"], "seeds must be integers, got 'x1'"),
+        (["--seeds", "1.5"], "seeds must be integers, got '1.5'"),
+        (["--set", "run.iterations=0"], "run.iterations must be a positive integer"),
+        (["--set", "run.adapt_trials=-1"], "run.adapt_trials must be a positive integer"),
+        (["--set", "run.itrations=3"], "unknown field run.itrations"),
+        (["--set", "methods.mrpl.batch_sise=3"], "unknown field methods.mrpl.batch_sise"),
+        (["--set", "methods.mrpl.batch_size=0"], "batch_size must be positive"),
+        (["--set", "methods.mrpl.batch_size=big"], "methods.mrpl.batch_size must be an integer"),
+        (["--set", "methods.nosuch.x=1"], "unknown method 'nosuch'"),
+        (["--set", "run.iterations"], "malformed override"),
+        (["--profile", "huge"], "unknown profile 'huge'"),
+        (["--backend", "cloud"], "unknown backend 'cloud'"),
+        (["--workers", "0"], "--workers must be a positive integer"),
+        (["--workers", "2"], "--workers does not apply to --backend serial"),
+        (["--set", "methods.mrpl.lr=nan"], "methods.mrpl.lr must be a finite number, got nan"),
+        (["--set", "methods.mrpl.lr=inf"], "methods.mrpl.lr must be a finite number, got inf"),
+        (["--set", "methods.maml.fast_lr=-inf"], "methods.maml.fast_lr must be a finite number"),
+        (["--set", "run.train_tasks=41"], "run.train_tasks=41, but suite sim has 40 training tasks"),
+        (["--set", "run.eval_tasks=50"], "run.eval_tasks=50, but suite sim has 20 test tasks"),
+        (["--set", "run.test_tasks=99"], "run.test_tasks=99, but no suite has that many test tasks (sim: 20"),
+        (["--address", "127.0.0.1:6379"], "--address is only for --backend ray"),
+        (["--connect-timeout", "0"], "--connect-timeout must be a positive number"),
+    ],
+)
 def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, capsys, extra, words):
     root = tmp_path / "res"
     code = main(["run", "--results", str(root), "--profile", "smoke", "--backend", "serial", *extra])
@@ -129,8 +151,21 @@ def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, capsys, extr
 
 @pytest.mark.parametrize("results", ["/proc/mrpl-bench-test", "/dev/null/results"])
 def test_impossible_results_folder_is_one_line_before_any_work(capsys, results):
-    code = main(["run", "--results", results, "--profile", "smoke", "--backend", "serial",
-                 "--methods", "he-ng", "--set", "run.skip=[]"])
+    code = main(
+        [
+            "run",
+            "--results",
+            results,
+            "--profile",
+            "smoke",
+            "--backend",
+            "serial",
+            "--methods",
+            "he-ng",
+            "--set",
+            "run.skip=[]",
+        ]
+    )
     err = capsys.readouterr().err
     assert code != 0 and err.count("\n") == 1
     assert err.startswith(f"error: cannot write results to {results}/smoke: "), err
@@ -153,8 +188,11 @@ def test_unreachable_ray_cluster_is_an_error_within_the_timeout(tmp_path):
         listener.listen()
         address = f"127.0.0.1:{listener.getsockname()[1]}"
         started = time.monotonic()
-        out = run_cli(cli_args(tmp_path / "res", *grid, "--address", address), timeout=120,
-                      env={"RAY_AUTH_TOKEN_PATH": str(token)})
+        out = run_cli(
+            cli_args(tmp_path / "res", *grid, "--address", address),
+            timeout=120,
+            env={"RAY_AUTH_TOKEN_PATH": str(token)},
+        )
         took = time.monotonic() - started
     assert out.returncode == 2, out.stderr
     last = out.stderr.strip().splitlines()[-1]
@@ -183,8 +221,12 @@ def test_cell_with_another_config_is_an_error_and_is_kept(finished, capsys):
 
 def test_status_reports_done_and_remaining(finished, capsys):
     root, _ = finished
-    args = ["status", *cli_args(root, "--methods", "mrpl", "he-ng", "he-dg", "--suites", "sim", "pegs14",
-                                "--seeds", "0")[1:]]
+    args = [
+        "status",
+        *cli_args(root, "--methods", "mrpl", "he-ng", "he-dg", "--suites", "sim", "pegs14", "--seeds", "0")[
+            1:
+        ],
+    ]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "done      sim/mrpl/seed=0  took 0:" in out and "remaining sim/he-dg/seed=0" in out
@@ -201,15 +243,47 @@ def test_run_help_lists_every_run_field(capsys):
 def test_render_snapshot_of_a_trained_policy_after_one_trial(finished, tmp_path):
     root, _ = finished
     out = tmp_path / "mrpl.png"
-    assert main(["render", "--profile", "smoke", "--results", str(root), "--method", "mrpl", "--seed", "0",
-                 "--trial", "1", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "render",
+                "--profile",
+                "smoke",
+                "--results",
+                str(root),
+                "--method",
+                "mrpl",
+                "--seed",
+                "0",
+                "--trial",
+                "1",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_render_of_an_unfinished_cell_is_an_error(finished, capsys, tmp_path):
     root, _ = finished
-    assert main(["render", "--profile", "smoke", "--results", str(root), "--method", "pearl",
-                 "--out", str(tmp_path / "x.png")]) != 0
+    assert (
+        main(
+            [
+                "render",
+                "--profile",
+                "smoke",
+                "--results",
+                str(root),
+                "--method",
+                "pearl",
+                "--out",
+                str(tmp_path / "x.png"),
+            ]
+        )
+        != 0
+    )
     assert "no finished cell" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
 
@@ -235,13 +309,16 @@ def test_render_start_end_and_strip_of_frames(finished, tmp_path, capsys):
     capsys.readouterr()
 
 
-@pytest.mark.parametrize("extra, words", [
-    (["--frames", "middle", "--out", "x.png"], "--frames must be one of start, end, strip"),
-    (["--frames", "strip", "--out", "x.mp4"], "--frames is for a .png picture"),
-    (["--frames", "strip", "--strip-count", "1", "--out", "x.png"], "--strip-count must be at least 2"),
-    (["--out", "/proc/mrpl-bench-test.png"], "cannot write the picture to /proc"),
-    (["--out", "/dev/null/x.png"], "cannot write the picture to /dev/null"),
-])
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (["--frames", "middle", "--out", "x.png"], "--frames must be one of start, end, strip"),
+        (["--frames", "strip", "--out", "x.mp4"], "--frames is for a .png picture"),
+        (["--frames", "strip", "--strip-count", "1", "--out", "x.png"], "--strip-count must be at least 2"),
+        (["--out", "/proc/mrpl-bench-test.png"], "cannot write the picture to /proc"),
+        (["--out", "/dev/null/x.png"], "cannot write the picture to /dev/null"),
+    ],
+)
 def test_render_bad_requests_are_one_line_before_any_work(finished, capsys, extra, words):
     root, _ = finished
     code = main(["render", "--profile", "smoke", "--results", str(root), "--method", "he-ng", *extra])
@@ -271,7 +348,8 @@ def test_fields_of_a_users_method_with_import(tmp_path, monkeypatch, capsys):
     (tmp_path / "my_fields_method.py").write_text(
         "from agents import registry\n"
         "registry.register('my-he-fields', 'agents.baselines:HENGAgent',\n"
-        "                  'agents.baselines:HandEngineeredConfig', recipe='he-ng', trains=False)\n")
+        "                  'agents.baselines:HandEngineeredConfig', recipe='he-ng', trains=False)\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     assert main(["fields", "my-he-fields", "--import", "my_fields_method"]) == 0
     out = capsys.readouterr().out
@@ -282,8 +360,10 @@ def test_figures_and_table_outputs_that_cannot_be_written(finished, tmp_path, ca
     root, _ = finished
     a_file = tmp_path / "a_file"
     a_file.write_text("keep me")
-    for command, out, words in (("figures", "/dev/null/x", "cannot write figures to /dev/null/x"),
-                                ("table", str(a_file), "it is a file, not a folder")):
+    for command, out, words in (
+        ("figures", "/dev/null/x", "cannot write figures to /dev/null/x"),
+        ("table", str(a_file), "it is a file, not a folder"),
+    ):
         assert main([command, "--results", str(root), "--out", out]) != 0
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err, err
@@ -316,10 +396,27 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
     (tmp_path / "my_methods.py").write_text(
         "from agents import registry\n"
         "registry.register('my-he', 'agents.baselines:HENGAgent', 'agents.baselines:HandEngineeredConfig',\n"
-        "                  recipe='he-ng', trains=False)\n")
+        "                  recipe='he-ng', trains=False)\n"
+    )
     env_root = tmp_path / "res"
-    out = run_cli(cli_args(env_root, "--import", "my_methods", "--methods", "my-he", "--suites", "sim",
-                           "--seeds", "0", "--backend", "local", "--workers", "1"), cwd=tmp_path)
+    out = run_cli(
+        cli_args(
+            env_root,
+            "--import",
+            "my_methods",
+            "--methods",
+            "my-he",
+            "--suites",
+            "sim",
+            "--seeds",
+            "0",
+            "--backend",
+            "local",
+            "--workers",
+            "1",
+        ),
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     assert (env_root / "smoke/sim/my-he/seed=0/DONE").exists()
     out = run_cli(cli_args(env_root, "--import", "no_such_module", "--methods", "he-ng"), cwd=tmp_path)
@@ -327,9 +424,27 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
 
 
 def test_reproduce_runs_then_draws(tmp_path):
-    out = run_cli(["reproduce", "--profile", "smoke", "--methods", "he-ng", "he-dg", "--seeds", "0",
-                   "--suites", "sim", "pegs14", "--set", "run.skip=[]",
-                   "--backend", "serial", "--results", str(tmp_path / "res")])
+    out = run_cli(
+        [
+            "reproduce",
+            "--profile",
+            "smoke",
+            "--methods",
+            "he-ng",
+            "he-dg",
+            "--seeds",
+            "0",
+            "--suites",
+            "sim",
+            "pegs14",
+            "--set",
+            "run.skip=[]",
+            "--backend",
+            "serial",
+            "--results",
+            str(tmp_path / "res"),
+        ]
+    )
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "res/smoke/pegs14/he-dg/seed=0/DONE").exists()
     # by default beside the results it drew from; committed figures only when --out names them

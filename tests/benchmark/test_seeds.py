@@ -20,8 +20,12 @@ def test_seeds_are_fixed_numbers():
 
 
 def test_seeds_differ_by_identity():
-    seeds = {cell_seed(s, suite, m) for s in range(3) for suite in ("sim", "pegs14")
-             for m in ("mrpl", "pearl", "he-ng")}
+    seeds = {
+        cell_seed(s, suite, m)
+        for s in range(3)
+        for suite in ("sim", "pegs14")
+        for m in ("mrpl", "pearl", "he-ng")
+    }
     assert len(seeds) == 18
     assert derive_seed(1, "3") != derive_seed(1, 3)
     assert len({session_seed(123, task, session) for task in range(20) for session in range(3)}) == 60

@@ -15,8 +15,13 @@ from benchmark.store import CellId
 
 def _finished_cell(folder):
     store.write_atomic(folder / "config.json", store.canonical_json({"a": 1}))
-    store.write_atomic(folder / "adapt.csv", store.csv_bytes(store.ADAPT_COLUMNS, [
-        (3, "S-0.6", 0, 0, 50, "return", -0.1), (3, "S-0.6", 0, 0, 50, "insertion_step", None)]))
+    store.write_atomic(
+        folder / "adapt.csv",
+        store.csv_bytes(
+            store.ADAPT_COLUMNS,
+            [(3, "S-0.6", 0, 0, 50, "return", -0.1), (3, "S-0.6", 0, 0, 50, "insertion_step", None)],
+        ),
+    )
     store.write_atomic(folder / store.MANIFEST, store.canonical_json({"wall_s": 1.0}))
     store.mark_done(folder, ["config.json", "adapt.csv"])
 
@@ -64,8 +69,9 @@ def test_config_mismatch_of_a_finished_cell_names_the_cell_and_keeps_it(tmp_path
     assert store.check_config(folder, {"run": {"iterations": 2}}, CellId("sim", "mrpl", 0)) is False
     notices = []
     with pytest.raises(store.StoreError, match=r"sim/mrpl/seed=0 .*run.iterations: 2 on disk, 3 requested"):
-        store.check_config(folder, {"run": {"iterations": 3}}, CellId("sim", "mrpl", 0),
-                           replace=notices.append)
+        store.check_config(
+            folder, {"run": {"iterations": 3}}, CellId("sim", "mrpl", 0), replace=notices.append
+        )
     assert notices == [] and (folder / "config.json").exists() and (folder / store.DONE).exists()
 
 
@@ -141,8 +147,11 @@ def test_check_writable_refuses_impossible_folders_and_leaves_nothing(tmp_path):
     a_file = tmp_path / "file"
     a_file.write_text("x")
     proc = Path("/proc/mrpl-bench-test/x")
-    for folder, words in ((a_file, "is a file"), (a_file / "sub", "Not a directory"),
-                          (proc, f"cannot write results to {proc}")):
+    for folder, words in (
+        (a_file, "is a file"),
+        (a_file / "sub", "Not a directory"),
+        (proc, f"cannot write results to {proc}"),
+    ):
         with pytest.raises(store.StoreError, match=words):
             store.check_writable(folder)
     store.check_writable(tmp_path / "new" / "deeper")
@@ -161,10 +170,17 @@ def test_last_run_record(tmp_path):
 
 def test_checkpoint_round_trip_of_numpy_and_torch_state(tmp_path):
     rng = np.random.default_rng(3)
-    state = {"w": torch.randn(3, 2), "buffer": rng.normal(size=(4, 3)).astype(np.float32),
-             "flags": np.array([True, False]), "count": np.int64(5), "lr": 3e-4, "steps": [1, 2],
-             "rng": rng.bit_generator.state, "torch_rng": torch.Generator().manual_seed(1).get_state(),
-             "nested": {"t": (1, np.float64(2.5))}}
+    state = {
+        "w": torch.randn(3, 2),
+        "buffer": rng.normal(size=(4, 3)).astype(np.float32),
+        "flags": np.array([True, False]),
+        "count": np.int64(5),
+        "lr": 3e-4,
+        "steps": [1, 2],
+        "rng": rng.bit_generator.state,
+        "torch_rng": torch.Generator().manual_seed(1).get_state(),
+        "nested": {"t": (1, np.float64(2.5))},
+    }
     store.save_checkpoint(tmp_path, 3, {"agent": state})
     loaded = store.load_checkpoint(store.checkpoint_path(tmp_path, 3), ["agent"])["agent"]
     assert torch.equal(loaded["w"], state["w"]) and torch.equal(loaded["torch_rng"], state["torch_rng"])

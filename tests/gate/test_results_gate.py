@@ -49,8 +49,13 @@ def _cpu_model() -> str:
 
 def platform_fingerprint() -> dict[str, str]:
     """What decides whether two machines give bit-identical floating point here."""
-    return {"cpu": _cpu_model(), "machine": platform.machine(), "torch": torch.__version__,
-            "mujoco": mujoco.__version__, "numpy": np.__version__}
+    return {
+        "cpu": _cpu_model(),
+        "machine": platform.machine(),
+        "torch": torch.__version__,
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+    }
 
 
 def cell_metrics(results: Path) -> pd.DataFrame:
@@ -69,8 +74,9 @@ def cell_metrics(results: Path) -> pd.DataFrame:
             evals = train[train.metric == "eval_return"]
             last = evals[evals.iteration == evals.iteration.max()]
             for protocol, group in last.groupby("method"):
-                rows.append((suite, method, int(seed), f"final_eval_return[{protocol}]",
-                             float(group.value.mean())))
+                rows.append(
+                    (suite, method, int(seed), f"final_eval_return[{protocol}]", float(group.value.mean()))
+                )
     return pd.DataFrame(rows, columns=["suite", "method", "seed", "metric", "value"])
 
 
@@ -79,9 +85,25 @@ def smoke_results(tmp_path_factory) -> Path:
     results = tmp_path_factory.mktemp("gate") / "results"
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONHASHSEED": "0"}
     done = subprocess.run(
-        [sys.executable, "-m", "benchmark", "run", "--profile", "smoke", "--backend", "local",
-         "--workers", "2", "--results", str(results)],
-        cwd=REPO, env=env, capture_output=True, text=True, timeout=900,
+        [
+            sys.executable,
+            "-m",
+            "benchmark",
+            "run",
+            "--profile",
+            "smoke",
+            "--backend",
+            "local",
+            "--workers",
+            "2",
+            "--results",
+            str(results),
+        ],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
     )
     assert done.returncode == 0, f"smoke profile failed (exit {done.returncode}): {done.stderr[-3000:]}"
     return results
@@ -98,8 +120,9 @@ def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None
         pytest.skip("expected metrics rewritten; commit tests/expected/")
     expected = pd.read_csv(EXPECTED)
     key = ["suite", "method", "seed", "metric"]
-    merged = expected.merge(measured, on=key, how="outer", suffixes=("_expected", "_measured"),
-                            indicator=True)
+    merged = expected.merge(
+        measured, on=key, how="outer", suffixes=("_expected", "_measured"), indicator=True
+    )
     missing = merged[merged._merge != "both"]
     assert missing.empty, f"cells or metrics differ from the expected set:\n{missing[key + ['_merge']]}"
     same_platform = json.loads(PLATFORM.read_text()) == platform_fingerprint()
@@ -108,5 +131,7 @@ def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None
     diff = (compared.value_expected - compared.value_measured).abs()
     both_nan = compared.value_expected.isna() & compared.value_measured.isna()
     bad = compared[~both_nan & ~(diff <= tol)]
-    assert bad.empty, (f"{len(bad)} smoke metrics moved (tolerance {tol}, same platform: {same_platform}):\n"
-                       f"{bad[key + ['value_expected', 'value_measured']].to_string()}")
+    assert bad.empty, (
+        f"{len(bad)} smoke metrics moved (tolerance {tol}, same platform: {same_platform}):\n"
+        f"{bad[key + ['value_expected', 'value_measured']].to_string()}"
+    )

@@ -56,9 +56,17 @@ def _env_episode(env: PegInHoleEnv, policy) -> dict:
         guards += env.last_info["guard"]
         k += 1
     obs = np.array(obs)
-    return dict(obs=obs[:-1], next_obs=obs[1:], actions=np.array(act), rewards=np.array(rew),
-                success=np.array(suc), true_rel_pos=np.array(rel), wrench=np.array(wrench),
-                peak_force=np.array(peak), guards=guards)
+    return dict(
+        obs=obs[:-1],
+        next_obs=obs[1:],
+        actions=np.array(act),
+        rewards=np.array(rew),
+        success=np.array(suc),
+        true_rel_pos=np.array(rel),
+        wrench=np.array(wrench),
+        peak_force=np.array(peak),
+        guards=guards,
+    )
 
 
 def _assert_same(env_ep: dict, traj) -> None:
@@ -94,8 +102,9 @@ def test_env_and_expert_demonstration_path_agree(name, task):
     suite = suites.load(name, "test")
     env = suite.env(task, seed=2)
     env_ep = _env_episode(env, controllers.ExpertPolicy())
-    traj = run_episodes([task], [suite.spec(task)], [env.task.init], controllers.ExpertPolicy(),
-                        batched=False)[0]
+    traj = run_episodes(
+        [task], [suite.spec(task)], [env.task.init], controllers.ExpertPolicy(), batched=False
+    )[0]
     _assert_same(env_ep, traj)
     assert traj.succeeded and env.last_info["insertion_step"] == traj.insertion_step == len(traj)
 
@@ -106,8 +115,9 @@ def test_env_and_serial_run_episodes_agree_without_termination_at_success(name, 
     spec = dataclasses.replace(suites.load(name, "test").spec(task), terminate_on_success=False)
     env = PegInHoleEnv(spec, 5)
     env_ep = _env_episode(env, _Jittered(1, privileged=True, scale=1e-3))
-    traj = run_episodes([task], [spec], [env.task.init], _Jittered(1, privileged=True, scale=1e-3),
-                        batched=False)[0]
+    traj = run_episodes(
+        [task], [spec], [env.task.init], _Jittered(1, privileged=True, scale=1e-3), batched=False
+    )[0]
     _assert_same(env_ep, traj)
     assert len(traj) == spec.max_steps and traj.succeeded
     assert env.last_info["insertion_step"] == traj.insertion_step < spec.max_steps

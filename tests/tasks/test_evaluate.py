@@ -23,7 +23,7 @@ def test_same_seed_same_scores_and_they_are_the_sampler_rollouts(sim_test):
     trajs = sim_test.sampler(4, batched=False).rollouts(TASKS, controllers.HandEngineeredPolicy(), 3)
     assert a == evaluate(controllers.HandEngineeredPolicy(), sim_test, 3, 4, TASKS, batched=False)
     for k, t in enumerate(TASKS):
-        own = trajs[3 * k:3 * k + 3]
+        own = trajs[3 * k : 3 * k + 3]
         assert a.per_task[t].mean_return == pytest.approx(np.mean([tr.episode_return for tr in own]), abs=0)
         assert a.per_task[t].success_rate == np.mean([tr.succeeded for tr in own])
         assert a.per_task[t].label == sim_test.label(t)

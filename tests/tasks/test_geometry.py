@@ -58,14 +58,17 @@ def test_define_peg_builds_a_task_from_a_users_polygons():
     assert load("sim").spec(40).peg.name.startswith("sim-")
 
 
-@pytest.mark.parametrize("bad,match", [
-    ([[0, 0], [1, 0]], "at least 3"),
-    ([[0, 0], [1, 0], [2, 0]], "zero area"),
-    ([[0, 0], [2, 0], [1, 0.2], [2, 2], [0, 2]], "not convex"),
-    ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], r"\(n, 2\)"),
-    ("square", "not an array|shape"),
-    ([[0, 0], [1, 0], [np.nan, 1]], "non-finite"),
-])
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        ([[0, 0], [1, 0]], "at least 3"),
+        ([[0, 0], [1, 0], [2, 0]], "zero area"),
+        ([[0, 0], [2, 0], [1, 0.2], [2, 2], [0, 2]], "not convex"),
+        ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], r"\(n, 2\)"),
+        ("square", "not an array|shape"),
+        ([[0, 0], [1, 0], [np.nan, 1]], "non-finite"),
+    ],
+)
 def test_bad_polygons_are_clear_errors(bad, match):
     with pytest.raises(ValueError, match=match):
         pegs.define_peg("bad", bad, 0.5 * MM)

@@ -46,8 +46,10 @@ def _setup(peg, xy, height):
 
 def _move(stepper, tare, dz, steps):
     filt = np.zeros((1, 6))
-    reps = [executor.execute(stepper, np.zeros(1, np.int64), np.array([[0.0, 0.0, dz]]), filt, tare)
-            for _ in range(steps)]
+    reps = [
+        executor.execute(stepper, np.zeros(1, np.int64), np.array([[0.0, 0.0, dz]]), filt, tare)
+        for _ in range(steps)
+    ]
     return reps
 
 
@@ -64,8 +66,10 @@ def _press(stepper, data, surface_z, force, ramp=0.1, hold=0.2):
 
 
 def _penetration_message(label, peg, stepper):
-    return (f"{label}: penetration {stepper.deepest * 1e6:.1f} um >= 10 % of the "
-            f"{peg.per_side_clearance * 1e3:.2f} mm per-side clearance")
+    return (
+        f"{label}: penetration {stepper.deepest * 1e6:.1f} um >= 10 % of the "
+        f"{peg.per_side_clearance * 1e3:.2f} mm per-side clearance"
+    )
 
 
 def _contact_force(data, tare):
@@ -135,7 +139,8 @@ def test_force_guard_stops_and_lifts_a_misaligned_peg():
 def test_free_space_move_of_2mm_completes_within_delta_t():
     peg = pegs.peg("S-2")
     model, data, stepper, tare = _setup(peg, (0.0, 0.0), 20 * MM)
-    rep = executor.execute(stepper, np.zeros(1, np.int64), np.array([[2 * MM, -2 * MM, 2 * MM]]),
-                           np.zeros((1, 6)), tare)
+    rep = executor.execute(
+        stepper, np.zeros(1, np.int64), np.array([[2 * MM, -2 * MM, 2 * MM]]), np.zeros((1, 6)), tare
+    )
     assert not rep.guard[0] and rep.substeps[0] < executor.MAX_CHUNKS * executor.CHUNK
     assert np.linalg.norm(data.qpos[:3] - [2 * MM, -2 * MM, HOLE_DEPTH + 22 * MM]) <= executor.DELTA

@@ -25,8 +25,13 @@ def test_episode_video_has_one_frame_per_step(tmp_path, suffix):
     spec = suites.load("sim", "test").spec(40)
     env = PegInHoleEnv(TaskSpec(spec.peg, spec.label, spec.hole_error, max_steps=10), 0)
     # Moving up 2 mm a step never inserts: 10 steps, each frame different from the last.
-    path = render.episode_video(env, lambda obs, k: np.array([0.0, 0.0, controllers.ACTION_LIMIT]),
-                                tmp_path / f"ep{suffix}", width=96, height=64)
+    path = render.episode_video(
+        env,
+        lambda obs, k: np.array([0.0, 0.0, controllers.ACTION_LIMIT]),
+        tmp_path / f"ep{suffix}",
+        width=96,
+        height=64,
+    )
     if suffix == ".gif":
         frames = Image.open(path).n_frames
     else:

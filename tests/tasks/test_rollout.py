@@ -8,9 +8,14 @@ from tasks import controllers, suites
 
 
 def _same(a, b):
-    return all(np.array_equal(x.obs, y.obs) and np.array_equal(x.actions, y.actions)
-               and np.array_equal(x.rewards, y.rewards) and np.array_equal(x.info["wrench"], y.info["wrench"])
-               and x.task_id == y.task_id for x, y in zip(a, b, strict=True))
+    return all(
+        np.array_equal(x.obs, y.obs)
+        and np.array_equal(x.actions, y.actions)
+        and np.array_equal(x.rewards, y.rewards)
+        and np.array_equal(x.info["wrench"], y.info["wrench"])
+        and x.task_id == y.task_id
+        for x, y in zip(a, b, strict=True)
+    )
 
 
 @pytest.mark.parametrize("name", ["sim", "pegs14"])

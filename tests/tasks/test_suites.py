@@ -5,8 +5,22 @@ import pytest
 
 from tasks import controllers, pegs, suites
 
-PEGS14 = ["S-2", "S-0.6", "R-2", "R-0.6", "SC-2", "SC-0.6", "T-2", "T-0.6", "H-2", "H-0.6", "G-2", "G-0.6",
-          "USB", "RJ45"]
+PEGS14 = [
+    "S-2",
+    "S-0.6",
+    "R-2",
+    "R-0.6",
+    "SC-2",
+    "SC-0.6",
+    "T-2",
+    "T-0.6",
+    "H-2",
+    "H-0.6",
+    "G-2",
+    "G-0.6",
+    "USB",
+    "RJ45",
+]
 
 
 def test_pegs14_has_one_task_per_peg_in_table_order():
@@ -62,22 +76,29 @@ def test_bad_names_and_splits_are_clear_errors():
 
 def _rates(suite, task_ids, policy_for, episodes, seed=0):
     sampler = suite.sampler(seed)
-    return {t: np.mean([tr.succeeded for tr in sampler.rollouts([t], policy_for(t), episodes)])
-            for t in task_ids}
+    return {
+        t: np.mean([tr.succeeded for tr in sampler.rollouts([t], policy_for(t), episodes)]) for t in task_ids
+    }
 
 
 def _report(suite, episodes, he_episodes):
     expert = _rates(suite, suite.task_ids, lambda t: controllers.ExpertPolicy(), episodes)
     ng = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(), he_episodes)
-    dg = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(
-        {t: suite.demonstration(t).next_obs[-1]}), he_episodes)
+    dg = _rates(
+        suite,
+        suite.task_ids,
+        lambda t: controllers.HandEngineeredPolicy({t: suite.demonstration(t).next_obs[-1]}),
+        he_episodes,
+    )
     for t in suite.task_ids:
         print(f"{suite.label(t):>10} expert {expert[t]:.2f}  HE-NG {ng[t]:.2f}  HE-DG {dg[t]:.2f}")
     return expert, ng, dg
 
 
-@pytest.mark.parametrize("episodes,he_episodes", [pytest.param(20, 4, id="fast"),
-                                                  pytest.param(100, 40, id="full", marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "episodes,he_episodes",
+    [pytest.param(20, 4, id="fast"), pytest.param(100, 40, id="full", marks=pytest.mark.slow)],
+)
 def test_expert_solves_every_peg_and_hand_engineered_controllers_are_poor(episodes, he_episodes):
     s = suites.load("pegs14")
     expert, ng, dg = _report(s, episodes, he_episodes)
@@ -87,8 +108,9 @@ def test_expert_solves_every_peg_and_hand_engineered_controllers_are_poor(episod
     assert np.mean([ng[t] for t in tight]) < 0.5 and np.mean([dg[t] for t in tight]) < 0.5
 
 
-@pytest.mark.parametrize("episodes", [pytest.param(2, id="fast"),
-                                      pytest.param(10, id="full", marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "episodes", [pytest.param(2, id="fast"), pytest.param(10, id="full", marks=pytest.mark.slow)]
+)
 def test_expert_solves_the_sim_suite(episodes):
     s = suites.load("sim", "test")
     sampler = s.sampler(0)
