@@ -209,6 +209,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _import_option(fields)
     _set_option(fields)
+
+    evaluate = commands.add_parser(
+        "evaluate", help="zero-shot score of a plain policy (no agent) on every task of a suite"
+    )
+    evaluate.add_argument(
+        "--policy",
+        required=True,
+        metavar="MODULE:NAME",
+        help="a tasks.policy.Policy class or factory, called without arguments "
+        "(e.g. tasks.controllers:HandEngineeredPolicy)",
+    )
+    evaluate.add_argument("--suite", default="sim", help="suite name (tasks.suites)")
+    evaluate.add_argument("--split", default="test", help="split: train or test (pegs14: test)")
+    evaluate.add_argument("--episodes", type=int, default=5, help="episodes per task")
+    evaluate.add_argument("--seed", type=int, default=0, help="seed of the episodes' resets")
+    evaluate.add_argument("--task-seed", type=int, default=0, help="seed that draws the suite's tasks")
     return parser
 
 
@@ -491,8 +507,34 @@ def cmd_fields(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Score a user's policy with ``tasks.evaluate`` (what ``evaluate(policy, suite, episodes, seed)`` does)."""
+    import importlib
+
+    from tasks import suites
+    from tasks.evaluate import evaluate
+
+    module, sep, name = args.policy.partition(":")
+    if not sep or not module or not name:
+        raise ConfigError(f"--policy must be MODULE:NAME, got {args.policy!r}")
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes must be a positive integer, got {args.episodes}")
+    suite = suites.load(args.suite, args.split, args.task_seed)  # unknown names: one-line KeyError
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as err:
+        raise ConfigError(f"cannot import --policy {args.policy}: {type(err).__name__}: {err}") from None
+    try:
+        policy = factory()
+    except TypeError as err:
+        raise ConfigError(f"--policy {args.policy} must be callable without arguments: {err}") from None
+    print(evaluate(policy, suite, episodes=args.episodes, seed=args.seed))
+    return 0
+
+
 COMMANDS = {
     "run": cmd_run,
+    "evaluate": cmd_evaluate,
     "status": cmd_status,
     "render": cmd_render,
     "figures": cmd_figures,
