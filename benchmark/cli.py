@@ -508,7 +508,7 @@ def cmd_fields(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    """Score a user's policy with ``tasks.evaluate`` (what ``evaluate(policy, suite, episodes, seed)`` does)."""
+    """Score a user's policy with ``tasks.evaluate.evaluate(policy, suite, episodes, seed)``."""
     import importlib
 
     from tasks import suites
