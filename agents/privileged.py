@@ -45,11 +45,10 @@ import numpy as np
 import torch
 
 from agents.interface import Adapter, Sampler
-from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, TCRPPolicy, transition_rows
+from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, transition_rows
 from agents.mrpl_learner import ToldLatents
 from agents.replay import ROW_DIM, TaskReplay
 from tasks.controllers import ExpertPolicy
-from tasks.policy import Policy
 from tasks.trajectory import Trajectory
 
 LATENT_UNIT = 1000.0
@@ -134,14 +133,6 @@ class PrivilegedAdapter(MRPLAdapter):
         with torch.no_grad():
             mu, _ = agent.learner.posterior(self.context().to(agent.device))
         return mu.cpu().float()
-
-    def policy(self) -> Policy:
-        return TCRPPolicy(
-            self._agent,
-            {self._task_id: self.latent()},
-            self._action_generator,
-            deterministic=self._agent.config.deterministic_adaptation,
-        )
 
 
 class PrivilegedAgent(MRPLAgent):

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from agents.registry import PRIVILEGED_MARK
 from benchmark.analysis import stats
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, score_matrix
 from benchmark.analysis.frames import Results
@@ -203,13 +204,20 @@ def _adapts_better(results: Results) -> Verdict:
     )
 
 
-def _starts_high(results: Results) -> Verdict:
-    matrix = at_trial(results, "sim", "mrpl", "first", metric="success")
-    interval = stats.bootstrap_interval(stats.mean, matrix.values)
-    status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
-    return Verdict(
-        status, f"MRPL zero-trial success rate = {interval.format(percent=True)} ({_pool(interval)})"
-    )
+def _starts_high_for(method: str) -> Callable[[Results], Verdict]:
+    """The zero-trial claim for ``method``: the lower CI bound of its sim zero-trial success >= the mark."""
+
+    def evaluate(results: Results) -> Verdict:
+        matrix = at_trial(results, "sim", method, "first", metric="success")
+        interval = stats.bootstrap_interval(stats.mean, matrix.values)
+        status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
+        return Verdict(
+            status,
+            f"{display_name(method).removesuffix(PRIVILEGED_MARK)} zero-trial success rate = "
+            f"{interval.format(percent=True)} ({_pool(interval)})",
+        )
+
+    return evaluate
 
 
 def _demo_raises_beginning(results: Results) -> Verdict:
@@ -245,33 +253,18 @@ def _zero_trial_difference(results: Results, x: str, y: str) -> stats.Interval:
     return stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(a, b))
 
 
-def _privileged_starts_high(results: Results) -> Verdict:
-    matrix = at_trial(results, "sim", "mrpl-privileged", "first", metric="success")
-    interval = stats.bootstrap_interval(stats.mean, matrix.values)
-    status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
-    return Verdict(
-        status,
-        f"MRPL-Privileged zero-trial success rate = {interval.format(percent=True)} ({_pool(interval)})",
-    )
+def _starts_above(x: str, y: str) -> Callable[[Results], Verdict]:
+    """``x``'s sim zero-trial success exceeds ``y``'s: the lower CI bound of the difference > 0."""
 
+    def evaluate(results: Results) -> Verdict:
+        interval = _zero_trial_difference(results, x, y)
+        names = " - ".join(display_name(m).removesuffix(PRIVILEGED_MARK) for m in (x, y))
+        return Verdict(
+            HOLDS if interval.low > 0 else FAILS,
+            f"zero-trial success {names} = {interval.format(percent=True)} ({_pool(interval)})",
+        )
 
-def _privileged_uses_demo(results: Results) -> Verdict:
-    interval = _zero_trial_difference(results, "mrpl-privileged", "mrpl-privileged-nodemo")
-    status = HOLDS if interval.low > 0 else FAILS
-    return Verdict(
-        status,
-        f"zero-trial success MRPL-Privileged - MRPL-Privileged-NoDemo = "
-        f"{interval.format(percent=True)} ({_pool(interval)})",
-    )
-
-
-def _privileged_beats_hedg(results: Results) -> Verdict:
-    interval = _zero_trial_difference(results, "mrpl-privileged", "he-dg")
-    status = HOLDS if interval.low > 0 else FAILS
-    return Verdict(
-        status,
-        f"zero-trial success MRPL-Privileged - HE-DG = {interval.format(percent=True)} ({_pool(interval)})",
-    )
+    return evaluate
 
 
 PEG_BASELINES = ("pearl", "maml", "random-search", "he-ng", "he-dg")
@@ -379,7 +372,7 @@ CLAIMS: tuple[Claim, ...] = (
         "MRPL's adaptation starts high: zero-trial success on unseen sim tasks.",
         f"lower CI bound of MRPL's zero-trial success rate >= {ZERO_TRIAL_MARK:.0%}",
         "fig3.png",
-        _starts_high,
+        _starts_high_for("mrpl"),
     ),
     Claim(
         "demo-beginning",
@@ -452,7 +445,7 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
         "sim tasks.",
         f"lower CI bound of MRPL-Privileged's zero-trial success rate >= {ZERO_TRIAL_MARK:.0%}",
         "sensitivity.md",
-        _privileged_starts_high,
+        _starts_high_for("mrpl-privileged"),
     ),
     Claim(
         "privileged-demo",
@@ -460,7 +453,7 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
         "success (sim).",
         "lower CI bound of the zero-trial success difference MRPL-Privileged - MRPL-Privileged-NoDemo > 0",
         "sensitivity.md",
-        _privileged_uses_demo,
+        _starts_above("mrpl-privileged", "mrpl-privileged-nodemo"),
     ),
     Claim(
         "privileged-vs-hedg",
@@ -468,7 +461,7 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
         "demonstration (HE-DG) (sim).",
         "lower CI bound of the zero-trial success difference MRPL-Privileged - HE-DG > 0",
         "sensitivity.md",
-        _privileged_beats_hedg,
+        _starts_above("mrpl-privileged", "he-dg"),
     ),
 )
 """Claims about our privileged extension (not the paper's), reported apart from the paper's."""
