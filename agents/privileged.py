@@ -15,9 +15,11 @@ not with privileged supervision from the simulator, as rapid motor adaptation do
    demonstration of the training task (``demos_per_task`` of them are recorded per training task,
    each from a fresh reset) followed by a random number of the agent's own transitions, so that
    trials appended during adaptation do not derail it. Its loss is the Gaussian negative
-   log-likelihood of the target under the product posterior; it never sees the critic.
-3. Adaptation is Algorithm 2 unchanged: demonstration -> TEN -> z -> TCRP, every trial appended
-   to the context.
+   log-likelihood of the target under the product posterior; it never sees the critic. Each
+   context is shifted with its target (``shift_rows``, ``encoder_shift``): with only 40 training
+   offsets the TEN otherwise memorises them and misreads a new task's demonstration.
+3. Adaptation is Algorithm 2: demonstration -> TEN -> z -> TCRP, every trial appended to the
+   context, with z the posterior's mean rather than a sample (``latent_at_adaptation``).
 
 Meta-training uses what only a simulator knows (task parameters, controller demonstrations of
 the training tasks); no human takes part, and at test time the method gets exactly what MRPL
@@ -47,8 +49,8 @@ import torch
 from agents.interface import Adapter, Sampler
 from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, transition_rows
 from agents.mrpl_learner import ToldLatents
-from agents.replay import ROW_DIM, TaskReplay
-from tasks.controllers import ExpertPolicy
+from agents.replay import COLUMNS, ROW_DIM, TaskReplay
+from tasks.controllers import KP_ALIGN, KP_INSERT, ExpertPolicy
 from tasks.trajectory import Trajectory
 
 LATENT_UNIT = 1000.0
@@ -72,8 +74,16 @@ class PrivilegedConfig(MRPLConfig):
     own_context_rows: int = 32
     """At most this many of the agent's own transitions follow the demonstration in a TEN training
     context (a uniform number from 0 to it), as trials follow it during adaptation."""
-    latent_at_adaptation: Literal["sample", "mean"] = "sample"
-    """z for a trial from the TEN posterior: a sample (Algorithm 2, line 8) or its mean."""
+    latent_at_adaptation: Literal["sample", "mean"] = "mean"
+    """z for a trial: the mean of q(z | c) (of the prior, 0, while c is empty), or a sample from it
+    (Algorithm 2, line 7). The mean, because the TCRP was trained on z blurred by exactly what one
+    demonstration cannot reveal: a posterior sample would add that uncertainty a second time. The
+    README gives zero-trial success measured both ways."""
+    encoder_shift: float = 0.002
+    """Half-width (m) of the horizontal shift that augments each TEN training context (see
+    ``shift_rows``): the same task seen with the hole moved by U(-s, s) per axis, the target moved
+    with it. Without it (0) the TEN can memorise the training tasks' offsets instead of reading the
+    demonstration's geometry."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -85,6 +95,10 @@ class PrivilegedConfig(MRPLConfig):
             raise ValueError(f"PrivilegedConfig.blur must be None or a finite number >= 0, got {self.blur!r}")
         if self.demos_per_task < 1:
             raise ValueError(f"PrivilegedConfig.demos_per_task must be >= 1, got {self.demos_per_task}")
+        if not (np.isfinite(self.encoder_shift) and self.encoder_shift >= 0):
+            raise ValueError(
+                f"PrivilegedConfig.encoder_shift must be a finite number >= 0, got {self.encoder_shift!r}"
+            )
         if self.own_context_rows < 0:
             raise ValueError(f"PrivilegedConfig.own_context_rows must be >= 0, got {self.own_context_rows}")
 
@@ -105,6 +119,27 @@ VARIANTS: dict[str, PrivilegedVariant] = {
     "oracle-demo": PrivilegedVariant("mrpl-privileged", True, True, "demo-estimate"),
     "oracle": PrivilegedVariant("oracle", False, False, "truth"),
 }
+
+
+def shift_rows(rows: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """Rows (..., ROW_DIM) of a task seen as if its hole lay ``shift`` (..., 2) m further in x, y.
+
+    Contact, reward (a distance to the hole), success and the state noise (an additive constant)
+    are all unchanged when the peg's states and the hole move together, and the executed
+    displacement u' = u + pi_H(s) stays the same, so only the states and the split of u' into
+    pi_H's part and the residual move. pi_H's horizontal gain is the same in both of its phases.
+    The goal offset of the shifted task is the original minus ``shift``."""
+    gain = KP_INSERT[:2]
+    assert np.array_equal(KP_ALIGN[:2], gain), "pi_H's horizontal gain must not depend on the step"
+    out = rows.copy()
+    move = np.asarray(shift, dtype=rows.dtype)[..., None, :]
+    for column in ("obs", "next_obs"):
+        out[..., COLUMNS[column].start : COLUMNS[column].start + 2] += move
+    base = COLUMNS["base"].start
+    action = COLUMNS["action"].start
+    out[..., base : base + 2] -= gain * move  # pi_H(s + shift) = pi_H(s) - gain * shift
+    out[..., action : action + 2] += gain * move  # u = u' - pi_H(s) with u' unchanged
+    return out
 
 
 class OracleMissingError(RuntimeError):
@@ -128,8 +163,10 @@ class PrivilegedAdapter(MRPLAdapter):
         if self._told is not None:
             return self._told.clone()
         agent = self._agent
-        if not self._context or agent.config.latent_at_adaptation == "sample":
+        if agent.config.latent_at_adaptation == "sample":
             return super().latent()
+        if not self._context:
+            return torch.zeros(agent.config.latent_size)
         with torch.no_grad():
             mu, _ = agent.learner.posterior(self.context().to(agent.device))
         return mu.cpu().float()
@@ -219,8 +256,9 @@ class PrivilegedAgent(MRPLAgent):
             self._demo_lengths.setdefault(demo.task_id, []).append(len(demo))
         self.env_steps += sum(len(d) for d in demos)
 
-    def _encoder_context(self, batch_tasks: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Per task: one recorded demonstration, then 0..own_context_rows of its own B_c rows, padded."""
+    def _encoder_context(self, batch_tasks: list[int]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Per task: one recorded demonstration, then 0..own_context_rows of its own B_c rows, padded,
+        all shifted by U(-encoder_shift, encoder_shift) per axis; returns (rows, mask, target z)."""
         cfg = self.config
         horizon = max(max(lengths) for lengths in self._demo_lengths.values())
         width = horizon + cfg.own_context_rows
@@ -237,15 +275,18 @@ class PrivilegedAgent(MRPLAgent):
             n_own = int(self._rng.integers(cfg.own_context_rows + 1))
             rows[i, len(demo) : len(demo) + n_own] = own[i, :n_own]
             mask[i, len(demo) : len(demo) + n_own] = 1.0
-        return torch.from_numpy(rows), torch.from_numpy(mask)
+        shift = self._rng.uniform(-1.0, 1.0, size=(len(batch_tasks), 2)) * cfg.encoder_shift
+        rows = shift_rows(rows, shift)
+        targets = self.true_latents(batch_tasks) - torch.as_tensor(shift * LATENT_UNIT, dtype=torch.float32)
+        return torch.from_numpy(rows), torch.from_numpy(mask), targets
 
     def _update(self, batch_tasks: list[int]) -> dict[str, torch.Tensor]:
         cfg = self.config
         rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
-        context, mask = self._encoder_context(batch_tasks)
+        context, mask, targets = self._encoder_context(batch_tasks)
         told = ToldLatents(
             latents=self._blurred_latents(batch_tasks).to(self.device),
-            targets=self.true_latents(batch_tasks).to(self.device),
+            targets=targets.to(self.device),
             mask=mask.to(self.device),
         )
         return self.learner.update(rl.to(self.device), context.to(self.device), self._generator, told)
@@ -269,4 +310,11 @@ class PrivilegedAgent(MRPLAgent):
         self._demo_lengths = {int(t): [int(n) for n in v] for t, v in state["demo_lengths"].items()}
 
 
-__all__ = ["LATENT_UNIT", "PrivilegedAdapter", "PrivilegedAgent", "PrivilegedConfig", "VARIANTS"]
+__all__ = [
+    "LATENT_UNIT",
+    "PrivilegedAdapter",
+    "PrivilegedAgent",
+    "PrivilegedConfig",
+    "VARIANTS",
+    "shift_rows",
+]

@@ -156,3 +156,43 @@ def test_resume_is_bit_identical(sim):
         ):
             assert torch.equal(a, b), key
     assert sampler.env_steps == s2.env_steps
+
+
+def test_shifted_rows_are_the_same_physics_with_the_hole_moved(sim):
+    """shift_rows moves the states, keeps the executed displacement u' and re-splits it with pi_H
+    at the new states; the demonstration's final state then implies the goal offset minus the shift."""
+    from agents.mrpl import transition_rows
+    from agents.privileged import shift_rows
+    from agents.replay import COLUMNS
+    from tasks.controllers import pi_h
+
+    demo = sim[1].demonstration(sim[1].task_ids[0])
+    rows = transition_rows(demo, residual=True).astype(np.float32)
+    shift = np.array([0.0015, -0.0007])
+    moved = shift_rows(rows, shift)
+    obs, base, action = (moved[:, COLUMNS[c]] for c in ("obs", "base", "action"))
+    np.testing.assert_allclose(obs[:, :2], rows[:, COLUMNS["obs"]][:, :2] + shift, atol=1e-7)
+    np.testing.assert_allclose(moved[:, COLUMNS["next_obs"]][:, :2], demo.next_obs[:, :2] + shift, atol=1e-7)
+    for t in range(len(moved)):
+        np.testing.assert_allclose(base[t], pi_h(obs[t], t), atol=1e-7)
+    np.testing.assert_allclose(action + base, demo.actions, atol=1e-7)  # u' unchanged
+    unchanged = [COLUMNS["reward"], COLUMNS["done"]]
+    for column in unchanged:
+        np.testing.assert_array_equal(moved[:, column], rows[:, column])
+    np.testing.assert_allclose(shift_rows(moved, -shift), rows, atol=1e-7)
+
+
+def test_the_mean_reading_of_z_is_the_prior_mean_then_the_posterior_mean(sim):
+    task = sim[1].task_ids[0]
+    twin = agents.make("mrpl-privileged-nodemo", **TINY)
+    twin.attach_oracle(sim[1].oracle())
+    assert torch.equal(twin.adapter(task, None).latent(), torch.zeros(2))
+    agent = agents.make("mrpl-privileged", **TINY)
+    agent.attach_oracle(sim[1].oracle())
+    adapter = agent.adapter(task, sim[1].demonstration(task))
+    first, second = adapter.latent(), adapter.latent()
+    assert torch.equal(first, second) and not torch.equal(first, torch.zeros(2))
+    sampling = agents.make("mrpl-privileged", **TINY, latent_at_adaptation="sample")
+    sampling.attach_oracle(sim[1].oracle())
+    draws = sampling.adapter(task, sim[1].demonstration(task))
+    assert not torch.equal(draws.latent(), draws.latent())
