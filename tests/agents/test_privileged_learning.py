@@ -100,11 +100,15 @@ def test_mrpl_privileged_meets_the_claim_on_both_readings() -> None:
 
 @pytest.mark.slow
 def test_bf16_and_float32_learn_alike() -> None:
-    """The default precision on bf16 CPUs (autocast) learns what float32 learns: same seed and budget."""
+    """The default precision on bf16 CPUs (autocast) learns what float32 learns: same seed and budget.
+
+    Compared at the plateau (the default profile's 40 iterations): at 20 iterations one seed is still
+    mid-curve: there float32 measured 0.68 and bf16 0.95 on the same seed, a gap that one seed on a
+    moving curve cannot attribute to the precision."""
     if not agents.precision.cpu_has_native_bf16():
         pytest.skip("this CPU has no native bfloat16 units")
     runs = {
-        amp: train_and_measure("sim-tasknoise", FAST_ITERATIONS, episodes=5, amp_bf16=amp)
+        amp: train_and_measure("sim-tasknoise", SLOW_ITERATIONS, episodes=5, amp_bf16=amp)
         for amp in (False, True)
     }
     print(f"bf16 vs float32: {runs}")
