@@ -17,7 +17,7 @@ not with privileged supervision from the simulator, as rapid motor adaptation do
    trials appended during adaptation do not derail it. Its loss is the Gaussian negative
    log-likelihood of the target under the product posterior; it never sees the critic. Each
    context is shifted with its target (``shift_rows``, ``encoder_shift``): with only 40 training
-   offsets the TEN otherwise memorises them and misreads a new task's demonstration.
+   offsets the TEN could otherwise fit them instead of reading a new task's demonstration.
 3. Adaptation is Algorithm 2: demonstration -> TEN -> z -> TCRP, every trial appended to the
    context, with z the posterior's mean rather than a sample (``latent_at_adaptation``).
 
@@ -121,6 +121,13 @@ VARIANTS: dict[str, PrivilegedVariant] = {
 }
 
 
+_HORIZONTAL_GAIN = KP_INSERT[:2]
+"""pi_H's gain in x and y, the same in both of its phases (checked here, once): what ``shift_rows``
+needs to re-split u' at shifted states."""
+if not np.array_equal(KP_ALIGN[:2], _HORIZONTAL_GAIN):
+    raise ImportError("shift_rows assumes pi_H's horizontal gain does not depend on the step")
+
+
 def shift_rows(rows: np.ndarray, shift: np.ndarray) -> np.ndarray:
     """Rows (..., ROW_DIM) of a task seen as if its hole lay ``shift`` (..., 2) m further in x, y.
 
@@ -129,8 +136,7 @@ def shift_rows(rows: np.ndarray, shift: np.ndarray) -> np.ndarray:
     displacement u' = u + pi_H(s) stays the same, so only the states and the split of u' into
     pi_H's part and the residual move. pi_H's horizontal gain is the same in both of its phases.
     The goal offset of the shifted task is the original minus ``shift``."""
-    gain = KP_INSERT[:2]
-    assert np.array_equal(KP_ALIGN[:2], gain), "pi_H's horizontal gain must not depend on the step"
+    gain = _HORIZONTAL_GAIN
     out = rows.copy()
     move = np.asarray(shift, dtype=rows.dtype)[..., None, :]
     for column in ("obs", "next_obs"):

@@ -11,24 +11,25 @@ from agents.replay import COLUMNS, ROW_DIM
 torch.set_num_threads(1)
 
 
-def _learner(amp: bool = False, clip_aware: bool = True) -> MRPLLearner:
-    return MRPLLearner(
-        latent_size=3,
-        policy_hidden=(32, 32),
-        critic_hidden=(32, 32),
-        encoder_hidden=(24, 24),
-        lr=3e-4,
-        gamma=0.99,
-        tau=0.005,
-        kl_weight=0.1,
-        policy_mean_reg=1e-3,
-        policy_std_reg=1e-3,
-        clip_aware_critic=clip_aware,
-        amp_bf16=amp,
-        scales=Scales(100.0, 0.002, 100.0),
-        generator=torch.Generator().manual_seed(0),
-        device=torch.device("cpu"),
-    )
+def _learner(amp: bool = False, clip_aware: bool = True, **overrides) -> MRPLLearner:
+    settings = {
+        "latent_size": 3,
+        "policy_hidden": (32, 32),
+        "critic_hidden": (32, 32),
+        "encoder_hidden": (24, 24),
+        "lr": 3e-4,
+        "gamma": 0.99,
+        "tau": 0.005,
+        "kl_weight": 0.1,
+        "policy_mean_reg": 1e-3,
+        "policy_std_reg": 1e-3,
+        "clip_aware_critic": clip_aware,
+        "amp_bf16": amp,
+        "scales": Scales(100.0, 0.002, 100.0),
+        "generator": torch.Generator().manual_seed(0),
+        "device": torch.device("cpu"),
+    }
+    return MRPLLearner(**{**settings, **overrides})
 
 
 def _rows(tasks: int, n: int, seed: int) -> torch.Tensor:
@@ -146,24 +147,7 @@ def test_bf16_autocast_losses_track_float32() -> None:
 def test_learned_temperature_tracks_the_target_entropy() -> None:
     """With a target entropy far below the policy's, alpha falls; without one it stays at 1."""
     fixed = _learner()
-    learner = MRPLLearner(
-        latent_size=3,
-        policy_hidden=(32, 32),
-        critic_hidden=(32, 32),
-        encoder_hidden=(24, 24),
-        lr=1e-2,
-        gamma=0.99,
-        tau=0.005,
-        kl_weight=0.1,
-        policy_mean_reg=1e-3,
-        policy_std_reg=1e-3,
-        clip_aware_critic=True,
-        amp_bf16=False,
-        scales=Scales(100.0, 0.002, 100.0),
-        generator=torch.Generator().manual_seed(0),
-        device=torch.device("cpu"),
-        target_entropy=-30.0,
-    )
+    learner = _learner(lr=1e-2, target_entropy=-30.0)
     g = torch.Generator().manual_seed(0)
     for i in range(5):
         out = learner.update(_rows(2, 16, 20 + i), _rows(2, 16, 40 + i), g)
