@@ -117,24 +117,34 @@ class SerialStepper:
 
 
 class BatchStepper:
-    """Steps the simulations of a persistent ``mujoco.batch.Batch`` (several threads, in C)."""
+    """Steps the simulations of a persistent ``mujoco.batch.Batch`` (several threads, in C).
+
+    Between chunks the executor runs in Python on one core while the batch's threads wait, so this
+    path is kept lean: a call on every simulation passes no ids (the batch skips their checks), and
+    the bound arrays are looked up once.
+    """
 
     def __init__(self, batch) -> None:
         self.batch = batch
         self._qpos = batch.bind("qpos")
         self._ctrl = batch.bind("ctrl")
+        self._sensordata = batch.bind("sensordata")
+        self._nsim = batch.nsim
 
     def __len__(self) -> int:
-        return self.batch.nsim
+        return self._nsim
 
     def step(self, ids: np.ndarray, nstep: int) -> None:
-        self.batch.step(ids=ids, nstep=nstep)
+        if len(ids) == self._nsim:  # ids are sorted and unique: every simulation
+            self.batch.step(nstep=nstep)
+        else:
+            self.batch.step(ids=ids, nstep=nstep)
 
     def qpos3(self, ids: np.ndarray) -> np.ndarray:
         return self._qpos[ids, :3]
 
     def sensors(self, ids: np.ndarray) -> np.ndarray:
-        return self.batch.bind("sensordata")[ids, :6]
+        return self._sensordata[ids, :6]
 
     def set_target(self, ids: np.ndarray, target: np.ndarray) -> None:
         self._ctrl[ids, :3] = target
@@ -211,29 +221,38 @@ _D2 = DELTA * DELTA
 
 
 def _run(stepper: Stepper, ids, goal, filt, tare, peak, substeps, guard, use_guard: bool) -> None:
+    """The chunk loop of Algorithm 3 on arrays, for the simulations ``ids`` (outputs updated in place).
+
+    The running rows are held as compact arrays that shrink as rows finish, and each row's results
+    are written back once, when it finishes: the Python between two Batch calls runs on one core
+    while the batch's threads wait, so it is kept to a fixed, small number of array operations.
+    """
     active = np.arange(len(ids))
-    for _ in range(MAX_CHUNKS):
-        sims = ids[active]
+    sims, g, ta, f, pk = ids, goal, tare, filt.copy(), peak.copy()
+    for c in range(1, MAX_CHUNKS + 1):
         stepper.step(sims, CHUNK)
-        substeps[active] += CHUNK
-        raw = tare[active] - stepper.sensors(sims)
-        f = FILTER_ALPHA * raw + _B * filt[active]
-        filt[active] = f
-        mag = np.sqrt((raw[:, 0] * raw[:, 0] + raw[:, 1] * raw[:, 1]) + raw[:, 2] * raw[:, 2])
-        peak[active] = np.maximum(peak[active], mag)
+        raw = ta - stepper.sensors(sims)
+        f = FILTER_ALPHA * raw + _B * f
+        sq = raw[:, :3] * raw[:, :3]
+        np.maximum(pk, np.sqrt((sq[:, 0] + sq[:, 1]) + sq[:, 2]), out=pk)
         pos = stepper.qpos3(sims)
-        e = pos - goal[active]
-        done = (e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]) + e[:, 2] * e[:, 2] <= _D2
+        e = pos - g
+        e *= e
+        done = (e[:, 0] + e[:, 1]) + e[:, 2] <= _D2
         if use_guard:
-            fired = (np.abs(f[:, 0]) > F_TS) | (np.abs(f[:, 1]) > F_TS) | (np.abs(f[:, 2]) > F_TS)
+            fired = np.abs(f[:, :3]).max(axis=1) > F_TS
             fired &= ~done
             if fired.any():
                 stepper.set_target(sims[fired], pos[fired])
                 guard[active[fired]] = True
                 done |= fired
-        if done.all():
+        if c == MAX_CHUNKS or done.all():
+            filt[active], peak[active], substeps[active] = f, pk, substeps[active] + c * CHUNK
             return
-        active = active[~done]
+        if done.any():
+            fin, keep = active[done], ~done
+            filt[fin], peak[fin], substeps[fin] = f[done], pk[done], substeps[fin] + c * CHUNK
+            active, sims, g, ta, f, pk = active[keep], sims[keep], g[keep], ta[keep], f[keep], pk[keep]
 
 
 def _execute_one(

@@ -7,21 +7,30 @@ fastest is kept, so that the ratios hold on a shared, noisy machine:
 * ``overhead`` = CPU time of the env's steps / CPU time of a raw ``mj_step(m, d, n)`` loop that
   replays the same chunks (same set-points and substeps from the same resets: the same
   trajectory bit for bit); goal <= 1.2;
-* ``speedup`` = wall time of serial rollouts / of batched rollouts on 2 threads; goal >= 1.6.
+* ``speedup`` = wall time of serial rollouts / of batched rollouts on 2 threads, with 20 to 160
+  episodes in flight (20 tasks x 1, 2, 4, 8 episodes); goal >= 1.7;
+* what bounds that speed-up (``test_what_bounds_the_batched_speedup``): the share of the batched
+  wall time spent in Python between chunks (one core, the batch's threads idle), how much the
+  batch's own calls gain from a second thread, and how much two independent processes gain on
+  this machine (its ceiling for this physics); from them, the speed-up Amdahl's law allows.
 
 No timed assertion: only that the numbers were measured.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 
 import mujoco
+import mujoco.batch
 import numpy as np
 import pytest
 
 from tasks import controllers, executor, suites
 from tasks.env import PegInHoleEnv
+from tasks.episode import draw_episode
+from tasks.scene import compile_scene
 
 pytestmark = pytest.mark.bench
 
@@ -102,19 +111,25 @@ def test_env_steps_per_second_and_overhead_over_raw_mj_step(benchmark, case):
     assert steps > 0 and np.isfinite(t_env / t_raw)
 
 
-def test_batched_rollouts_speedup_on_two_threads(benchmark):
+@pytest.mark.parametrize("episodes", [1, 2, 4, 8])
+def test_batched_rollouts_speedup_on_two_threads(benchmark, episodes):
+    """The speed-up on the 20 test tasks of ``sim`` with ``episodes`` episodes of each in flight.
+
+    It grows with the episodes stepped at once: each Algorithm 3 step ends with a tail of Batch
+    calls on the few simulations still moving, which a second thread helps little.
+    """
     suite = suites.load("sim", "test", 0)
     tasks = suite.task_ids
     policy = controllers.HandEngineeredPolicy()
 
     def batched():
-        return suite.sampler(0, batched=True, threads=2).rollouts(tasks, policy, 2)
+        return suite.sampler(0, batched=True, threads=2).rollouts(tasks, policy, episodes)
 
     trajs = benchmark(batched)
     t_serial, t_batched = [], []
     for _ in range(_rounds(benchmark)):  # alternate, keep the fastest of each: the machine is shared
         start = time.perf_counter()
-        serial = suite.sampler(0, batched=False).rollouts(tasks, policy, 2)
+        serial = suite.sampler(0, batched=False).rollouts(tasks, policy, episodes)
         t_serial.append(time.perf_counter() - start)
         start = time.perf_counter()
         again = batched()
@@ -122,12 +137,150 @@ def test_batched_rollouts_speedup_on_two_threads(benchmark):
     t_serial, t_batched = min(t_serial), min(t_batched)
     steps = sum(len(t) for t in serial)
     benchmark.extra_info.update(
+        episodes_in_flight=len(serial),
         speedup=t_serial / t_batched,
         serial_steps_per_s=steps / t_serial,
         batched_steps_per_s=steps / t_batched,
     )
     print(
-        f"\nbatched on 2 threads: {steps / t_batched:.0f} env steps/s, serial {steps / t_serial:.0f}, "
-        f"speed-up {t_serial / t_batched:.2f}x"
+        f"\nbatched on 2 threads, {len(serial)} episodes in flight: {steps / t_batched:.0f} env steps/s, "
+        f"serial {steps / t_serial:.0f}, speed-up {t_serial / t_batched:.2f}x"
     )
-    assert len(trajs) == len(again) == 2 * len(tasks)
+    assert len(trajs) == len(again) == episodes * len(tasks)
+
+
+def _timed_batched(suite, threads: int) -> tuple[float, list[tuple[int, float]]]:
+    """Wall time of one batched rollout of the bench, and (sims, seconds) of every Batch call in it."""
+    calls: list[tuple[int, float]] = []
+    step = executor.BatchStepper.step
+
+    def timed(self, ids, nstep):
+        start = time.perf_counter()
+        step(self, ids, nstep)
+        calls.append((len(ids), time.perf_counter() - start))
+
+    executor.BatchStepper.step = timed
+    try:
+        start = time.perf_counter()
+        policy = controllers.HandEngineeredPolicy()
+        suite.sampler(0, batched=True, threads=threads).rollouts(suite.task_ids, policy, 2)
+        return time.perf_counter() - start, calls
+    finally:
+        executor.BatchStepper.step = step
+
+
+def _one_thread_copy(barrier, out) -> None:
+    """A process that runs the bench's batched rollouts on one thread, timed from a common start."""
+    suite = suites.load("sim", "test", 0)
+    policy = controllers.HandEngineeredPolicy()
+    suite.sampler(0, batched=True, threads=1).rollouts(suite.task_ids, policy, 2)  # scenes compiled
+    barrier.wait()
+    start = time.perf_counter()
+    suite.sampler(0, batched=True, threads=1).rollouts(suite.task_ids, policy, 2)
+    out.put(time.perf_counter() - start)
+
+
+def _two_copies_scaling(rounds: int) -> float:
+    """Throughput of two concurrent one-thread copies over one copy alone: the machine's 2-core ceiling.
+
+    The fastest of ``rounds`` runs of each, as for the other ratios.
+    """
+    ctx = multiprocessing.get_context("fork")  # the children use only MuJoCo and numpy
+    fastest = {1: np.inf, 2: np.inf}
+    for _ in range(rounds):
+        for copies in (1, 2):
+            barrier, out = ctx.Barrier(copies), ctx.Queue()
+            procs = [ctx.Process(target=_one_thread_copy, args=(barrier, out)) for _ in range(copies)]
+            for proc in procs:
+                proc.start()
+            fastest[copies] = min(fastest[copies], max(out.get(timeout=120) for _ in procs))
+            for proc in procs:
+                proc.join()
+    return 2 * fastest[1] / fastest[2]
+
+
+def _contact_over_free_cost(rounds: int) -> float:
+    """Cost of a chunk on a peg pressed onto the plate over one in free space (one thread).
+
+    16 simulations of one ``sim`` task, either all pressed onto the plate 6 mm beside the hole, 1 mm
+    below the rim (in contact), or all at the start pose in free space. How uneven the simulations
+    of one Batch call can be, which is what leaves a thread waiting when a call has only a few.
+    """
+    suite = suites.load("sim", "test", 0)
+    spec = suite.tasks[suite.task_ids[0]]
+    init = draw_episode(spec, np.random.default_rng(0))
+    model = compile_scene(spec.peg).model
+
+    def call_time(pose: np.ndarray) -> float:
+        batch = mujoco.batch.Batch(model, 16, nthread=1, persistent=True)
+        batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        batch.bind("qpos")[:, :3] = batch.bind("ctrl")[:, :3] = pose
+        batch.forward()
+        batch.step(nstep=200)  # settle
+        start = time.perf_counter()
+        for _ in range(100):
+            batch.step(nstep=executor.CHUNK)
+        return time.perf_counter() - start
+
+    pressed = init.start + np.array([0.006, 0.0, -0.011])
+    return min(call_time(pressed) for _ in range(rounds)) / min(call_time(init.start) for _ in range(rounds))
+
+
+CALL_SIZES = ((1, 1), (2, 3), (4, 7), (8, 15), (16, 10**6))
+
+
+def test_what_bounds_the_batched_speedup(benchmark):
+    """Split the batched rollout's wall time (40 episodes in flight) into physics and Python.
+
+    Both thread counts give bit-identical trajectories, hence the same sequence of Batch calls, so
+    their physics times compare call for call: ``scaling_by_call_size`` is the second thread's gain
+    on calls of 1, 2-3, 4-7, 8-15 and 16 or more simulations. ``amdahl_bound`` is the speed-up the
+    sampler would reach if its Batch calls scaled like two independent processes, with its Python
+    unchanged; ``bound_without_python`` drops the Python too. ``contact_over_free_cost``
+    says how uneven the simulations of one call can be.
+    """
+    suite = suites.load("sim", "test", 0)
+    benchmark.pedantic(_timed_batched, args=(suite, 2), rounds=1, iterations=1)
+    serial, one, two = [], [], []
+    for _ in range(_rounds(benchmark)):  # alternate, keep the fastest of each: the machine is shared
+        start = time.perf_counter()
+        suite.sampler(0, batched=False).rollouts(suite.task_ids, controllers.HandEngineeredPolicy(), 2)
+        serial.append(time.perf_counter() - start)
+        one.append(_timed_batched(suite, 1))
+        two.append(_timed_batched(suite, 2))
+    sizes = np.array([k for k, _ in one[0][1]])
+    for _, calls in one + two:
+        assert np.array_equal([k for k, _ in calls], sizes), "1 and 2 threads made different Batch calls"
+    t_serial = min(serial)
+    t_two, calls_two = min(two, key=lambda run: run[0])
+    python_two = t_two - sum(t for _, t in calls_two)  # the fastest round's own split
+    # Each call's fastest time over the rounds, for each thread count: the physics alone.
+    call_one = np.min([[t for _, t in calls] for _, calls in one], axis=0)
+    call_two = np.min([[t for _, t in calls] for _, calls in two], axis=0)
+    ceiling = _two_copies_scaling(_rounds(benchmark))
+    contact_cost = _contact_over_free_cost(_rounds(benchmark))
+    by_size = {}
+    for lo, hi in CALL_SIZES:
+        sel = (sizes >= lo) & (sizes <= hi)
+        name = f"{lo}+" if hi > sizes.max() else (f"{lo}" if lo == hi else f"{lo}-{hi}")
+        by_size[name] = dict(
+            calls=int(sel.sum()),
+            physics_share=float(call_one[sel].sum() / call_one.sum()),
+            scaling=float(call_one[sel].sum() / call_two[sel].sum()),
+        )
+    info = dict(
+        speedup=t_serial / t_two,
+        python_share=python_two / t_two,
+        batch_physics_scaling=call_one.sum() / call_two.sum(),
+        two_process_scaling=ceiling,
+        amdahl_bound=t_serial / (python_two + call_one.sum() / ceiling),
+        bound_without_python=t_serial / (call_one.sum() / ceiling),
+        batch_calls=len(sizes),
+        contact_over_free_cost=contact_cost,
+    )
+    benchmark.extra_info.update(info, scaling_by_call_size=by_size)
+    print("\n" + ", ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in info.items()))
+    parts = [f"{k} sims {v['scaling']:.2f} ({v['physics_share']:.0%} of physics)" for k, v in by_size.items()]
+    print("2-thread scaling by call size: " + ", ".join(parts))
+    assert all(np.isfinite(v) and v > 0 for v in info.values())
+    assert sum(v["calls"] for v in by_size.values()) == len(sizes)
