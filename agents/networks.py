@@ -36,6 +36,15 @@ def _uniform(
     return values.to(device)
 
 
+def _layer_bounds(sizes: Sequence[int]) -> list[tuple[int, int, float]]:
+    """(fan_in, fan_out, init bound) of each layer: 1/sqrt(fan_in), the last ``LAST_LAYER_INIT``."""
+    last = len(sizes) - 2
+    return [
+        (fan_in, fan_out, LAST_LAYER_INIT if i == last else 1.0 / math.sqrt(fan_in))
+        for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True))
+    ]
+
+
 class MLP(nn.Module):
     """FC-ReLU-...-FC: hidden layers with ReLU, a linear output layer.
 
@@ -57,8 +66,7 @@ class MLP(nn.Module):
         sizes = [in_dim, *hidden, out_dim]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
-        for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
-            bound = LAST_LAYER_INIT if i == len(sizes) - 2 else 1.0 / math.sqrt(fan_in)
+        for fan_in, fan_out, bound in _layer_bounds(sizes):
             self.weights.append(nn.Parameter(_uniform((fan_in, fan_out), bound, generator, device)))
             self.biases.append(nn.Parameter(_uniform((fan_out,), bound, generator, device)))
 
@@ -96,8 +104,7 @@ class EnsembleMLP(nn.Module):
         sizes = [in_dim, *hidden, out_dim]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
-        for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
-            bound = LAST_LAYER_INIT if i == len(sizes) - 2 else 1.0 / math.sqrt(fan_in)
+        for fan_in, fan_out, bound in _layer_bounds(sizes):
             # Member by member, so each member's init equals that of a lone MLP drawn in turn.
             w = torch.stack([_uniform((fan_in, fan_out), bound, generator, device) for _ in range(members)])
             b = torch.stack([_uniform((1, fan_out), bound, generator, device) for _ in range(members)])

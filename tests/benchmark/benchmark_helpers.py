@@ -25,6 +25,16 @@ TINY = [
     "run.skip=[]",  # the tests pick their own grid (the profile's skip list names cells outside it)
 ]
 
+BACKEND_GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg", "--suites", "sim", "pegs14", "--seeds", "1"]
+"""The grid every backend runs in the backend tests (local and on a real Ray cluster): 9 cells."""
+BACKEND_SETS = [
+    *TINY,
+    "methods.mrpl-noresi.policy_hidden=[32, 32]",
+    "methods.mrpl-noresi.critic_hidden=[32, 32]",
+    "methods.mrpl-noresi.encoder_hidden=[32, 32]",
+    "methods.maml.hidden_sizes=[16]",
+]
+
 
 def cli_args(results: Path, *extra: str, sets: list[str] = TINY, profile: str = "smoke") -> list[str]:
     args = ["run", "--profile", profile, "--results", str(results)]

@@ -4,22 +4,13 @@ a failed cell fails only the cells that need it, with a summary and a non-zero e
 from __future__ import annotations
 
 import pytest
-from benchmark_helpers import TINY, cli_args, run_cli, snapshot
-
-GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg", "--suites", "sim", "pegs14", "--seeds", "1"]
-SETS = [
-    *TINY,
-    "methods.mrpl-noresi.policy_hidden=[32, 32]",
-    "methods.mrpl-noresi.critic_hidden=[32, 32]",
-    "methods.mrpl-noresi.encoder_hidden=[32, 32]",
-    "methods.maml.hidden_sizes=[16]",
-]
+from benchmark_helpers import BACKEND_GRID, BACKEND_SETS, TINY, cli_args, run_cli, snapshot
 
 
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     root = tmp_path_factory.mktemp("serial")
-    out = run_cli(cli_args(root, *GRID, "--backend", "serial", sets=SETS))
+    out = run_cli(cli_args(root, *BACKEND_GRID, "--backend", "serial", sets=BACKEND_SETS))
     assert out.returncode == 0, out.stderr
     files = snapshot(root / "smoke")
     assert len([f for f in files if f.endswith("DONE")]) == 9
@@ -28,7 +19,8 @@ def serial(tmp_path_factory):
 
 @pytest.mark.parametrize("backend", ["local", "ray"])
 def test_backend_agrees_with_serial_bit_for_bit(tmp_path, serial, backend):
-    out = run_cli(cli_args(tmp_path, *GRID, "--backend", backend, "--workers", "2", sets=SETS))
+    args = cli_args(tmp_path, *BACKEND_GRID, "--backend", backend, "--workers", "2", sets=BACKEND_SETS)
+    out = run_cli(args)
     assert out.returncode == 0, out.stderr
     assert snapshot(tmp_path / "smoke") == serial
 

@@ -21,16 +21,8 @@ import time
 from pathlib import Path
 
 import pytest
-from benchmark_helpers import REPO, TINY, cli_args, run_cli, snapshot
+from benchmark_helpers import BACKEND_GRID, BACKEND_SETS, REPO, cli_args, run_cli, snapshot
 
-GRID = ["--methods", "mrpl", "pearl", "maml", "he-dg", "--suites", "sim", "pegs14", "--seeds", "1"]
-SETS = [
-    *TINY,
-    "methods.mrpl-noresi.policy_hidden=[32, 32]",
-    "methods.mrpl-noresi.critic_hidden=[32, 32]",
-    "methods.mrpl-noresi.encoder_hidden=[32, 32]",
-    "methods.maml.hidden_sizes=[16]",
-]
 WORKER_PORTS = 40
 """Ports reserved for the worker processes of each node (Ray's --min/max-worker-port range)."""
 
@@ -207,10 +199,14 @@ def cluster(tmp_path_factory, request):
 
 def test_cluster_run_gives_the_local_backends_bytes(cluster, tmp_path):
     address, env = cluster
-    local = run_cli(cli_args(tmp_path / "local", *GRID, "--backend", "local", "--workers", "2", sets=SETS))
+    local = run_cli(
+        cli_args(tmp_path / "local", *BACKEND_GRID, "--backend", "local", "--workers", "2", sets=BACKEND_SETS)
+    )
     assert local.returncode == 0, local.stderr
     remote = run_cli(
-        cli_args(tmp_path / "cluster", *GRID, "--backend", "ray", "--address", address, sets=SETS),
+        cli_args(
+            tmp_path / "cluster", *BACKEND_GRID, "--backend", "ray", "--address", address, sets=BACKEND_SETS
+        ),
         env={"RAY_AUTH_TOKEN_PATH": env["RAY_AUTH_TOKEN_PATH"], "RAY_USAGE_STATS_ENABLED": "0"},
     )
     assert remote.returncode == 0, remote.stderr[-3000:]
