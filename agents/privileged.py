@@ -50,7 +50,7 @@ from agents.interface import Adapter, Sampler
 from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, transition_rows
 from agents.mrpl_learner import ToldLatents
 from agents.replay import COLUMNS, ROW_DIM, TaskReplay
-from tasks.controllers import KP_ALIGN, KP_INSERT, ExpertPolicy
+from tasks.controllers import KP_ALIGN, KP_INSERT
 from tasks.trajectory import Trajectory
 
 LATENT_UNIT = 1000.0
@@ -181,8 +181,9 @@ class PrivilegedAdapter(MRPLAdapter):
 class PrivilegedAgent(MRPLAgent):
     """The residual SAC trained with z told by a ``tasks.suites.TaskOracle``; see the module docstring.
 
-    Privileged: the runner hands it an oracle (``attach_oracle``) over the training and test tasks;
-    without one, training and the ``truth`` adaptation fail with a one-line error.
+    Privileged: the runner hands it an oracle (``attach_oracle``) over the training and test tasks,
+    its only source of privileged knowledge (the told z and the expert's demonstrations in
+    training); without one, training and the ``truth`` adaptation fail with a one-line error.
     """
 
     privileged = True
@@ -256,7 +257,8 @@ class PrivilegedAgent(MRPLAgent):
 
     def _initial_collection(self, sampler: Sampler, train_ids: list[int]) -> None:
         super()._initial_collection(sampler, train_ids)
-        demos = sampler.rollouts(train_ids, ExpertPolicy(), self.config.demos_per_task)
+        # the expert's episodes aim at each episode's true goal: only the oracle can roll them out
+        demos = self._need_oracle().expert_rollouts(sampler, train_ids, self.config.demos_per_task)
         for demo in demos:
             self.demo_buffer.add(demo.task_id, transition_rows(demo, residual=True))
             self._demo_lengths.setdefault(demo.task_id, []).append(len(demo))

@@ -11,9 +11,11 @@ Policies (all implement ``tasks.policy.Policy``):
 * ``HandEngineeredPolicy()`` -- HE-NG, the controller on the noisy assumed goal;
   ``HandEngineeredPolicy(goals={task_id: goal})`` -- HE-DG, aimed at a per-task goal in the
   state frame (the last state of the task's demonstration).
-* ``ExpertPolicy()`` -- the controller with the accurate goal: the true fully inserted position
-  of the peg as it sits in the gripper. It is *privileged*: the rollout code tells it, after every
-  reset, where that goal lies in each episode's state frame (``set_true_goals``).
+* ``ExpertPolicy(goals)`` -- the controller with the accurate goal: the true fully inserted
+  position of the peg as it sits in the gripper, (N, 3) in each episode's state frame. It is
+  *privileged*, and only what holds the truth builds one: ``TaskOracle.expert_rollouts`` (handed
+  to privileged methods only), ``Suite.demonstration``, or a caller that drew the resets itself.
+  The rollout code never hands a policy the goals.
 """
 
 from __future__ import annotations
@@ -63,21 +65,23 @@ class HandEngineeredPolicy:
 
 
 class ExpertPolicy:
-    """pi_H with the accurate goal (true hole position, true peg pose): the demonstrator."""
+    """pi_H with the accurate goal (true hole position, true peg pose): the demonstrator.
 
-    privileged = True
+    ``goals`` (N, 3) holds the true goal of each row of the one batch it is reset for, in that
+    episode's state frame (``tasks.episode.EpisodeFrame.true_goal_state``).
+    """
 
-    def __init__(self) -> None:
-        self._goal: np.ndarray | None = None
+    def __init__(self, goals: np.ndarray) -> None:
+        goals = np.asarray(goals, dtype=float)
+        if goals.ndim != 2 or goals.shape[1] != 3:
+            raise ValueError(f"ExpertPolicy needs (N, 3) goals, one per episode row, got shape {goals.shape}")
+        self._goal = goals
 
     def reset(self, task_ids: Sequence[int]) -> None:
-        self._goal = None
-
-    def set_true_goals(self, goals: np.ndarray) -> None:
-        """(N, 3) true fully inserted positions in each episode's state frame (set by the rollout)."""
-        self._goal = np.asarray(goals, dtype=float)
+        if len(task_ids) != len(self._goal):
+            raise ValueError(
+                f"ExpertPolicy holds goals for {len(self._goal)} episode rows, reset with {len(task_ids)}"
+            )
 
     def act(self, obs: np.ndarray, step: int) -> np.ndarray:
-        if self._goal is None:
-            raise RuntimeError("ExpertPolicy needs set_true_goals() after reset (use a RolloutSampler)")
         return pi_h(obs, step, self._goal)

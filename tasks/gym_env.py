@@ -23,8 +23,11 @@ the suite's tasks are drawn from, 0 as in the benchmark) pick the task.
 * Action: a displacement, ``Box(-ACTION_LIMIT, ACTION_LIMIT, (3,))`` m; larger ones are clipped.
 * ``terminated``: the peg was inserted (a terminal state); ``truncated``: the 50-step time limit.
 * ``info``: ``success``, ``insertion_step``, ``peak_force``, ``wrench``, ``guard``, ``lifted``,
-  ``substeps``, ``warnings``, ``action`` (the executed u') and the privileged quantities
-  (``true_rel_pos``, ``true_goal_state``, ``grasp_error``, ``state_noise``), for analysis only.
+  ``substeps``, ``warnings``, ``action`` (the executed u'). The privileged quantities
+  (``PRIVILEGED_KEYS``: ``true_rel_pos``, ``true_goal_state``, ``grasp_error``, ``state_noise``)
+  would tell an agent the answer, so they join ``info`` only in an env made with
+  ``privileged_info=True``, an explicit opt-in for analysis; ``privileged_info()`` reads them on
+  request either way.
 * Seeding: ``reset(seed=s)`` reseeds the reset draws (gymnasium's ``np_random``, i.e.
   ``numpy.random.default_rng(s)``), so the episode equals the first one of
   ``PegInHoleEnv(spec, s)``; two ``reset(seed=s)`` give identical states.
@@ -49,13 +52,18 @@ from tasks import render, suites
 from tasks.controllers import ACTION_LIMIT
 
 ENV_ID = "mrpl_bench/PegInHole-v0"
+PRIVILEGED_KEYS = ("true_rel_pos", "true_goal_state", "grasp_error", "state_noise")
+"""The keys of ``info`` that only an env made with ``privileged_info=True`` fills."""
 STATE_BOUND = 1.0
 """Half-width of the observation Box (m). An episode starts within 30 mm of the goal and a step moves
 the set-point by at most 2 mm per axis (plus a 3 mm lift), so 50 steps stay well inside 1 m."""
 
 
 class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
-    """One task of a suite (see the module docstring); ``dm_env`` is the wrapped ``PegInHoleEnv``."""
+    """One task of a suite (see the module docstring); ``dm_env`` is the wrapped ``PegInHoleEnv``.
+
+    ``privileged_info=True`` adds the privileged quantities to every ``info`` (for analysis only:
+    an agent that reads them is no longer a fair benchmark entry)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
@@ -66,6 +74,7 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         task_id: int | None = None,
         suite_seed: int = 0,
         render_mode: str | None = None,
+        privileged_info: bool = False,
     ) -> None:
         tasks = suites.load(suite, split, suite_seed)
         if task_id is None:
@@ -81,6 +90,7 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.label = tasks.label(self.task_id)
         self.dm_env = tasks.env(self.task_id)
         self.render_mode = render_mode
+        self.with_privileged_info = bool(privileged_info)
         self.observation_space = spaces.Box(-STATE_BOUND, STATE_BOUND, shape=(3,), dtype=np.float64)
         self.action_space = spaces.Box(-ACTION_LIMIT, ACTION_LIMIT, shape=(3,), dtype=np.float64)
         self._running = False
@@ -92,8 +102,8 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.dm_env.reseed(self.np_random)
         ts = self.dm_env.reset()
         self._running = True
-        info = {"success": False, "wrench": ts.observation["wrench"].copy(), **self.dm_env.privileged_info()}
-        return ts.observation["state"].copy(), info
+        info = {"success": False, "wrench": ts.observation["wrench"].copy()}
+        return ts.observation["state"].copy(), self._with_privileged(info)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._running:
@@ -102,12 +112,15 @@ class PegInHoleGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         terminated = ts.last() and ts.discount == 0.0
         truncated = ts.last() and not terminated
         self._running = not ts.last()
-        info = {
-            **self.dm_env.last_info,
-            "wrench": ts.observation["wrench"].copy(),
-            **self.dm_env.privileged_info(),
-        }
+        info = {**self.dm_env.last_info, "wrench": ts.observation["wrench"].copy()}
+        info = self._with_privileged(info)
         return ts.observation["state"].copy(), float(ts.reward), bool(terminated), bool(truncated), info
+
+    def _with_privileged(self, info: dict[str, Any]) -> dict[str, Any]:
+        """``info`` with the privileged quantities when opted in, else with none of them."""
+        if self.with_privileged_info:
+            return {**info, **self.dm_env.privileged_info()}
+        return {k: v for k, v in info.items() if k not in PRIVILEGED_KEYS}
 
     def privileged_info(self) -> dict[str, np.ndarray]:
         """The current episode's privileged quantities (``PegInHoleEnv.privileged_info``)."""

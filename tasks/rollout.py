@@ -17,6 +17,11 @@ executor on the same numbers in the same order, and give bit-identical trajector
 Randomness: the sampler owns one ``numpy.random.Generator``; each ``rollouts`` call draws the
 resets of its rows from it in row order. ``state_dict`` saves the generator's state and the
 env-step counter, so a resumed run continues bit-identically.
+
+Privileged knowledge: a rollout hands a policy its states and nothing else. The one way to roll
+out on an episode's true goal is ``tasks.suites.TaskOracle.expert_rollouts``, which the runner
+hands only to methods registered as privileged; it draws its rows through this sampler's
+``_draw`` and steps them with ``_run``, exactly as ``rollouts`` does.
 """
 
 from __future__ import annotations
@@ -33,12 +38,16 @@ import numpy as np
 from tasks import executor
 from tasks.episode import EpisodeInit, Episodes, TaskSpec, apply_episode, draw_episode, reset_data
 from tasks.policy import Policy
+from tasks.runtime import DEFAULT_RUNTIME
 from tasks.scene import compile_scene
 from tasks.trajectory import Trajectory
 
 
 class RolloutSampler:
-    """Rollouts on a fixed set of tasks, with its own seeded generator and an env-step counter."""
+    """Rollouts on a fixed set of tasks, with its own seeded generator and an env-step counter.
+
+    The task specs are private (``_tasks``): they hold each task's hole-position error, which an
+    agent must not read; agents see the task ids only."""
 
     def __init__(
         self,
@@ -46,14 +55,14 @@ class RolloutSampler:
         task_ids: Sequence[int],
         rng: np.random.Generator,
         batched: bool = True,
-        threads: int = 2,
+        threads: int = DEFAULT_RUNTIME.sim_threads,
     ) -> None:
         unknown = [t for t in task_ids if t not in tasks]
         if unknown:
             raise KeyError(f"RolloutSampler: unknown task ids {unknown}")
         if threads < 1:
             raise ValueError(f"RolloutSampler: threads must be >= 1, got {threads}")
-        self.tasks = tasks
+        self._tasks = tasks
         self.task_ids = list(task_ids)
         self.rng = rng
         self.batched = batched
@@ -62,15 +71,29 @@ class RolloutSampler:
 
     # --- Sampler protocol ------------------------------------------------------------------
     def rollouts(self, task_ids: Sequence[int], policy: Policy, episodes: int = 1) -> list[Trajectory]:
+        return self._run(*self._draw(task_ids, episodes), policy)
+
+    def _draw(
+        self, task_ids: Sequence[int], episodes: int
+    ) -> tuple[list[int], list[TaskSpec], list[EpisodeInit]]:
+        """The rows of a ``rollouts`` call (task-major) and their resets, drawn from the generator.
+
+        Private: a reset holds privileged draws (state noise, grasp error); only the task oracle
+        reads them, to aim the expert."""
         if episodes < 1:
             raise ValueError(f"episodes must be >= 1, got {episodes}")
         task_ids = [int(t) for t in task_ids]
-        unknown = [t for t in task_ids if t not in self.tasks]
+        unknown = [t for t in task_ids if t not in self._tasks]
         if unknown:
             raise KeyError(f"unknown task ids {unknown}")
         rows = [t for t in task_ids for _ in range(episodes)]
-        specs_ = [self.tasks[t] for t in rows]
-        inits = [draw_episode(s, self.rng) for s in specs_]
+        specs_ = [self._tasks[t] for t in rows]
+        return rows, specs_, [draw_episode(s, self.rng) for s in specs_]
+
+    def _run(
+        self, rows: list[int], specs_: list[TaskSpec], inits: list[EpisodeInit], policy: Policy
+    ) -> list[Trajectory]:
+        """Roll ``policy`` out on rows drawn by ``_draw``, counting their env steps."""
         trajs = run_episodes(rows, specs_, inits, policy, batched=self.batched, threads=self.threads)
         self.env_steps += sum(len(t) for t in trajs)
         return trajs
@@ -143,15 +166,13 @@ def run_episodes(
     inits: list[EpisodeInit],
     policy: Policy,
     batched: bool = True,
-    threads: int = 2,
+    threads: int = DEFAULT_RUNTIME.sim_threads,
 ) -> list[Trajectory]:
     """Roll ``policy`` out on one episode per row (task ``rows[i]``, reset ``inits[i]``)."""
     n = len(rows)
     sims = _Sims(specs_, inits, batched, threads)
     eps = Episodes(specs_, inits, sims.steppers, sims.tare)
     policy.reset(rows)
-    if getattr(policy, "privileged", False):
-        policy.set_true_goals(eps.frame.true_goal_state())
 
     T_max = eps.max_steps
     obs = np.zeros((T_max + 1, n, 3))

@@ -28,14 +28,17 @@ as the paper deploys its simulated policy).
 Privileged knowledge (:class:`TaskOracle`, from :meth:`Suite.oracle`) is the task's *goal
 offset*: where the true goal lies relative to the assumed one in the state frame, as far as it is
 fixed per task (the hole-position error, minus the fixed state noise on ``sim-tasknoise``), and
-the part of a reset that a demonstration of the task cannot reveal (the per-reset state noise).
-Only methods that declare themselves privileged are handed one.
+the part of a reset that a demonstration of the task cannot reveal (the per-reset state noise),
+and the expert's episodes (:meth:`TaskOracle.expert_rollouts`: pi_H aimed at each episode's true
+goal). Only methods registered as privileged are handed one (``benchmark.sessions.make_agent``):
+it is the one door to privileged knowledge, since a rollout hands a policy its states only. The
+suite's own demonstrations aim the expert from the resets the suite draws itself.
 """
 
 from __future__ import annotations
 
 import zlib
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +46,9 @@ import numpy as np
 from tasks import pegs
 from tasks.controllers import ExpertPolicy
 from tasks.env import MM, PegInHoleEnv, TaskSpec, draw_episode
+from tasks.episode import EpisodeFrame
 from tasks.rollout import RolloutSampler, run_episodes
+from tasks.runtime import DEFAULT_RUNTIME
 from tasks.trajectory import Trajectory
 
 SIM_TRAIN, SIM_TEST = 40, 20
@@ -107,10 +112,13 @@ class Suite:
         if task_id not in self._demos:
             rng = np.random.default_rng(self._seq(task_id, _tag("demo")))
             init = draw_episode(spec, rng)
-            self._demos[task_id] = run_episodes([task_id], [spec], [init], ExpertPolicy(), batched=False)[0]
+            expert = ExpertPolicy(EpisodeFrame([spec], [init]).true_goal_state())
+            self._demos[task_id] = run_episodes([task_id], [spec], [init], expert, batched=False)[0]
         return self._demos[task_id]
 
-    def sampler(self, seed: int = 0, batched: bool = True, threads: int = 2) -> RolloutSampler:
+    def sampler(
+        self, seed: int = 0, batched: bool = True, threads: int = DEFAULT_RUNTIME.sim_threads
+    ) -> RolloutSampler:
         """A RolloutSampler over this split's tasks, its resets drawn from ``seed``."""
         rng = np.random.default_rng(self._seq(_tag("sampler"), seed))
         return RolloutSampler(self.tasks, self.task_ids, rng, batched=batched, threads=threads)
@@ -153,6 +161,21 @@ class TaskOracle:
 
     def reset_uncertainty(self, task_id: int) -> float:
         return float(self._spec(task_id).state_noise)
+
+    def expert_rollouts(
+        self, sampler: RolloutSampler, task_ids: Sequence[int], episodes: int = 1
+    ) -> list[Trajectory]:
+        """``sampler.rollouts(task_ids, expert, episodes)`` for the expert (pi_H aimed at each
+        episode's true goal): the same resets from the sampler's generator, the same env steps
+        counted; the goals come from this oracle's task specs and the drawn resets."""
+        if not isinstance(sampler, RolloutSampler):
+            raise TypeError(
+                f"expert_rollouts needs a tasks.rollout.RolloutSampler, got {type(sampler).__name__}"
+            )
+        known = {int(t): self._spec(t) for t in task_ids}  # an unknown task fails before any draw
+        rows, specs_, inits = sampler._draw(task_ids, episodes)
+        goals = EpisodeFrame([known[t] for t in rows], inits).true_goal_state()
+        return sampler._run(rows, specs_, inits, ExpertPolicy(goals))
 
 
 @dataclass(frozen=True)

@@ -12,36 +12,37 @@ import pytest
 
 from tasks import controllers, executor, suites
 from tasks.env import PegInHoleEnv
+from tasks.episode import EpisodeFrame
 from tasks.rollout import run_episodes
 
 
 class _Jittered:
     """pi_H plus a fixed sequence of large perturbations (clipped actions, wall contacts, lifts).
 
-    With ``privileged`` it aims at the true goal, which the rollout code (or the test, for the
-    env) hands it through ``set_true_goals`` as it does to the expert.
+    With ``goal`` (1, 3) it aims at that goal (the true one, which the test reads from the env).
     """
 
-    def __init__(self, seed: int, privileged: bool = False, scale: float = 4e-3) -> None:
+    def __init__(self, seed: int, goal=None, scale: float = 4e-3) -> None:
         self.kicks = np.random.default_rng(seed).uniform(-scale, scale, size=(60, 3))
-        self.privileged = privileged
-        self.goal = None
+        self.goal = goal
 
     def reset(self, task_ids):
-        self.goal = None
-
-    def set_true_goals(self, goals):
-        self.goal = goals
+        pass
 
     def act(self, obs, step):
         return controllers.pi_h(obs, step, self.goal) + self.kicks[step] * (step % 3 == 1)
 
 
-def _env_episode(env: PegInHoleEnv, policy) -> dict:
+def _expert(spec, init):
+    """The expert aimed at the true goal of the reset ``init`` of ``spec``."""
+    return controllers.ExpertPolicy(EpisodeFrame([spec], [init]).true_goal_state())
+
+
+def _env_episode(env: PegInHoleEnv, make_policy) -> dict:
+    """One episode of the env; ``make_policy(env)`` builds the policy after the reset."""
     ts = env.reset()
+    policy = make_policy(env)
     policy.reset([0])
-    if getattr(policy, "privileged", False):
-        policy.set_true_goals(env.expert_goal()[None])
     obs, act, rew, suc, rel, wrench, peak = [ts.observation["state"]], [], [], [], [], [], []
     k = guards = 0
     while not ts.last():
@@ -88,8 +89,14 @@ def test_env_and_batched_sampler_give_identical_episodes(name, split, task, priv
     sampler = suite.sampler(3, batched=True, threads=2)
     env = suite.env(task)
     env.reseed(copy.deepcopy(sampler.rng))  # the env's next reset draws what the sampler's next row draws
-    env_ep = _env_episode(env, _Jittered(task, privileged))
-    traj = sampler.rollouts([task], _Jittered(task, privileged), 1)[0]
+    goals = []  # the true goal of the env's reset, which is the sampler's next reset too
+
+    def jittered(env):
+        goals.append(env.expert_goal()[None] if privileged else None)
+        return _Jittered(task, goals[0])
+
+    env_ep = _env_episode(env, jittered)
+    traj = sampler.rollouts([task], _Jittered(task, goals[0]), 1)[0]
     _assert_same(env_ep, traj)
     assert traj.succeeded == env.last_info["success"]
     # The jitter reaches the clip and pushes into walls (Algorithm 3's force guard fires).
@@ -101,12 +108,22 @@ def test_env_and_expert_demonstration_path_agree(name, task):
     """The expert as ``Suite.demonstration`` runs it (serial ``run_episodes``) and as the env runs it."""
     suite = suites.load(name, "test")
     env = suite.env(task, seed=2)
-    env_ep = _env_episode(env, controllers.ExpertPolicy())
-    traj = run_episodes(
-        [task], [suite.spec(task)], [env.task.init], controllers.ExpertPolicy(), batched=False
-    )[0]
+    env_ep = _env_episode(env, lambda env: controllers.ExpertPolicy(env.expert_goal()[None]))
+    spec, init = suite.spec(task), env.task.init
+    traj = run_episodes([task], [spec], [init], _expert(spec, init), batched=False)[0]
     _assert_same(env_ep, traj)
     assert traj.succeeded and env.last_info["insertion_step"] == traj.insertion_step == len(traj)
+
+
+@pytest.mark.parametrize("name,task", [("sim", 41), ("pegs14", 7)])
+def test_env_and_the_oracles_expert_rollouts_agree(name, task):
+    """The expert as privileged training rolls it out (``TaskOracle.expert_rollouts``, batched)."""
+    suite = suites.load(name, "test")
+    sampler = suite.sampler(6, batched=True, threads=2)
+    env = suite.env(task)
+    env.reseed(copy.deepcopy(sampler.rng))
+    env_ep = _env_episode(env, lambda env: controllers.ExpertPolicy(env.expert_goal()[None]))
+    _assert_same(env_ep, suite.oracle().expert_rollouts(sampler, [task], 1)[0])
 
 
 @pytest.mark.parametrize("name,task", [("sim", 41), ("pegs14", 7)])
@@ -114,10 +131,9 @@ def test_env_and_serial_run_episodes_agree_without_termination_at_success(name, 
     """The time-limit rule too: with ``terminate_on_success`` off both paths run all 50 steps."""
     spec = dataclasses.replace(suites.load(name, "test").spec(task), terminate_on_success=False)
     env = PegInHoleEnv(spec, 5)
-    env_ep = _env_episode(env, _Jittered(1, privileged=True, scale=1e-3))
-    traj = run_episodes(
-        [task], [spec], [env.task.init], _Jittered(1, privileged=True, scale=1e-3), batched=False
-    )[0]
+    env_ep = _env_episode(env, lambda env: _Jittered(1, env.expert_goal()[None], scale=1e-3))
+    goal = EpisodeFrame([spec], [env.task.init]).true_goal_state()
+    traj = run_episodes([task], [spec], [env.task.init], _Jittered(1, goal, scale=1e-3), batched=False)[0]
     _assert_same(env_ep, traj)
     assert len(traj) == spec.max_steps and traj.succeeded
     assert env.last_info["insertion_step"] == traj.insertion_step < spec.max_steps

@@ -38,20 +38,21 @@ def test_another_seed_draws_other_resets(sim_test):
 
 
 def test_the_expert_succeeds_and_beats_the_hand_engineered_controller(sim_test):
-    expert = evaluate(controllers.ExpertPolicy(), sim_test, episodes=2, seed=0, task_ids=TASKS)
+    """The expert needs each episode's true goal, which only the task oracle can aim it at."""
+    expert = sim_test.oracle().expert_rollouts(sim_test.sampler(0), TASKS, 2)
     he_ng = evaluate(controllers.HandEngineeredPolicy(), sim_test, episodes=2, seed=0, task_ids=TASKS)
-    assert expert.success_rate == 1.0 and all(s.success_rate == 1.0 for s in expert.per_task.values())
-    assert expert.mean_return > he_ng.mean_return
+    assert all(t.succeeded for t in expert)
+    assert np.mean([t.episode_return for t in expert]) > he_ng.mean_return
 
 
 def test_every_task_by_default_and_bad_arguments(sim_test):
-    full = evaluate(controllers.ExpertPolicy(), suites.load("pegs14"), episodes=1, seed=0)
+    full = evaluate(controllers.HandEngineeredPolicy(), suites.load("pegs14"), episodes=1, seed=0)
     assert list(full.per_task) == list(range(14)) and full.suite == "pegs14"
     with pytest.raises(ValueError, match="episodes"):
-        evaluate(controllers.ExpertPolicy(), sim_test, episodes=0)
+        evaluate(controllers.HandEngineeredPolicy(), sim_test, episodes=0)
     with pytest.raises(ValueError, match="distinct"):
-        evaluate(controllers.ExpertPolicy(), sim_test, 1, task_ids=[40, 40])
+        evaluate(controllers.HandEngineeredPolicy(), sim_test, 1, task_ids=[40, 40])
     with pytest.raises(TypeError, match="Policy"):
         evaluate(object(), sim_test, 1)
     with pytest.raises(KeyError, match="unknown task ids"):
-        evaluate(controllers.ExpertPolicy(), sim_test, 1, task_ids=[3])
+        evaluate(controllers.HandEngineeredPolicy(), sim_test, 1, task_ids=[3])

@@ -33,18 +33,32 @@ def test_spaces_are_the_state_and_the_clipped_displacement():
 
 def test_reset_seed_reseeds_the_draws_and_matches_the_dm_env():
     env = gym_env.make("pegs14", "test", 5)
-    a, info_a = env.reset(seed=0)
+    a, _ = env.reset(seed=0)
+    grasp_a = env.unwrapped.privileged_info()["grasp_error"]
     env.step(np.zeros(3))
-    b, info_b = env.reset(seed=0)
+    b, _ = env.reset(seed=0)
+    assert np.array_equal(a, b) and np.array_equal(grasp_a, env.unwrapped.privileged_info()["grasp_error"])
     c, _ = env.reset()  # the stream continues: a new draw
-    assert np.array_equal(a, b) and np.array_equal(info_a["grasp_error"], info_b["grasp_error"])
     assert not np.array_equal(a, c)
     dm = PegInHoleEnv(suites.load("pegs14").spec(5), 0)
     assert np.array_equal(dm.reset().observation["state"], a)
 
 
+def test_info_holds_privileged_quantities_only_with_the_opt_in():
+    plain, opted = gym_env.make("sim", "test", 44), gym_env.make("sim", "test", 44, privileged_info=True)
+    infos = {False: [plain.reset(seed=2)[1]], True: [opted.reset(seed=2)[1]]}
+    for _ in range(3):
+        infos[False].append(plain.step(np.zeros(3))[-1])
+        infos[True].append(opted.step(np.zeros(3))[-1])
+    for plain_info, opted_info in zip(*infos.values(), strict=True):
+        assert not set(gym_env.PRIVILEGED_KEYS) & set(plain_info)
+        assert set(gym_env.PRIVILEGED_KEYS) <= set(opted_info)
+        assert set(opted_info) - set(plain_info) == set(gym_env.PRIVILEGED_KEYS)
+    assert "success" in infos[False][-1] and "action" in infos[False][-1]
+
+
 def test_an_expert_episode_terminates_with_success_and_a_blocked_one_truncates():
-    env = gym_env.make("sim", "test", 44)
+    env = gym_env.make("sim", "test", 44, privileged_info=True)
     obs, info = env.reset(seed=2)
     assert obs.shape == (3,) and {"true_rel_pos", "true_goal_state", "grasp_error"} <= set(info)
     goal, k, total = info["true_goal_state"], 0, 0.0
@@ -68,7 +82,7 @@ def test_an_expert_episode_terminates_with_success_and_a_blocked_one_truncates()
 
 def test_gym_steps_are_the_dm_env_steps():
     spec = suites.load("sim", "test").spec(47)
-    env, dm = gym_env.make("sim", "test", 47), PegInHoleEnv(spec, 9)
+    env, dm = gym_env.make("sim", "test", 47, privileged_info=True), PegInHoleEnv(spec, 9)
     obs, _ = env.reset(seed=9)
     ts = dm.reset()
     for k in range(8):

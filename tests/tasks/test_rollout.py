@@ -39,7 +39,7 @@ def test_sampler_protocol_task_major_order_and_env_steps():
     s = suites.load("sim", "train")
     sampler = s.sampler(0)
     assert isinstance(sampler, Sampler)
-    trajs = sampler.rollouts([3, 1], controllers.ExpertPolicy(), 3)
+    trajs = s.oracle().expert_rollouts(sampler, [3, 1], 3)
     assert [t.task_id for t in trajs] == [3, 3, 3, 1, 1, 1]
     assert sampler.env_steps == sum(len(t) for t in trajs)
     for t in trajs:
@@ -47,6 +47,21 @@ def test_sampler_protocol_task_major_order_and_env_steps():
         assert t.info["true_rel_pos"].shape == (len(t), 3) and t.info["wrench"].shape == (len(t), 6)
         assert np.all(np.abs(t.actions) <= controllers.ACTION_LIMIT)
         assert np.array_equal(t.obs[1:], t.next_obs[:-1])
+
+
+def test_the_oracle_draws_the_expert_rows_as_the_sampler_draws_any_rows():
+    """``expert_rollouts`` takes the same resets and counts the same env steps as ``rollouts``; a
+    task the oracle does not know fails before any draw."""
+    s = suites.load("sim", "train")
+    a, b = s.sampler(5), s.sampler(5)
+    expert = s.oracle().expert_rollouts(a, [2, 6], 2)
+    he = b.rollouts([2, 6], controllers.HandEngineeredPolicy(), 2)
+    assert [t.obs[0].tobytes() for t in expert] == [t.obs[0].tobytes() for t in he]
+    assert a.env_steps == sum(len(t) for t in expert) and a.rng.random() == b.rng.random()
+    state = a.state_dict()
+    with pytest.raises(KeyError, match="knows no task 2"):
+        suites.load("sim", "test").oracle().expert_rollouts(a, [2], 1)
+    assert a.state_dict() == state
 
 
 def test_state_dict_resumes_bit_identically():

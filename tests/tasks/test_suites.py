@@ -75,14 +75,20 @@ def test_bad_names_and_splits_are_clear_errors():
 
 
 def _rates(suite, task_ids, policy_for, episodes, seed=0):
-    sampler = suite.sampler(seed)
-    return {
-        t: np.mean([tr.succeeded for tr in sampler.rollouts([t], policy_for(t), episodes)]) for t in task_ids
-    }
+    """Success rate per task; ``policy_for(t)`` is a policy, or None for the oracle's expert."""
+    sampler, oracle = suite.sampler(seed), suite.oracle()
+
+    def rollouts(t):
+        policy = policy_for(t)
+        if policy is None:
+            return oracle.expert_rollouts(sampler, [t], episodes)
+        return sampler.rollouts([t], policy, episodes)
+
+    return {t: np.mean([tr.succeeded for tr in rollouts(t)]) for t in task_ids}
 
 
 def _report(suite, episodes, he_episodes):
-    expert = _rates(suite, suite.task_ids, lambda t: controllers.ExpertPolicy(), episodes)
+    expert = _rates(suite, suite.task_ids, lambda t: None, episodes)
     ng = _rates(suite, suite.task_ids, lambda t: controllers.HandEngineeredPolicy(), he_episodes)
     dg = _rates(
         suite,
@@ -114,7 +120,7 @@ def test_expert_solves_every_peg_and_hand_engineered_controllers_are_poor(episod
 def test_expert_solves_the_sim_suite(episodes):
     s = suites.load("sim", "test")
     sampler = s.sampler(0)
-    trajs = sampler.rollouts(s.task_ids, controllers.ExpertPolicy(), episodes)
+    trajs = s.oracle().expert_rollouts(sampler, s.task_ids, episodes)
     assert np.mean([t.succeeded for t in trajs]) >= 0.95
     he = sampler.rollouts(s.task_ids, controllers.HandEngineeredPolicy(), episodes)
     print("sim HE-NG success", np.mean([t.succeeded for t in he]))
