@@ -26,6 +26,7 @@ import numpy as np
 from agents.interface import Adapter, Agent, Sampler
 from tasks.controllers import ACTION_LIMIT, HandEngineeredPolicy
 from tasks.policy import Policy
+from tasks.runtime import DEFAULT_RUNTIME
 from tasks.trajectory import Trajectory
 
 
@@ -78,7 +79,7 @@ class _NonLearningAgent(Agent):
     trains = False
     config_cls: type = HandEngineeredConfig
 
-    def __init__(self, config: Any = None, *, seed: int = 0, device: str = "cpu") -> None:
+    def __init__(self, config: Any = None, *, seed: int = 0, device: str = DEFAULT_RUNTIME.device) -> None:
         self.config = config if config is not None else self.config_cls()
         self.seed = int(seed)
         self.device = device

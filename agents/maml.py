@@ -48,6 +48,7 @@ from agents.maml_policy import GaussianMLP, Params, SampledGaussianPolicy, detac
 from agents.maml_returns import BatchSpec, LinearFeatureBaseline, TaskBatch, task_batch
 from agents.trpo import TRPOSettings, trpo_step
 from tasks.controllers import ACTION_LIMIT, pi_h
+from tasks.runtime import DEFAULT_RUNTIME
 from tasks.trajectory import Trajectory
 
 _OBS_DIM = 3
@@ -158,7 +159,7 @@ class MAMLAgent(Agent):
         self,
         config: MAMLConfig | None = None,
         seed: int = 0,
-        device: str = "cpu",
+        device: str = DEFAULT_RUNTIME.device,
     ) -> None:
         self.config = config if config is not None else MAMLConfig()
         self.seed = int(seed)

@@ -23,6 +23,7 @@ from typing import Any
 
 from agents.interface import Agent
 from agents.typecheck import build
+from tasks.runtime import DEFAULT_RUNTIME
 
 Factory = Callable[..., Agent]
 """``factory(config, *, seed: int, device: str) -> Agent``."""
@@ -167,7 +168,7 @@ def build_config(name: str, **overrides: Any) -> Any:
     return build(cls, overrides, cls.__name__, TypeError, unknown=unknown, wrap=False)
 
 
-def make(name: str, seed: int = 0, device: str = "cpu", **config: Any) -> Agent:
+def make(name: str, seed: int = 0, device: str = DEFAULT_RUNTIME.device, **config: Any) -> Agent:
     """A fresh agent of method ``name`` with config overrides ``config``."""
     entry = _entry(name)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:

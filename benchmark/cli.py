@@ -35,6 +35,7 @@ from benchmark.config import (
     method_config,
     profile_names,
 )
+from tasks.runtime import DEFAULT_RUNTIME
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; inherited by spawned workers
 
@@ -159,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--seed", default="0", help="run seed of the trained model")
     render.add_argument("--task", default=None, help="test task id or label (default: the first test task)")
     render.add_argument("--trial", type=int, default=0, help="adaptation trial to show (0 = the zero-trial)")
-    render.add_argument("--device", default="cpu")
+    render.add_argument("--device", default=DEFAULT_RUNTIME.device)
     render.add_argument(
         "--frames",
         default=None,

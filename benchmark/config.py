@@ -23,6 +23,7 @@ from typing import Any
 
 from agents.typecheck import build, checked
 from benchmark.seeds import PUBLISHED_SEEDS
+from tasks.runtime import DEFAULT_RUNTIME
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
 
@@ -63,11 +64,11 @@ class RunConfig:
     "Independent adaptation sessions per test task of every suite (the paper evaluates each peg three times)."
     task_seed: int = 0
     "Seed that draws the suites' tasks; the same for every run seed, so all seeds see the same tasks."
-    torch_threads: int = 1
+    torch_threads: int = DEFAULT_RUNTIME.torch_threads
     "Torch intra-op threads inside every cell, whatever the backend, so that results are bit-identical."
-    sim_threads: int = 1
+    sim_threads: int = DEFAULT_RUNTIME.sim_threads
     "MuJoCo threads of each cell's batched rollouts (results do not depend on it; the cores are shared)."
-    device: str = "cpu"
+    device: str = DEFAULT_RUNTIME.device
     "Torch device of the agents: cpu or cuda (cuda:N)."
     imports: tuple[str, ...] = ()
     "Python modules imported before the grid is built and in every worker (e.g. one registering a method)."

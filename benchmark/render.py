@@ -21,6 +21,7 @@ from benchmark.config import ConfigError, RunConfig, build_dataclass
 from benchmark.seeds import cell_seed
 from benchmark.sessions import adaptation_agent, adaptation_session
 from benchmark.store import CellId
+from tasks.runtime import DEFAULT_RUNTIME
 
 FRAMES = ("start", "end", "strip")
 """What a PNG shows: the first state, the last one, or ``strip_count`` frames side by side."""
@@ -94,7 +95,7 @@ def render_policy(
     task: str | None,
     trial: int,
     out: Path,
-    device: str = "cpu",
+    device: str = DEFAULT_RUNTIME.device,
     frames: str | None = None,
     strip_count: int = 6,
 ) -> Path:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from benchmark.seeds import derive_seed, session_seed
+from tasks.runtime import DEFAULT_RUNTIME
 
 
 def adaptation_agent_seed(cell_seed: int, session: int) -> int:
@@ -83,7 +84,9 @@ class Session:
     zero-trial, and each trial's trajectory is observed before the next one is rolled out.
     """
 
-    def __init__(self, agent, suite, task_id: int, seed: int, demonstration, threads: int = 1):
+    def __init__(
+        self, agent, suite, task_id: int, seed: int, demonstration, threads: int = DEFAULT_RUNTIME.sim_threads
+    ):
         self.task_id = task_id
         self.seed = seed
         self.sampler = suite.sampler(seed, threads=threads)
@@ -106,7 +109,13 @@ class Session:
 
 
 def adaptation_session(
-    agent, suite, task_id: int, cell_seed: int, session: int, demonstration, threads: int = 1
+    agent,
+    suite,
+    task_id: int,
+    cell_seed: int,
+    session: int,
+    demonstration,
+    threads: int = DEFAULT_RUNTIME.sim_threads,
 ) -> Session:
     """Session ``session`` of the cell with seed ``cell_seed`` on ``task_id``."""
     return Session(

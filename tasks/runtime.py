@@ -1,11 +1,12 @@
-"""Runtime settings: how a computation runs, never what it computes, with one default each.
+"""Runtime settings: where and on how many threads a run computes, with one default each.
 
-The torch device, torch's intra-op threads and MuJoCo's threads for batched stepping change the
-speed of a run, not its numbers (batched stepping gives the same trajectories on any thread
-count, and the runner pins torch's threads so results are bit-identical). A run takes them from
-its ``RunConfig``; every other caller (a sampler, a session, a tool) that is not handed one takes
-it from :data:`DEFAULT_RUNTIME`, so no two places disagree on a default. It lives in ``tasks``,
-the bottom layer, so that tasks, agents and benchmark can all import it.
+MuJoCo's threads for batched stepping change only the speed (the same trajectories on any thread
+count); torch's intra-op threads are pinned so that results are bit-identical; the torch device
+picks the kernels (a CUDA run may differ from a CPU one in the last bits, so each cell's manifest
+records it). A run takes them from its ``RunConfig``; every other caller (a sampler, a session,
+an agent built directly, a tool) takes them from :data:`DEFAULT_RUNTIME`, so no two places
+disagree on a default. It lives in ``tasks``, the bottom layer, so that tasks, agents and
+benchmark can all import it.
 
 Precision is not here: bfloat16 changes the numbers, so it is a method setting
 (``MRPLConfig.amp_bf16``, resolved by ``agents.precision`` and recorded in each cell's config).
@@ -23,7 +24,7 @@ class Runtime:
     device: str = "cpu"
     """Torch device of the agents: cpu or cuda (cuda:N)."""
     torch_threads: int = 1
-    """Torch intra-op threads (one: the cores are shared and results stay bit-identical)."""
+    """Torch intra-op threads, pinned in every cell so that results do not depend on the backend."""
     sim_threads: int = 1
     """MuJoCo threads of a batched rollout (results do not depend on it)."""
 

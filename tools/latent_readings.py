@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from tasks.runtime import DEFAULT_RUNTIME
+
 METHOD = "mrpl-privileged"
 READINGS = ("mean", "sample")
 
@@ -39,10 +41,13 @@ def zero_trials(profile_dir: Path, suite_name: str, seed: int, sessions_n: int, 
     seed_of_cell = cell_seed(seed, suite_name, METHOD)
     wins = []
     for session in range(sessions_n):
-        agent = sessions.adaptation_agent(METHOD, seed_of_cell, session, "cpu", method_config, state, suite)
+        agent = sessions.adaptation_agent(
+            METHOD, seed_of_cell, session, DEFAULT_RUNTIME.device, method_config, state, suite
+        )
         for task in suite.task_ids:
+            demonstration = suite.demonstration(task)
             run = sessions.adaptation_session(
-                agent, suite, task, seed_of_cell, session, suite.demonstration(task)
+                agent, suite, task, seed_of_cell, session, demonstration, DEFAULT_RUNTIME.sim_threads
             )
             wins.append(bool(run.trial()[0].succeeded))
     return wins
@@ -62,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    torch.set_num_threads(1)
+    torch.set_num_threads(DEFAULT_RUNTIME.torch_threads)
     for reading in READINGS:
         wins = [
             w
