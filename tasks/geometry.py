@@ -4,10 +4,14 @@ MuJoCo collides a mesh as its convex hull, so every solid here is a union of *co
 non-convex peg (gear, RJ45) is a union of convex polygons, and a hole block is the region between
 the cavity outline and an outer square, cut into convex pieces.
 
-The pieces of a hole are a *fan* around the cavity centre: for every edge of the cavity outline the
-piece is the part of the angular wedge spanned by that edge that lies beyond the edge and inside
-the outer square. Each such piece is an intersection of convex sets (wedge, half-plane, square),
-hence convex, and the pieces tile the block without gaps or overlaps. This needs a cavity that is
+The pieces of a hole are a *fan* around the cavity centre, cut by rays from the centre through the
+outline's convex corners: each piece is the part of the angular wedge between two such rays that
+lies beyond the run of outline edges between them and inside the outer square. Within a run every
+corner is reflex for the cavity, i.e. convex for the material (the gear's flank-root-flank
+between two tooth slots, the RJ45 latch's base), so the piece is convex; a convex cavity has one
+piece per edge. The pieces tile the block without gaps or overlaps. Fewer pieces is what makes
+contact cheap: MuJoCo runs one convex narrow phase per piece near the peg, so the gear's 16
+pieces cost half its former 32, for exactly the same solid. This needs a cavity that is
 star-shaped about its centre (every peg of the paper is: the gear's teeth and the RJ45 latch are
 visible from the centre); ``hole_pieces`` checks it and refuses other outlines.
 
@@ -162,16 +166,42 @@ def hole_pieces(
 ) -> list[np.ndarray]:
     """Convex pieces of the square block [-half_extent, half_extent]^2 minus the cavity ``outline``.
 
-    One piece per outline edge (see the module docstring). ``outline`` must be CCW and
-    star-shaped about ``center``, and must fit inside the square.
+    One piece per run of edges between two convex corners of the outline (see the module
+    docstring); a run whose piece would not be convex (it spans half a turn or more) is split
+    into one piece per edge. ``outline`` must be CCW and star-shaped about ``center``, and must
+    fit inside the square.
     """
     c = np.asarray(center, dtype=float)
     outline = np.asarray(outline, dtype=float)
-    rel = outline - c
     if np.max(np.abs(outline)) >= half_extent:
         raise ValueError("the hole does not fit inside its block")
+    n = len(outline)
+    edges = np.roll(outline, -1, axis=0) - outline
+    prev = np.roll(edges, 1, axis=0)
+    turn = prev[:, 0] * edges[:, 1] - prev[:, 1] * edges[:, 0]
+    convex = np.flatnonzero(turn > 1e-9 * np.max(np.abs(outline - c)) ** 2)
+    pieces = []
+    for k, start in enumerate(convex):
+        stop = convex[(k + 1) % len(convex)]
+        run = [(start + j) % n for j in range((stop - start) % n or n)]
+        try:
+            pieces.append(_fan_piece(outline, run, half_extent, c))
+        except ValueError:  # not convex as one piece: one piece per edge
+            pieces.extend(_fan_piece(outline, [i], half_extent, c) for i in run)
+    return pieces
+
+
+def _fan_piece(outline: np.ndarray, run: list[int], half_extent: float, c: np.ndarray) -> np.ndarray:
+    """The part of the block beyond the outline edges ``run`` (consecutive indices), between the
+    rays from ``c`` through the run's first and last vertices; raises ValueError if not convex."""
+    n = len(outline)
+    chain = outline[[*run, (run[-1] + 1) % n]]
+    rel = chain - c
+    a0 = np.arctan2(rel[0, 1], rel[0, 0])
+    sweep = (np.arctan2(rel[-1, 1], rel[-1, 0]) - a0) % (2 * np.pi)
     corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float) * half_extent
-    corner_ang = np.arctan2(corners[:, 1] - c[1], corners[:, 0] - c[0])
+    corner_sweep = (np.arctan2(corners[:, 1] - c[1], corners[:, 0] - c[0]) - a0) % (2 * np.pi)
+    inner = [corners[k] for k in np.argsort(corner_sweep) if 0 < corner_sweep[k] < sweep]
 
     def on_square(direction: np.ndarray) -> np.ndarray:
         # The point where the ray from c along ``direction`` leaves the square.
@@ -179,20 +209,10 @@ def hole_pieces(
             t = np.min(np.where(direction != 0, (np.sign(direction) * half_extent - c) / direction, np.inf))
         return c + t * direction
 
-    pieces = []
-    n = len(outline)
-    for i in range(n):
-        a, b = outline[i], outline[(i + 1) % n]
-        a0 = np.arctan2(rel[i, 1], rel[i, 0])
-        sweep = (np.arctan2(rel[(i + 1) % n, 1], rel[(i + 1) % n, 0]) - a0) % (2 * np.pi)
-        inner = [
-            corners[k]
-            for k in np.argsort((corner_ang - a0) % (2 * np.pi))
-            if 0 < (corner_ang[k] - a0) % (2 * np.pi) < sweep
-        ]
-        piece = np.array([a, b, on_square(b - c), *reversed(inner), on_square(a - c)])
-        pieces.append(as_convex_polygon(piece, f"hole piece {i}"))
-    return pieces
+    piece = np.array([*chain, on_square(rel[-1]), *reversed(inner), on_square(rel[0])])
+    # A ray through a square corner repeats that corner: keep one.
+    keep = np.linalg.norm(piece - np.roll(piece, 1, axis=0), axis=1) > 1e-9 * half_extent
+    return as_convex_polygon(piece[keep], f"hole piece at outline vertex {run[0]}")
 
 
 def clip_halfplane(poly: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
