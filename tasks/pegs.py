@@ -7,8 +7,9 @@ sizes chosen here are realistic for 3-D printed pegs of that kind (15-20 mm acro
 label  cross-section                                               total clearance
 =====  ==========================================================  ================
 S-*    square, 16 mm side                                          2 mm / 0.6 mm
-R-*    round, 16 mm diameter (a cylinder; 32-gon hole)             2 mm / 0.6 mm
+R-*    round, 16 mm diameter (a cylinder; 16-/24-gon hole)         2 mm / 0.6 mm
 SC-*   semicircle, 20 mm diameter (flat side 20 mm, 10 mm deep)    2 mm / 0.6 mm
+       (an 8- or 14-segment arc)
 T-*    equilateral triangle, 18 mm side                            2 mm / 0.6 mm
 H-*    regular hexagon, 16 mm across flats                         2 mm / 0.6 mm
 G-*    gear: 14 mm root disk (16-gon), 8 teeth 3 x 2 mm, 18 mm tip  2 mm / 0.6 mm
@@ -23,11 +24,17 @@ an RJ45 jack is about 11.9-12.0 mm wide for the 11.68 mm plug, so 0.3 mm total (
 A hole is the peg profile grown by half the nominal clearance on every side (mitred corners, so
 every flank has exactly that per-side clearance). ``define_peg`` builds a ``PegSpec`` from any
 convex polygon or union of convex polygons (star-shaped about the origin) and a clearance.
-Round shapes are polygons: a 32-gon for round pegs and holes (MuJoCo collides convex pieces, and
-A round hole is built from at least 32 pieces; its corners stand out 0.5 % of the radius,
-40 um at 8 mm, well inside the 0.3 mm per-side clearance) and a 16-gon for the gear's root disk
-(the teeth, not the root, decide that fit). Fewer pieces make contact cheaper: a 64-gon halved
-the steps/s of the round tasks. Lengths are metres.
+Round shapes are polygons, since MuJoCo collides convex pieces and a hole of an n-gon is n of
+them. Every piece near the peg costs a convex narrow phase per substep (about 1 us each, whether
+or not it touches), so the side count is the least that keeps the polygon within
+``ARC_DEVIATION`` (a quarter) of the per-side clearance of the true arc (``arc_sides``): a round
+hole is the n-gon circumscribed about the true hole circle, so its flats have exactly the nominal
+clearance and its corners at most a quarter more (R-0.6: 24 sides, corners 72 um out at 0.3 mm
+clearance; R-2: 16 sides; a ``sim`` circle 16 or 20); a semicircle's arc is inscribed in the
+true arc and its hole is the grown polygon, so its clearance is exact and only its roundness is
+off, by at most the same bound (SC-0.6: 14 segments, SC-2: 8). The former 32-gons (32-segment
+arcs) cost twice the square pegs' time per step. The gear's root disk is a 16-gon (the teeth,
+not the root, decide that fit). Lengths are metres.
 """
 
 from __future__ import annotations
@@ -154,16 +161,45 @@ def _as_pieces(name: str, polygons: object) -> tuple[np.ndarray, ...]:
 
 # --- cross-sections ---------------------------------------------------------------------------
 
-ROUND_SIDES = 32
+ARC_DEVIATION = 0.25
+"""The most a polygonal arc may stray from the true arc, as a fraction of the per-side clearance."""
+
+
+def arc_sides(radius: float, clearance: float, full_turn: bool = True) -> int:
+    """The fewest sides (a multiple of 4 for a full turn, of 2 for a half turn) whose polygon stays
+    within ``ARC_DEVIATION`` of the per-side clearance (``clearance / 2``) of a circle of ``radius``.
+
+    A full turn is circumscribed (its corners stand out ``radius * (1 / cos(pi / n) - 1)``), a half
+    turn inscribed (its chords sag ``radius * (1 - cos(pi / 2n))``, n sides over half a turn).
+    """
+    if not (radius > 0 and clearance > 0):
+        raise ValueError(f"arc_sides needs radius > 0 and clearance > 0, got {radius!r}, {clearance!r}")
+    bound = ARC_DEVIATION * clearance / 2
+    step = 4 if full_turn else 2
+    n = step
+    while arc_deviation(radius, n, full_turn) > bound:
+        n += step
+    return n
+
+
+def arc_deviation(radius: float, sides: int, full_turn: bool = True) -> float:
+    """How far the polygon of ``arc_sides`` strays from the true arc of ``radius`` (m)."""
+    if full_turn:
+        return radius * (1 / np.cos(np.pi / sides) - 1)
+    return radius * (1 - np.cos(np.pi / (2 * sides)))
 
 
 def square(side: float) -> list[np.ndarray]:
     return [geometry.rectangle(side, side)]
 
 
-def round_(diameter: float, sides: int = ROUND_SIDES) -> list[np.ndarray]:
-    # Circumscribed about the circle: its flats touch the round peg, so the hole grown from it
-    # has exactly the nominal clearance at its flats (and 0.5 % of the radius more at corners).
+def round_(diameter: float, clearance: float) -> list[np.ndarray]:
+    """A round peg's polygon, for a hole of total ``clearance``; the peg itself collides as a cylinder.
+
+    Circumscribed about the circle: its flats touch the round peg, so the hole grown from it has
+    exactly the nominal clearance at its flats and at most ``ARC_DEVIATION`` of it more at corners.
+    """
+    sides = arc_sides((diameter + clearance) / 2, clearance)
     return [geometry.regular_polygon(sides, diameter / 2 / np.cos(np.pi / sides), phase=np.pi / sides)]
 
 
@@ -172,10 +208,13 @@ def triangle(side: float) -> list[np.ndarray]:
     return [geometry.regular_polygon(3, side / np.sqrt(3), phase=np.pi / 2)]
 
 
-def semicircle(diameter: float, sides: int = 32) -> list[np.ndarray]:
-    # Centred on the centroid of the half disk (4r / 3pi above the flat side).
+def semicircle(diameter: float, clearance: float) -> list[np.ndarray]:
+    """A half disk whose arc is inscribed in the true one, for a hole of total ``clearance``.
+
+    Centred on the centroid of the half disk (4r / 3pi above the flat side).
+    """
     r = diameter / 2
-    a = np.linspace(0, np.pi, sides + 1)
+    a = np.linspace(0, np.pi, arc_sides(r, clearance, full_turn=False) + 1)
     arc = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
     return [arc - [0.0, 4 * r / (3 * np.pi)]]
 
@@ -209,13 +248,13 @@ def rj45() -> list[np.ndarray]:
     return [body, latch]
 
 
-_SHAPES = {
-    "S": lambda: square(16 * MM),
-    "R": lambda: round_(16 * MM),
-    "SC": lambda: semicircle(20 * MM),
-    "T": lambda: triangle(18 * MM),
-    "H": lambda: hexagon(16 * MM),
-    "G": lambda: gear(14 * MM, 8, 3 * MM, 2 * MM),
+_SHAPES = {  # cross-section from the total clearance (round shapes pick their side count from it)
+    "S": lambda clr: square(16 * MM),
+    "R": lambda clr: round_(16 * MM, clr),
+    "SC": lambda clr: semicircle(20 * MM, clr),
+    "T": lambda clr: triangle(18 * MM),
+    "H": lambda clr: hexagon(16 * MM),
+    "G": lambda clr: gear(14 * MM, 8, 3 * MM, 2 * MM),
 }
 
 PEGS14_LABELS = (
@@ -249,8 +288,9 @@ def peg(label: str, chamfer: float = 0.0) -> PegSpec:
     shape, _, clr = label.partition("-")
     if shape not in _SHAPES or clr not in ("2", "0.6"):
         raise KeyError(f"unknown peg {label!r}; known: {', '.join(PEGS14_LABELS)}")
+    clearance = float(clr) * MM
     return define_peg(
-        label, _SHAPES[shape](), float(clr) * MM, chamfer, round_radius=8 * MM if shape == "R" else 0.0
+        label, _SHAPES[shape](clearance), clearance, chamfer, round_radius=8 * MM if shape == "R" else 0.0
     )
 
 
@@ -263,7 +303,7 @@ def sim_peg(shape: str, size: float, hole_size: float = 17 * MM) -> PegSpec:
         raise KeyError(f"unknown sim peg shape {shape!r}; known: circle, square")
     if hole_size <= size:
         raise ValueError(f"sim peg: hole size {hole_size} must exceed peg size {size}")
-    pieces = round_(size) if shape == "circle" else square(size)
+    pieces = round_(size, hole_size - size) if shape == "circle" else square(size)
     return define_peg(
         f"sim-{shape}", pieces, hole_size - size, round_radius=size / 2 if shape == "circle" else 0.0
     )

@@ -7,7 +7,8 @@ The peg body hangs under the wrist at the grasp pose; its origin is the peg tip.
 of the slides are the end-effector (nominal peg tip) position in world coordinates, which is why
 ``qpos[:3]`` is the end-effector position everywhere in this package.
 
-Contact settings (measured for tight fits): 0.5 ms timestep, ``implicitfast``,
+Contact settings (measured for tight fits; multi-CCD off for an unchamfered round peg, see
+``build_mjcf``): 0.5 ms timestep, ``implicitfast``,
 elliptic cones, ``solref="0.001 1"`` (time constant twice the timestep, the least MuJoCo keeps),
 ``solimp="0.99 0.999 0.0002"``, margin 0, condim 3. Penetration stays at a few micrometres, far
 under a tenth of the tightest per-side clearance here (RJ45: 0.15 mm).
@@ -72,6 +73,14 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
     opt.timestep = TIMESTEP
     opt.integrator = "implicitfast"
     opt.cone = "elliptic"
+    if peg.round_radius > 0 and peg.chamfer == 0:
+        # MuJoCo's multi-CCD finds a cylinder's extra contacts by four more penetration searches
+        # per touching piece (mesh and box pairs get theirs in one pass): on the rim that made
+        # a round peg's step cost twice a square one's. Without it each touching piece gives one
+        # contact, and the deepest contact of the physics tests stays at 12-18 um (12-13 with
+        # it). A chamfer's 45-degree facets under the peg's round edge do need the extra
+        # contacts (30-43 um without, 15 with), so chamfered holes keep them.
+        opt.flag.multiccd = "disable"
     root.visual.headlight.ambient = (0.4, 0.4, 0.4)
     g = root.default.geom
     g.solref = SOLREF
@@ -92,7 +101,8 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
 
     # The block: a ring of convex pieces around the cavity out to a square of half size
     # ``ring``, then four boxes out to BLOCK_HALF. Short pieces have small bounding volumes, so
-    # the broad phase hands few pairs to the (costly) convex narrow phase.
+    # the broad phase hands few pairs to the (costly) convex narrow phase. A chamfer needs a
+    # convex outline, whose piece i lies beyond its edge i.
     outline = peg.outline()
     ring = float(np.max(np.abs(outline))) + RING_WIDTH
     blue = (0.35, 0.5, 0.75, 1)

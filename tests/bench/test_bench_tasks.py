@@ -4,6 +4,9 @@ Reported in ``extra_info`` (and printed), measured in the same run, in alternati
 fastest is kept, so that the ratios hold on a shared, noisy machine:
 
 * ``env_steps_per_s`` of one env;
+* ``cost per peg`` (``test_env_steps_per_second_of_every_peg``): every ``pegs14`` peg and the
+  ``sim`` circle, under pi_H plus a random residual on one thread, and each one's rate over the
+  square peg's (S-0.6) in the same run; goal >= 2/3;
 * ``overhead`` = CPU time of the env's steps / CPU time of a raw ``mj_step(m, d, n)`` loop that
   replays the same chunks (same set-points and substeps from the same resets: the same
   trajectory bit for bit); goal <= 1.2;
@@ -27,7 +30,8 @@ import mujoco.batch
 import numpy as np
 import pytest
 
-from tasks import controllers, executor, suites
+from tasks import controllers, executor, pegs, suites
+from tasks.controllers import ACTION_LIMIT
 from tasks.env import PegInHoleEnv
 from tasks.episode import draw_episode
 from tasks.scene import compile_scene
@@ -109,6 +113,64 @@ def test_env_steps_per_second_and_overhead_over_raw_mj_step(benchmark, case):
         f"env / raw mj_step = {t_env / t_raw:.3f}"
     )
     assert steps > 0 and np.isfinite(t_env / t_raw)
+
+
+PEG_EPISODES = 4
+
+
+def _peg_envs() -> dict[str, PegInHoleEnv]:
+    """One env per ``pegs14`` peg (by label) and one of the ``sim`` circle pegs."""
+    suite = suites.load("pegs14", "test", 0)
+    envs = {suite.tasks[t].label: suite.env(t, seed=0) for t in suite.task_ids}
+    sim = suites.load("sim", "test", 0)
+    circle = next(t for t in sim.task_ids if sim.tasks[t].label == "sim-circle")
+    envs["sim-circle"] = sim.env(circle, seed=0)
+    return envs
+
+
+def _residual_episodes(env: PegInHoleEnv, episodes: int) -> tuple[int, float]:
+    """(env steps, CPU seconds) of ``episodes`` of pi_H plus a uniform random residual of +-2 mm.
+
+    The residual is what an untrained MRPL policy adds; the same draws for every peg and round.
+    """
+    rng = np.random.default_rng(0)
+    env.reseed(0)
+    steps, start = 0, time.process_time()
+    for _ in range(episodes):
+        ts, k = env.reset(), 0
+        while not ts.last():
+            residual = rng.uniform(-ACTION_LIMIT, ACTION_LIMIT, 3)
+            ts = env.step(controllers.pi_h(ts.observation["state"], k) + residual)
+            k += 1
+        steps += k
+    return steps, time.process_time() - start
+
+
+def test_env_steps_per_second_of_every_peg(benchmark):
+    """Each peg's env steps/s and its ratio to the square peg's, measured in the same rounds.
+
+    The rounds alternate over the pegs and keep each one's fastest (the machine is shared); the
+    same residual draws give each peg the same episodes in every round.
+    """
+    envs = _peg_envs()
+    benchmark.pedantic(_residual_episodes, args=(envs["R-0.6"], 1), rounds=1, iterations=1)
+    fastest = dict.fromkeys(envs, 0.0)
+    for _ in range(_rounds(benchmark)):
+        for label, env in envs.items():
+            steps, seconds = _residual_episodes(env, PEG_EPISODES)
+            fastest[label] = max(fastest[label], steps / seconds)
+    square = fastest["S-0.6"]
+    per_peg = {
+        label: dict(env_steps_per_s=rate, over_square=rate / square, us_per_step=1e6 / rate)
+        for label, rate in fastest.items()
+    }
+    benchmark.extra_info.update(per_peg=per_peg, slowest_over_square=min(fastest.values()) / square)
+    print(
+        "\nenv steps/s (ratio to S-0.6): "
+        + ", ".join(f"{k} {v:.0f} ({v / square:.2f})" for k, v in fastest.items())
+    )
+    assert set(fastest) == {*pegs.PEGS14_LABELS, "sim-circle"}
+    assert all(np.isfinite(v) and v > 0 for v in fastest.values())
 
 
 @pytest.mark.parametrize("episodes", [1, 2, 4, 8])

@@ -42,9 +42,50 @@ def test_hole_pieces_are_convex_and_tile_the_ring(label):
         assert all(max(geometry.polygon_distance_inside(p, m) for p in pieces) > 0 for m in mids)
 
 
-def test_round_holes_have_at_least_32_pieces():
-    assert len(pegs.peg("R-0.6").outline()) >= 32
-    assert len(pegs.sim_peg("circle", 15.5 * MM).outline()) >= 32
+ROUND_PEGS = {
+    "R-2": pegs.peg("R-2"),
+    "R-0.6": pegs.peg("R-0.6"),
+    "sim 15 mm": pegs.sim_peg("circle", 15 * MM),
+    "sim 16 mm": pegs.sim_peg("circle", 16 * MM),
+}
+
+
+@pytest.mark.parametrize("label", sorted(ROUND_PEGS))
+def test_a_round_hole_is_the_true_hole_within_a_quarter_of_the_clearance(label):
+    """Every point of the cavity outline lies between the true hole circle and that circle grown by
+    ARC_DEVIATION (a quarter) of the per-side clearance; its flats touch the true circle."""
+    peg = ROUND_PEGS[label]
+    true_radius = peg.round_radius + peg.per_side_clearance
+    outline = peg.outline()
+    dense = np.concatenate(
+        [
+            a + np.linspace(0, 1, 51)[:, None] * (b - a)
+            for a, b in zip(outline, np.roll(outline, -1, 0), strict=True)
+        ]
+    )
+    radii = np.linalg.norm(dense, axis=1)
+    assert radii.min() == pytest.approx(true_radius, abs=1e-12)
+    assert radii.max() - true_radius <= pegs.ARC_DEVIATION * peg.per_side_clearance
+    assert pegs.ARC_DEVIATION <= 0.25
+    # The least such polygon: one more step of sides would be needed for a tighter bound.
+    fewer = len(outline) - 4
+    assert pegs.arc_deviation(true_radius, fewer) > pegs.ARC_DEVIATION * peg.per_side_clearance
+
+
+@pytest.mark.parametrize("label", ["SC-2", "SC-0.6"])
+def test_a_semicircle_arc_is_the_true_arc_within_a_quarter_of_the_clearance(label):
+    peg = pegs.peg(label)
+    (poly,) = peg.pieces
+    centre = np.array([0.0, -4 * 10 * MM / (3 * np.pi)])  # the arc's centre (the flat side's midpoint)
+    mids = 0.5 * (poly[:-1] + poly[1:])  # the arc's chords (the last edge is the flat side)
+    assert np.allclose(np.linalg.norm(poly - centre, axis=1), 10 * MM)
+    sag = 10 * MM - np.linalg.norm(mids - centre, axis=1).min()
+    assert sag <= pegs.ARC_DEVIATION * peg.per_side_clearance
+
+
+def test_arc_sides_is_checked():
+    with pytest.raises(ValueError, match="radius > 0 and clearance > 0"):
+        pegs.arc_sides(8 * MM, 0.0)
 
 
 def test_define_peg_builds_a_task_from_a_users_polygons():
