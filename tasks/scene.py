@@ -79,7 +79,7 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
         # a round peg's step cost twice a square one's. Without it each touching piece gives one
         # contact, and the deepest contact of the physics tests stays at 12-18 um (12-13 with
         # it). A chamfer's 45-degree facets under the peg's round edge do need the extra
-        # contacts (30-43 um without, 15 with), so chamfered holes keep them.
+        # contacts (30-44 um without, 15 with), so chamfered holes keep them.
         opt.flag.multiccd = "disable"
     root.visual.headlight.ambient = (0.4, 0.4, 0.4)
     g = root.default.geom
