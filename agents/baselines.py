@@ -8,6 +8,10 @@ hands out the same controller for every trial.
   the state frame): ``tasks.controllers.HandEngineeredPolicy()``.
 * ``he-dg``: pi_H aimed at the goal read from the demonstration, i.e. the state in which the
   demonstration ended (its last ``next_obs``): ``HandEngineeredPolicy(goals={task: goal})``.
+* ``true-aim`` [privileged]: pi_H aimed at the true hole, read from the task oracle the runner hands
+  privileged methods (``tasks.suites.TaskOracle.goal_offset``), and not told the reset's grasp error
+  or per-reset noise: the bracket of what perfect vision plus the demonstration allow a straight-down
+  insertion (Table I extended's bracket row). It reads no demonstration.
 * ``random-search`` (§V-A, after [29]): pick a point uniformly in a 3 mm square centred on the
   assumed goal, move above it, move down; when the descent stalls above full depth (no new lowest
   point for ``stall_steps`` steps: the peg rests on the surface, or the executor's force guard keeps
@@ -115,6 +119,36 @@ class HEDGAgent(_NonLearningAgent):
         if demonstration is None or len(demonstration) == 0:
             raise ValueError("method 'he-dg' aims at the goal of a demonstration, but none was given")
         goal = np.asarray(demonstration.next_obs[-1], dtype=float)
+        return _FixedPolicyAdapter(HandEngineeredPolicy(goals={int(task_id): goal}))
+
+
+class TrueAimAgent(_NonLearningAgent):
+    """True-hole aim [privileged]: pi_H aimed at the task's true hole, not told the grasp error.
+
+    The true fully inserted position lies at ``-goal_offset`` in the state frame, up to the reset's
+    grasp error and per-reset noise, which no demonstration can reveal and which it is not told.
+    """
+
+    name = "true-aim"
+    uses_demonstration = False
+    privileged = True
+
+    def __init__(self, config: Any = None, *, seed: int = 0, device: str = "cpu") -> None:
+        super().__init__(config, seed=seed, device=device)
+        self._oracle = None
+
+    def attach_oracle(self, oracle: Any) -> None:
+        """Take the simulator's task knowledge (a ``tasks.suites.TaskOracle``)."""
+        self._oracle = oracle
+
+    def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
+        if self._oracle is None:
+            raise RuntimeError(
+                "method 'true-aim' is privileged and needs a task oracle (attach_oracle), "
+                "which this caller did not provide"
+            )
+        offset = np.asarray(self._oracle.goal_offset(int(task_id)), dtype=float)
+        goal = np.array([-offset[0], -offset[1], 0.0])
         return _FixedPolicyAdapter(HandEngineeredPolicy(goals={int(task_id): goal}))
 
 

@@ -218,6 +218,7 @@ BUILTINS: tuple[tuple[str, str, bool, bool, bool, str], ...] = (
     ("random-search", "random-search", False, False, False, "Random search"),
     ("he-ng", "he-ng", False, False, False, "HE-NG"),
     ("he-dg", "he-dg", False, True, False, "HE-DG"),
+    ("true-aim", "true-aim", False, False, True, "True-hole aim"),
 )
 """The built-in methods in the order legends and tables list them, with what each declares."""
 
@@ -230,6 +231,7 @@ _BUILTIN_CLASSES: dict[str, tuple[str, str]] = {
     "random-search": ("agents.baselines:RandomSearchAgent", "agents.baselines:RandomSearchConfig"),
     "he-ng": ("agents.baselines:HENGAgent", "agents.baselines:HandEngineeredConfig"),
     "he-dg": ("agents.baselines:HEDGAgent", "agents.baselines:HandEngineeredConfig"),
+    "true-aim": ("agents.baselines:TrueAimAgent", "agents.baselines:HandEngineeredConfig"),
 }
 """Per recipe: the agent class and its config class (variants of one class share one recipe's class)."""
 

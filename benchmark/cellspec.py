@@ -83,4 +83,9 @@ def cell_config(
     if recipe is not None:
         config["training_seed"] = training_seed(cell.seed, recipe)
         config["recipe_config"] = recipe_config
+    from tasks import suites as task_suites  # the task suites import MuJoCo: only when a cell is built
+
+    grasp = task_suites.info(cell.suite).grasp
+    if grasp is not None:  # a pegs cell records which grasp error it ran (the analysis reads it)
+        config["grasp"] = grasp
     return config

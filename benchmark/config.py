@@ -36,7 +36,8 @@ class RunConfig:
     """What a run computes: its grid and its budgets. Every cell's results depend only on these."""
 
     suites: tuple[str, ...] = ("sim", "pegs14")
-    "Task suites to run (names in tasks.suites: sim, sim-tasknoise, pegs14); pegs14 evaluates sim's models."
+    "Task suites to run (names in tasks.suites: sim, sim-tasknoise, pegs14, pegs14-loosegrasp); the pegs "
+    "suites evaluate sim's models."
     methods: tuple[str, ...] = ()
     "Methods to run (names in agents.registry); empty means every registered method."
     skip: tuple[str, ...] = ()

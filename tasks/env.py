@@ -9,8 +9,9 @@ one-row ``tasks.episode.Episodes`` over the env's own physics, so one reset step
   assumed goal is the fully inserted end-effector position displaced horizontally by the task's
   hole-position error; ``noise`` is a horizontal offset drawn at every reset (the paper's "fixed
   horizontal noise added to the state after each reset", U(-1, 1) mm on ``sim``). On ``pegs14`` a
-  grasp pose error of the peg in the gripper (horizontal U(-1, 1) mm, yaw U(-1, 1) deg, applied to
-  the physics) plays that role instead. Beyond the paper's state, the observation also holds two
+  grasp pose error of the peg in the gripper (horizontal and yaw, within the peg's clearance; on
+  ``pegs14-loosegrasp`` U(-1, 1) mm and U(-1, 1) deg; applied to the physics) plays that role
+  instead. Beyond the paper's state, the observation also holds two
   readings a real force-torque sensor gives: ``"wrench"`` (filtered contact wrench on the peg at
   the end of the step, N and N m) and ``"peak_force"`` (largest contact force during the step, N).
 * Privileged quantities (the true offset of the tip to its inserted position, the true goal, the

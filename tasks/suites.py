@@ -9,14 +9,26 @@ the first 40 are the ``train`` split (task ids 0-39), the next 20 the ``test`` s
 
 ``pegs14`` (Table I, only split ``test``): task ids 0-13, one per peg in the table's order, each
 with a hole-position error U(-2, 2) mm drawn from the suite seed (the noisy assumed goal standing
-in for the vision system) and, at every reset, a grasp pose error of the peg in the gripper
-(horizontal U(-1, 1) mm, yaw U(-1, 1) deg) in place of the state noise.
+in for the vision system) and, at every reset, a grasp pose error of the peg in the gripper in
+place of the state noise. The paper attributes the grasp error to the tolerances of the board the
+peg is picked from, so it is bounded by that board's clearance (``grasp_within_clearance``): for a
+peg of total clearance c, the position error is U(-c/2, c/2) per horizontal axis and the yaw error
+U(-c/(2w), c/(2w)) rad, w the peg's half-width (the larger half-extent of its cross-section): a
+yaw θ moves a corner at half-width w by about w·θ across the flat beside it, so c/(2w) is the yaw
+at which that corner takes up the per-side gap c/2. Each bound holds on its own (independent
+draws), not jointly as the board's wall would impose.
+
+``pegs14-loosegrasp``: the same 14 tasks (the same hole-error draws), with the grasp error
+U(-1, 1) mm per axis and U(-1, 1) deg of yaw for every peg: 3.3x the per-side clearance at 0.6 mm,
+5x for USB and 6.7x for RJ45. Both readings evaluate the ``sim``-trained models.
 
 ``sim-tasknoise``: the same 60 tasks as ``sim`` (the same draws), but the state noise is drawn
 once per task (U(-1, 1) mm per horizontal axis, from its own stream) and shared by every reset
-of that task, so a demonstration and every trial see the same offset. That is how the authors'
-released code behaves (its noise is a constant); ``sim`` keeps the per-reset reading of the
-paper's text. Which reading a result used changes what one demonstration can reveal.
+of that task, so a demonstration and every trial see the same offset; ``sim`` keeps the per-reset
+reading of the paper's text. (The authors' released code draws ``uniform(-r, -r)`` with r = 1 mm:
+a constant -1 mm on every axis for every task and reset. What ``sim-tasknoise`` shares with it is
+that a demonstration and every trial of a task see the same noise; it differs in drawing another
+offset per task.) Which reading a result used changes what one demonstration can reveal.
 
 Every random stream is derived from the suite seed and the task's identity with
 ``numpy.random.SeedSequence`` over stable integers (never Python's ``hash``).
@@ -166,6 +178,8 @@ class SuiteInfo:
     knows_tasks: bool = True
     """Whether the suite can hand privileged methods a :class:`TaskOracle` (a suite of real tasks
     could not)."""
+    grasp: str | None = None
+    """Which grasp error the suite draws (its cells record it in config.json; None: no grasp error)."""
 
     @property
     def trains(self) -> bool:
@@ -214,28 +228,66 @@ def _sim_tasknoise(split: str, seed: int) -> Suite:
     return _sim_split("sim-tasknoise", split, seed, noise_per_task=True)
 
 
-def _pegs14(split: str, seed: int) -> Suite:
+LOOSE_GRASP = (1.0 * MM, float(np.deg2rad(1.0)))
+"""``pegs14-loosegrasp``'s grasp error for every peg: +-1 mm per horizontal axis, +-1 deg of yaw."""
+GRASP_WITHIN_CLEARANCE = "within the clearance: +-c/2 per axis, yaw +-c/(2w)"
+GRASP_LOOSE = "+-1 mm per axis, yaw +-1 deg"
+"""What each pegs suite's cells record as their ``grasp`` in config.json. A ``pegs14`` cell with no
+record was made before the grasp followed the clearance, with +-1 mm / +-1 deg (the analysis reads
+it as ``pegs14-loosegrasp``: ``benchmark.analysis.frames``)."""
+
+
+def half_width(peg: pegs.PegSpec) -> float:
+    """The larger half-extent of the peg's cross-section (m): 8 mm for a 16 mm square, 6 mm for USB."""
+    return float(max(np.max(np.abs(p)) for p in peg.pieces))
+
+
+def grasp_within_clearance(peg: pegs.PegSpec) -> tuple[float, float]:
+    """The grasp error bounds (position per axis in m, yaw in rad) of a peg picked from a board of its
+    own clearance c: position c/2 (the per-side gap) and yaw c/(2w) (the yaw at which a corner at the
+    half-width w takes up that gap); see the module docstring."""
+    gap = peg.clearance / 2
+    return gap, gap / half_width(peg)
+
+
+def _pegs14_tasks(
+    name: str, split: str, seed: int, grasp: Callable[[pegs.PegSpec], tuple[float, float]]
+) -> Suite:
     if split != "test":
-        raise KeyError(f"suite 'pegs14' has only split 'test', not {split!r}")
+        raise KeyError(f"suite {name!r} has only split 'test', not {split!r}")
+    # Both grasp readings draw the same hole errors: the tasks differ only in the grasp.
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("pegs14"), _tag("tasks")]))
     tasks = {}
     for tid, label in enumerate(pegs.PEGS14_LABELS):
         err = rng.uniform(-HOLE_ERROR, HOLE_ERROR, size=2)
+        peg = pegs.peg(label)
+        position, yaw = grasp(peg)
         tasks[tid] = TaskSpec(
-            pegs.peg(label),
+            peg,
             label,
             hole_error=(err[0], err[1]),
             state_noise=0.0,
-            grasp_error=1.0 * MM,
-            grasp_yaw=float(np.deg2rad(1.0)),
+            grasp_error=position,
+            grasp_yaw=yaw,
         )
-    return Suite("pegs14", split, seed, tasks)
+    return Suite(name, split, seed, tasks)
+
+
+def _pegs14(split: str, seed: int) -> Suite:
+    return _pegs14_tasks("pegs14", split, seed, grasp_within_clearance)
+
+
+def _pegs14_loosegrasp(split: str, seed: int) -> Suite:
+    return _pegs14_tasks("pegs14-loosegrasp", split, seed, lambda peg: LOOSE_GRASP)
 
 
 SUITES: dict[str, SuiteInfo] = {
     "sim": SuiteInfo("sim", _sim, trained_on="sim"),
     "sim-tasknoise": SuiteInfo("sim-tasknoise", _sim_tasknoise, trained_on="sim-tasknoise"),
-    "pegs14": SuiteInfo("pegs14", _pegs14, trained_on="sim"),
+    "pegs14": SuiteInfo("pegs14", _pegs14, trained_on="sim", grasp=GRASP_WITHIN_CLEARANCE),
+    "pegs14-loosegrasp": SuiteInfo(
+        "pegs14-loosegrasp", _pegs14_loosegrasp, trained_on="sim", grasp=GRASP_LOOSE
+    ),
 }
 """Every suite, in the order tables list them: the one source of suite names and roles."""
 

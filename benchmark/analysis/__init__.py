@@ -3,11 +3,12 @@
 Reads results only and never trains. ``generate_all`` is what ``python -m benchmark figures`` calls;
 it writes into the output folder:
 
-- ``fig3``, ``fig4``, ``fig7`` as PNG and PDF, with the numbers behind each curve as CSV
-  (mean and IQM per point, their 95 % CIs, runs, seeds and tasks pooled);
+- ``fig3``, ``fig4``, ``fig7`` (``pegs14``) and ``fig7-loosegrasp`` as PNG and PDF, with the
+  numbers behind each curve as CSV (mean and IQM per point, their 95 % CIs, runs, seeds and tasks pooled);
 - ``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper's published Table I and the difference)
   and ``table1_extended.{csv,md,tex}`` (every method);
-- ``claims.md`` (each claim of the paper: verdict, statistic, test, figure) and ``index.md``
+- ``claims.md`` (each claim of the paper: verdict, statistic, test, figure), ``verdicts.md`` (the
+  count of each verdict and one line per claim, embedded in the README) and ``index.md``
   (every figure with its caption, and Table I).
 
 Modules: ``frames`` (store -> tidy frames), ``stats`` (seeded stratified bootstrap, rliable's
@@ -36,7 +37,8 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     results = load_results(Path(results_dir), profile)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir), figures.fig7(results, out_dir)]
+    drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir)]
+    drawn += [figures.fig7(results, out_dir, suite) for suite in figures.FIG7_READINGS]
     _, table_paths = table.write(results, out_dir)
     _, sensitivity_paths = sensitivity.write(results, out_dir)
     budget_paths = budgets.write(results, out_dir)
@@ -47,9 +49,15 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
         + table_paths
         + sensitivity_paths
         + budget_paths
-        + [claims_path, index]
+        + [claims_path, out_dir / "verdicts.md", index]
     )
     return paths
+
+
+def _heading(stem: str) -> str:
+    """'fig7-loosegrasp' -> 'Fig. 7 (pegs14-loosegrasp)'; 'fig3' -> 'Fig. 3'."""
+    number, _, reading = stem.removeprefix("fig").partition("-")
+    return f"Fig. {number} (pegs14-{reading})" if reading else f"Fig. {number}"
 
 
 def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) -> Path:
@@ -63,7 +71,7 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
     ]
     for item in drawn:
         lines += [
-            f"## Fig. {item.name.removeprefix('fig')}",
+            f"## {_heading(item.name)}",
             "",
             f"![{item.name}]({item.name}.png)",
             "",

@@ -1,9 +1,16 @@
 """From tidy frames to score matrices and aggregate curves with their intervals.
 
-A *run* is what the bootstrap resamples: for adaptation, one session of one seed on one task (the
-sessions of a seed are independent adaptations of the same trained model, as the paper's three
-independent evaluations per peg are); for meta-training, one seed. A *task* is a stratum (a test
-task of ``sim``, a peg of ``pegs14``). Every aggregate here says how many of each it pooled.
+The unit the bootstrap resamples is the *trained model*: one seed of a method. The sessions of a
+seed adapt the same model, so they are not independent draws of what the method would score if
+trained again: a row of a score matrix is one seed, its cell the mean over that seed's sessions
+(and trials, where several are pooled) on the task. Resampling seeds (within each task as the
+stratum) makes an interval as wide as the seeds disagree, however well the sessions of one seed
+agree. A *task* is a stratum (a test task of ``sim``, a peg of ``pegs14``). For meta-training the
+unit is the seed as well. Every aggregate here says how many seeds, sessions and tasks it pooled.
+
+Two methods' seeds are different trained models (each cell's seed derives from the suite, the
+method and the seed, ``benchmark.seeds.cell_seed``), so seed 0 of MRPL and seed 0 of PEARL share
+nothing: a difference or P(X > Y) resamples each method's own seeds independently, never paired.
 """
 
 from __future__ import annotations
@@ -16,7 +23,8 @@ import pandas as pd
 from benchmark.analysis import stats
 from benchmark.analysis.methods import demonstrations_used, sort_methods
 
-ADAPT_RUN = ("seed", "session")
+ADAPT_RUN = ("seed",)
+"""The unit of adaptation results: a seed (its sessions averaged into one row)."""
 TRAIN_RUN = ("seed",)
 STATISTICS = {"mean": stats.mean, "iqm": stats.iqm}
 
@@ -29,12 +37,16 @@ class Matrix:
     runs: list[tuple]
     tasks: list
     n_seeds: int
+    n_sessions: int | None = None
+    """Sessions per seed averaged into each row (the most any seed has; None for meta-training)."""
 
 
 def score_matrix(
     frame: pd.DataFrame, value: str, run: tuple[str, ...] = ADAPT_RUN, task: str = "task"
 ) -> Matrix:
-    """Rows ``run``, columns ``task``, cells the mean of ``value`` over the rest (NaN skipped).
+    """Rows ``run`` (seeds), columns ``task``, cells the mean of ``value`` over the rest (NaN skipped).
+
+    The rest are a seed's sessions and trials on the task: averaged, never rows of their own.
 
     Every run must cover every task (a finished cell always does); a gap means the store mixes
     cells of different task lists, which no aggregate could pool honestly.
@@ -50,11 +62,14 @@ def score_matrix(
         raise ValueError(f"unbalanced results: run {first[:-1]} has no rows for task {first[-1]!r} ({value})")
     runs = [r if isinstance(r, tuple) else (r,) for r in table.index]
     seeds = {r[0] for r in runs}
-    return Matrix(table.to_numpy(dtype=float), runs, list(table.columns), len(seeds))
+    sessions = None
+    if "session" in frame and "session" not in run:
+        sessions = int(frame.groupby(list(run), sort=True)["session"].nunique().max())
+    return Matrix(table.to_numpy(dtype=float), runs, list(table.columns), len(seeds), sessions)
 
 
 def pooled(frame: pd.DataFrame, methods: list[str]) -> str:
-    """What an interval pooled, for captions: seeds (x sessions, for adaptation) x tasks per method."""
+    """What an interval pooled, for captions: seeds (each the mean of its sessions) x tasks per method."""
     parts = set()
     for method in methods:
         rows = frame[frame["method"] == method]
@@ -66,7 +81,8 @@ def pooled(frame: pd.DataFrame, methods: list[str]) -> str:
         return "no finished cells"
     return "; ".join(
         " x ".join(
-            [_plural(s, "seed")] + ([_plural(e, "session")] if e is not None else []) + [_plural(t, "task")]
+            [_plural(s, "seed") + (f" ({_plural(e, 'session')} each, averaged)" if e is not None else "")]
+            + [_plural(t, "task")]
         )
         for s, e, t in sorted(parts, key=lambda p: (p[0], p[1] or 0, p[2]))
     )
@@ -84,7 +100,7 @@ def adaptation_curves(
     shift: bool = True,
     statistics: tuple[str, ...] = ("mean", "iqm"),
 ) -> pd.DataFrame:
-    """Per method and trial: mean and IQM of ``metric`` with 95 % CIs (runs = seed x session).
+    """Per method and trial: mean and IQM of ``metric`` with 95 % CIs (units = seeds, sessions averaged).
 
     ``x`` is the trial index, plus the demonstrations the method used when ``shift`` (Fig. 3b:
     every curve is plotted against the episodes of task data it has seen).
@@ -108,7 +124,7 @@ def adaptation_curves(
 def training_curves(
     train: pd.DataFrame, suite: str, methods: list[str], metric: str = "eval_return"
 ) -> pd.DataFrame:
-    """Per method and evaluation point: mean and IQM of ``metric`` on the test tasks (runs = seeds)."""
+    """Per method and evaluation point: mean and IQM of ``metric`` on the test tasks (units = seeds)."""
     rows = train[(train["suite"] == suite) & (train["metric"] == metric) & train["task"].notna()]
     out = []
     for method in [m for m in methods if m in set(rows["method"])]:
@@ -122,7 +138,7 @@ def training_curves(
     return pd.DataFrame(out, columns=_CURVE_COLUMNS + ["iteration", "x"])
 
 
-_CURVE_COLUMNS = ["method", "statistic", "point", "low", "high", "n_runs", "n_seeds", "n_tasks"]
+_CURVE_COLUMNS = ["method", "statistic", "point", "low", "high", "n_seeds", "n_sessions", "n_tasks"]
 
 
 def _row(method: str, interval: stats.Interval, matrix: Matrix, statistic: str, **where) -> dict:
@@ -132,8 +148,8 @@ def _row(method: str, interval: stats.Interval, matrix: Matrix, statistic: str, 
         "point": interval.point,
         "low": interval.low,
         "high": interval.high,
-        "n_runs": interval.n_runs[0],
         "n_seeds": matrix.n_seeds,
+        "n_sessions": matrix.n_sessions,
         "n_tasks": interval.n_tasks,
         **where,
     }

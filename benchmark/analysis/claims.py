@@ -1,12 +1,15 @@
 """The paper's claims, each with a precise test on the results, a verdict and the statistic behind it.
 
-Verdicts: ``holds`` (the test passes), ``does not hold`` (the data are there and the test fails:
-the claim is not supported at 95 % confidence, whether reversed or merely unresolved; the statistic
-says which), ``not enough data`` (a method, a suite or enough runs are missing). Comparisons use
-rliable's probability of improvement P(X > Y) over tasks with its 95 % stratified-bootstrap CI; a
-comparison claim holds when the CI's lower bound exceeds 0.5. Intervals resample runs (seed x
-session for adaptation, seeds for meta-training) within each task, so at least ``MIN_RUNS`` runs per
-method are needed: with fewer, an interval is (nearly) a point and claims more than the data can.
+Verdicts, three-valued on the 95 % interval of the claim's statistic: ``holds`` (the interval
+supports the claim: every value in it satisfies it), ``refuted`` (the interval excludes it: no
+value in it does), ``inconclusive`` (the interval straddles the claim's boundary); and ``not enough
+data`` (a method or enough seeds are missing) or ``not run`` (a reading of a suite the results do
+not hold). A claim made of several comparisons holds when all hold, is refuted when one is, and is
+inconclusive otherwise. Comparisons use rliable's probability of improvement P(X > Y) over tasks
+with its 95 % stratified-bootstrap CI (a comparison holds when the CI lies above 0.5, is refuted
+when it lies at or below 0.5). The unit of every interval is the trained model: seeds resampled
+within each task, the sessions of a seed averaged first (``benchmark.analysis.aggregate``), each
+method's seeds resampled on their own; at least ``MIN_SEEDS`` seeds per method are needed.
 """
 
 from __future__ import annotations
@@ -20,16 +23,19 @@ import numpy as np
 import pandas as pd
 
 from agents.registry import PRIVILEGED_MARK
-from benchmark.analysis import stats
+from benchmark.analysis import frames, methods, stats
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, score_matrix
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import PEGS14, PEGS_06MM, PEGS_2MM, demonstrations_used, display_name
 from benchmark.analysis.table import ZERO_TRIAL_MARK
 
-HOLDS, FAILS, NO_DATA = "holds", "does not hold", "not enough data"
-MIN_RUNS = 3
-"""Fewest runs per method for an interval: with two, a bootstrap sees at most three distinct
-resamples per task and reports intervals far narrower than the data justify."""
+HOLDS, REFUTED, INCONCLUSIVE = "holds", "refuted", "inconclusive"
+NO_DATA, NOT_RUN = "not enough data", "not run"
+VERDICTS = (HOLDS, REFUTED, INCONCLUSIVE, NO_DATA, NOT_RUN)
+"""Every verdict, in the order the counts list them."""
+MIN_SEEDS = 3
+"""Fewest seeds (trained models) per method for an interval: with two, a bootstrap sees at most
+three distinct resamples per task and reports intervals far narrower than the data justify."""
 ALMOST_ALL_PEGS = 12
 """'Almost all' of the 14 pegs, for MRPL's zero-trial claim: at least this many."""
 
@@ -50,7 +56,27 @@ class Claim:
 
 
 class NotEnoughData(Exception):
-    """Raised inside a test when a method, suite or run it needs is missing."""
+    """Raised inside a test when a method, suite or seed it needs is missing."""
+
+
+def judge(interval: stats.Interval, bound: float, above: bool = True, strict: bool = True) -> str:
+    """The verdict on "statistic > bound" (``above``; ``>=`` unless ``strict``) or "< bound" (not ``above``;
+    ``<=`` unless ``strict``): holds when the whole interval satisfies it, refuted when none of it does."""
+    low, high = interval.low, interval.high
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return INCONCLUSIVE
+    if above:
+        supports, excludes = (low > bound, high <= bound) if strict else (low >= bound, high < bound)
+    else:
+        supports, excludes = (high < bound, low >= bound) if strict else (high <= bound, low > bound)
+    return HOLDS if supports else REFUTED if excludes else INCONCLUSIVE
+
+
+def combine(statuses: list[str]) -> str:
+    """A claim of several parts: holds when all do, refuted when one is, inconclusive otherwise."""
+    if all(s == HOLDS for s in statuses):
+        return HOLDS
+    return REFUTED if REFUTED in statuses else INCONCLUSIVE
 
 
 # ---------------------------------------------------------------- score matrices per claim
@@ -64,15 +90,15 @@ def _trials(results: Results, suite: str, method: str) -> pd.DataFrame:
 
 
 def _checked(matrix: Matrix, what: str) -> Matrix:
-    if matrix.values.shape[0] < MIN_RUNS:
-        raise NotEnoughData(f"{what}: {matrix.values.shape[0]} run(s), a CI needs at least {MIN_RUNS}")
+    if matrix.values.shape[0] < MIN_SEEDS:
+        raise NotEnoughData(f"{what}: {matrix.values.shape[0]} seed(s), a CI needs at least {MIN_SEEDS}")
     return matrix
 
 
 def at_trial(
     results: Results, suite: str, method: str, which: str, metric: str = "return", task: str = "task"
 ) -> Matrix:
-    """(runs, tasks) of ``metric`` at the zero-trial (``which="first"``), the last trial, or averaged."""
+    """(seeds, tasks) of ``metric`` at the zero-trial (``which="first"``), the last trial, or averaged."""
     rows = _trials(results, suite, method)
     if which == "first":
         rows = rows[rows["trial"] == 0]
@@ -152,19 +178,19 @@ def _poi_text(name_x: str, name_y: str, interval: stats.Interval, what: str) -> 
 
 
 def _pool(interval: stats.Interval) -> str:
-    runs = " and ".join(str(n) for n in interval.n_runs)
-    return f"{runs} runs x {interval.n_tasks} tasks"
+    seeds = " and ".join(str(n) for n in interval.n_runs)
+    return f"{seeds} seeds x {interval.n_tasks} tasks"
 
 
 def _pairs_hold(
     pairs: list[tuple[str, str]], matrices: Callable[[str, str], tuple[Matrix, Matrix]], what: str
 ) -> Verdict:
-    texts, ok = [], True
+    texts, statuses = [], []
     for x, y in pairs:
         interval = poi(*matrices(x, y))
         texts.append(_poi_text(display_name(x), display_name(y), interval, what))
-        ok &= interval.low > 0.5
-    return Verdict(HOLDS if ok else FAILS, "; ".join(texts))
+        statuses.append(judge(interval, 0.5))
+    return Verdict(combine(statuses), "; ".join(texts))
 
 
 def _optional_pairs(results: Results, required: tuple[str, str], optional: tuple[str, str]) -> list:
@@ -210,9 +236,8 @@ def _starts_high_for(method: str) -> Callable[[Results], Verdict]:
     def evaluate(results: Results) -> Verdict:
         matrix = at_trial(results, "sim", method, "first", metric="success")
         interval = stats.bootstrap_interval(stats.mean, matrix.values)
-        status = HOLDS if interval.low >= ZERO_TRIAL_MARK else FAILS
         return Verdict(
-            status,
+            judge(interval, ZERO_TRIAL_MARK, strict=False),
             f"{display_name(method).removesuffix(PRIVILEGED_MARK)} zero-trial success rate = "
             f"{interval.format(percent=True)} ({_pool(interval)})",
         )
@@ -247,7 +272,7 @@ def _hand_engineered_poor(results: Results) -> Verdict:
 
 
 def _zero_trial_difference(results: Results, x: str, y: str) -> stats.Interval:
-    """Zero-trial success of ``x`` minus ``y`` on sim, with its 95 % CI (independent resampling)."""
+    """Zero-trial success of ``x`` minus ``y`` on sim, with its 95 % CI (each method's seeds on their own)."""
     a = at_trial(results, "sim", x, "first", metric="success")
     b = at_trial(results, "sim", y, "first", metric="success")
     return stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(a, b))
@@ -260,7 +285,7 @@ def _starts_above(x: str, y: str) -> Callable[[Results], Verdict]:
         interval = _zero_trial_difference(results, x, y)
         names = " - ".join(display_name(m).removesuffix(PRIVILEGED_MARK) for m in (x, y))
         return Verdict(
-            HOLDS if interval.low > 0 else FAILS,
+            judge(interval, 0.0),
             f"zero-trial success {names} = {interval.format(percent=True)} ({_pool(interval)})",
         )
 
@@ -279,17 +304,15 @@ def _pegs_curves(results: Results) -> Verdict:
 
     first = _pairs_hold([("mrpl", b) for b in PEG_BASELINES], matrices("first"), "zero-trial return")
     last = _pairs_hold([("mrpl", b) for b in PEG_BASELINES], matrices("last"), "last-trial return")
-    status = HOLDS if first.status == last.status == HOLDS else FAILS
-    return Verdict(status, f"{first.statistic}; {last.statistic}")
+    return Verdict(combine([first.status, last.status]), f"{first.statistic}; {last.statistic}")
 
 
 def _pegs_success(results: Results) -> Verdict:
     x = at_trial(results, "pegs14", "mrpl", "all", metric="success", task="label")
     y = at_trial(results, "pegs14", "pearl", "all", metric="success", task="label")
     interval = stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(x, y))
-    status = HOLDS if interval.low >= 0.0 else FAILS
     return Verdict(
-        status,
+        judge(interval, 0.0, strict=False),
         f"success rate MRPL - PEARL, pegs pooled = {interval.format(percent=True)} ({_pool(interval)})",
     )
 
@@ -300,9 +323,8 @@ def _pegs_steps(results: Results) -> Verdict:
     interval = stats.bootstrap_interval(stats.difference_of(stats.nanmean), *_aligned(x, y))
     if not np.isfinite(interval.point):
         raise NotEnoughData("no successful insertions to count steps of")
-    status = HOLDS if interval.high < 0.0 else FAILS
     return Verdict(
-        status,
+        judge(interval, 0.0, above=False),
         f"insertion steps MRPL - PEARL (successful trials, pegs pooled) = {interval.format(1)} "
         f"({_pool(interval)})",
     )
@@ -320,26 +342,38 @@ def _pearl_loses_zero_trial(results: Results) -> Verdict:
         return stats.columns_of(stats.mean, coarse)(scores) - stats.columns_of(stats.mean, fine)(scores)
 
     drop = stats.bootstrap_interval(gap, matrix.values)
-    status = HOLDS if at_fine.high < ZERO_TRIAL_MARK and drop.low > 0.0 else FAILS
     return Verdict(
-        status,
+        combine([judge(at_fine, ZERO_TRIAL_MARK, above=False), judge(drop, 0.0)]),
         f"PEARL zero-trial success at 0.6 mm = {at_fine.format(percent=True)}, "
         f"2 mm minus 0.6 mm = {drop.format(percent=True)} ({_pool(at_fine)})",
     )
 
 
 def _mrpl_zero_trial_pegs(results: Results) -> Verdict:
-    rows = _trials(results, "pegs14", "mrpl")
-    zero = rows[rows["trial"] == 0].groupby("label")["success"].mean()
-    marked = [p for p in zero.index if zero[p] >= ZERO_TRIAL_MARK]
-    if len(zero) < len(PEGS14):
-        raise NotEnoughData(f"MRPL has results on {len(zero)} of {len(PEGS14)} pegs")
-    ok = len(marked) >= ALMOST_ALL_PEGS and "USB" in marked
-    failing = [p for p in PEGS14 if p not in marked]
+    matrix = at_trial(results, "pegs14", "mrpl", "first", metric="success", task="label")
+    if len(matrix.tasks) < len(PEGS14):
+        raise NotEnoughData(f"MRPL has results on {len(matrix.tasks)} of {len(PEGS14)} pegs")
+    per_peg = {
+        peg: judge(
+            stats.bootstrap_interval(stats.columns_of(stats.mean, [matrix.tasks.index(peg)]), matrix.values),
+            ZERO_TRIAL_MARK,
+            strict=False,
+        )
+        for peg in PEGS14
+    }
+    marked = [p for p in PEGS14 if per_peg[p] == HOLDS]
+    excluded = [p for p in PEGS14 if per_peg[p] == REFUTED]
+    if len(marked) >= ALMOST_ALL_PEGS and per_peg["USB"] == HOLDS:
+        status = HOLDS
+    elif len(excluded) > len(PEGS14) - ALMOST_ALL_PEGS or per_peg["USB"] == REFUTED:
+        status = REFUTED
+    else:
+        status = INCONCLUSIVE
     return Verdict(
-        HOLDS if ok else FAILS,
-        f"zero-trial rate >= {ZERO_TRIAL_MARK:.0%} on {len(marked)} of "
-        f"{len(zero)} pegs (not on: {', '.join(failing) or 'none'})",
+        status,
+        f"zero-trial success CI (over {matrix.n_seeds} seeds) >= {ZERO_TRIAL_MARK:.0%} on {len(marked)} of "
+        f"{len(PEGS14)} pegs, < {ZERO_TRIAL_MARK:.0%} on {len(excluded)} "
+        f"({', '.join(excluded) or 'none'}), straddling on {len(PEGS14) - len(marked) - len(excluded)}",
     )
 
 
@@ -430,8 +464,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "mrpl-zero-trial-pegs",
         "MRPL achieves zero-trial insertion on almost all pegs, USB included.",
-        f"zero-trial success rate >= {ZERO_TRIAL_MARK:.0%} on at least {ALMOST_ALL_PEGS} of 14 pegs, "
-        "USB among them (a count, no interval)",
+        f"the CI of the zero-trial success rate >= {ZERO_TRIAL_MARK:.0%} on at least {ALMOST_ALL_PEGS} of 14 "
+        f"pegs, USB among them (refuted: below {ZERO_TRIAL_MARK:.0%} on more than {14 - ALMOST_ALL_PEGS}, "
+        "or on USB)",
         "table1.md",
         _mrpl_zero_trial_pegs,
     ),
@@ -468,19 +503,27 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
 
 SIM_READINGS = ("sim", "sim-tasknoise")
 """Suites that are readings of the paper's simulated suite: every sim claim is checked on each."""
+PEG_READINGS = tuple(methods.PEG_READINGS)
+"""Readings of the paper's pegs (the grasp error within the board's clearance, and +-1 mm / +-1 deg):
+every peg claim is checked on each, with the same sim-trained models."""
 
 
-def as_reading(results: Results, suite: str) -> Results:
-    """``results`` with the cells of ``suite`` standing in for ``sim`` (each model trained on its own suite),
-    so that every claim about ``sim`` can be checked under another reading of the state noise."""
-    if suite == "sim":
+def readings_of(claim: Claim) -> tuple[str, ...]:
+    """The suites a claim is checked on: the paper's reading first."""
+    return SIM_READINGS if _uses_sim(claim) else PEG_READINGS
+
+
+def as_reading(results: Results, suite: str, base: str = "sim") -> Results:
+    """``results`` with the cells of ``suite`` standing in for ``base`` (``sim`` or ``pegs14``), so that every
+    claim about ``base`` can be checked under another reading of its noise (or grasp error)."""
+    if suite == base:
         return results
 
     def swap(frame: pd.DataFrame) -> pd.DataFrame:
         if frame.empty or "suite" not in frame:
             return frame
-        kept = frame[frame["suite"] != "sim"].copy()
-        kept.loc[kept["suite"] == suite, "suite"] = "sim"
+        kept = frame[frame["suite"] != base].copy()
+        kept.loc[kept["suite"] == suite, "suite"] = base
         return kept
 
     return dataclasses.replace(
@@ -493,7 +536,7 @@ def _uses_sim(claim: Claim) -> bool:
 
 
 def evaluate(results: Results, claims: tuple[Claim, ...] | None = None) -> list[tuple[Claim, Verdict]]:
-    """Every claim's verdict; a missing method or run gives 'not enough data' with the reason."""
+    """Every claim's verdict on the paper's reading; a missing method or seed gives 'not enough data'."""
     out = []
     for claim in CLAIMS if claims is None else claims:
         try:
@@ -504,11 +547,28 @@ def evaluate(results: Results, claims: tuple[Claim, ...] | None = None) -> list[
     return out
 
 
-def evaluate_readings(results: Results, claims: tuple[Claim, ...]) -> dict[str, list[tuple[Claim, Verdict]]]:
-    """The verdicts under each reading of the state noise that the results hold (``sim`` always)."""
+def evaluate_readings(
+    results: Results, claims: tuple[Claim, ...]
+) -> list[tuple[Claim, list[tuple[str, Verdict]]]]:
+    """Per claim, its verdict on each reading of its suite (``not run`` where the results hold none)."""
     present = set(results.trials["suite"]) if not results.trials.empty else set()
-    readings = [s for s in SIM_READINGS if s == "sim" or s in present]
-    return {reading: evaluate(as_reading(results, reading), claims) for reading in readings}
+    out = []
+    for claim in claims:
+        readings = readings_of(claim)
+        verdicts = []
+        for suite in readings:
+            if suite not in present:
+                verdicts.append((suite, Verdict(NOT_RUN, f"no finished `{suite}` cells in these results")))
+                continue
+            verdicts.append((suite, evaluate(as_reading(results, suite, readings[0]), (claim,))[0][1]))
+        out.append((claim, verdicts))
+    return out
+
+
+def counts(by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]], slot: int) -> str:
+    """'3 holds, 5 refuted, 4 inconclusive' over the claims' verdicts on reading ``slot`` (0: the paper's)."""
+    statuses = [verdicts[slot][1].status for _, verdicts in by_claim if slot < len(verdicts)]
+    return ", ".join(f"{statuses.count(v)} {v}" for v in VERDICTS if statuses.count(v) or v in VERDICTS[:3])
 
 
 def _brackets(results: Results) -> list[str]:
@@ -530,48 +590,79 @@ def _brackets(results: Results) -> list[str]:
     return lines
 
 
+def relabelled_note(results: Results) -> str:
+    """Which cells were read under another suite than their folder's, and why (``frames.LEGACY_READINGS``)."""
+    folders = sorted(path.parent.parent.name for path in results.relabelled)
+    return " ".join(
+        f"{folders.count(folder)} `{folder}` cell(s) record no grasp reading in config.json: made before "
+        f"`{folder}`'s grasp error followed the board's clearance, with +-1 mm / +-1 deg, they are read as "
+        f"`{frames.LEGACY_READINGS[folder]}`."
+        for folder in sorted(set(folders))
+    )
+
+
+def _cell(suite: str, verdict: Verdict) -> str:
+    return f"`{suite}`: **{verdict.status}**: {verdict.statistic}"
+
+
+def _verdict_table(
+    columns: list[str], by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]], figure: bool
+) -> list[str]:
+    """The claims as Markdown rows: the claim, a verdict and statistic per reading, the test (and figure)."""
+    header = ["claim", *columns, "test"] + (["figure"] if figure else [])
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for claim, verdicts in by_claim:
+        cells = [claim.text, *(_cell(suite, verdict) for suite, verdict in verdicts), claim.test]
+        cells += [f"[{claim.figure}]({claim.figure})"] if figure else []
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def summary(results: Results, by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]]) -> list[str]:
+    """The counts of each verdict and one line per claim (``verdicts.md``, embedded in the README)."""
+    lines = [
+        f"Verdicts on the paper's readings (`sim`, `pegs14`): {counts(by_claim, 0)}; on the other readings "
+        f"(`sim-tasknoise`, `pegs14-loosegrasp`): {counts(by_claim, 1)} (of {len(by_claim)} claims; "
+        "holds: the 95 % interval supports the claim, refuted: it excludes it, inconclusive: neither; "
+        "the unit of every interval is the trained model; statistics and tests in `claims.md`).",
+        "",
+        "| claim | paper's reading | other reading |",
+        "|---|---|---|",
+    ]
+    for claim, verdicts in by_claim:
+        cells = " | ".join(f"`{suite}`: {verdict.status}" for suite, verdict in verdicts)
+        lines.append(f"| {claim.text} | {cells} |")
+    return lines
+
+
 def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]], Path]:
-    """``claims.md``: one line per claim with its verdict, statistic, test and figure."""
-    by_reading = evaluate_readings(results, CLAIMS)
-    verdicts = by_reading["sim"]
-    others = [r for r in by_reading if r != "sim"]
+    """``claims.md`` (one line per claim: its verdict and statistic on each reading, its test and figure)
+    and ``verdicts.md`` (the counts and one verdict line per claim, for the README)."""
+    by_claim = evaluate_readings(results, CLAIMS)
+    extension = evaluate_readings(results, EXTENSION_CLAIMS)
     lines = [
         f"# Claims of the paper, checked on the results (profile `{results.profile}`)",
         "",
         "Generated by `benchmark.analysis` from the results store; do not edit by hand. Intervals: 95 % "
-        f"stratified-bootstrap CIs (runs resampled within each task; {stats.REPS} replicates, seed "
-        f"{stats.BOOTSTRAP_SEED}); a run is one seed x session for adaptation, one seed for meta-training. "
-        "P(X > Y) is rliable's probability of improvement averaged over tasks. `pegs14` is a simulated "
-        "version of the paper's real-world pegs.",
+        f"stratified-bootstrap CIs ({stats.REPS} replicates, seed {stats.BOOTSTRAP_SEED}) whose unit is the "
+        "trained model: the seeds of a method are resampled within each task, each seed the mean of its "
+        "adaptation sessions (sessions of one seed share its model, so they are never counted as runs), and "
+        "two methods' seeds are resampled independently (they are different models). P(X > Y) is rliable's "
+        "probability of improvement averaged over tasks. Verdicts: **holds** (the interval supports the "
+        "claim), **refuted** (the interval excludes it), **inconclusive** (it straddles the claim's "
+        f"boundary); **{NO_DATA}** and **{NOT_RUN}** say what is missing. `pegs14` is a simulated version of "
+        "the paper's real-world pegs.",
+        "",
+        f"Counts on the paper's readings (`sim`, `pegs14`): {counts(by_claim, 0)}. On the other readings "
+        f"(`sim-tasknoise`, `pegs14-loosegrasp`): {counts(by_claim, 1)}.",
         "",
         "Each claim about `sim` is also checked under the other reading of the paper's state noise "
-        "(`sim-tasknoise`: the noise fixed per task, as in the authors' code; each model trained on its own "
-        "suite) where the results hold it; see [sensitivity.md](sensitivity.md). The `pegs14` claims use the "
-        "`sim`-trained models only.",
+        "(`sim-tasknoise`: the noise drawn once per task; each model trained on its own suite), see "
+        "[sensitivity.md](sensitivity.md); each claim about the pegs under both grasp errors (`pegs14`: "
+        "within the clearance of the board the peg is picked from; `pegs14-loosegrasp`: +-1 mm and "
+        "+-1 deg for every peg), with the same `sim`-trained models.",
         "",
-        "| claim | verdict | statistic | "
-        + "".join(f"verdict on `{r}` | " for r in others)
-        + "test | figure |",
-        "|---|---|---|" + "---|" * len(others) + "---|---|",
-    ]
-
-    def other_cells(index: int, claim: Claim) -> str:
-        cells = []
-        for reading in others:
-            if not _uses_sim(claim):
-                cells.append("n/a (sim-trained models) | ")
-                continue
-            status, statistic = by_reading[reading][index][1].status, by_reading[reading][index][1].statistic
-            cells.append(f"**{status}**: {statistic} | ")
-        return "".join(cells)
-
-    for index, (claim, verdict) in enumerate(verdicts):
-        lines.append(
-            f"| {claim.text} | **{verdict.status}** | {verdict.statistic} | {other_cells(index, claim)}"
-            f"{claim.test} | [{claim.figure}]({claim.figure}) |"
-        )
-    extension = evaluate_readings(results, EXTENSION_CLAIMS)
-    lines += [
+        *_verdict_table(["verdict on the paper's reading", "verdict on the other reading"], by_claim, True),
         "",
         "## Where the paper's MRPL stands, between privileged brackets",
         "",
@@ -584,14 +675,12 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         "",
         "## Claims about our extension (not the paper's)",
         "",
-        "| claim | " + "".join(f"verdict on `{r}` | " for r in extension) + "test |",
-        "|---|" + "---|" * len(extension) + "---|",
+        f"Counts on `sim`: {counts(extension, 0)}; on `sim-tasknoise`: {counts(extension, 1)}.",
+        "",
+        *_verdict_table(["verdict on `sim`", "verdict on `sim-tasknoise`"], extension, False),
     ]
-    for index, claim in enumerate(EXTENSION_CLAIMS):
-        cells = "".join(
-            f"**{extension[r][index][1].status}**: {extension[r][index][1].statistic} | " for r in extension
-        )
-        lines.append(f"| {claim.text} | {cells}{claim.test} |")
+    if results.relabelled:
+        lines += ["", relabelled_note(results)]
     if results.incomplete:
         lines += [
             "",
@@ -602,4 +691,8 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "claims.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return verdicts, path
+    head = [f"# Verdicts on the paper's claims (profile `{results.profile}`)", ""]
+    (out_dir / "verdicts.md").write_text(
+        "\n".join(head + summary(results, by_claim)) + "\n", encoding="utf-8"
+    )
+    return [(claim, verdicts[0][1]) for claim, verdicts in by_claim], path

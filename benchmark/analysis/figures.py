@@ -24,6 +24,7 @@ from benchmark.analysis.aggregate import adaptation_curves, pooled, training_cur
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import (
     METHODS,
+    PEG_READINGS,
     PEGS14,
     color,
     display_name,
@@ -51,8 +52,9 @@ RC = {
     "path.simplify": False,
 }
 BAND = (
-    f"Lines: mean; shaded: its 95\u00a0% stratified-bootstrap CI (runs resampled within each task, "
-    f"{REPS} replicates, seed {BOOTSTRAP_SEED}); the CSV beside the figure adds the IQM and its CI"
+    f"Lines: mean; shaded: its 95\u00a0% stratified-bootstrap CI with the trained model as the unit (seeds "
+    f"resampled within each task, each seed the mean of its sessions; {REPS} replicates, seed "
+    f"{BOOTSTRAP_SEED}); the CSV beside the figure adds the IQM and its CI"
 )
 
 
@@ -242,23 +244,29 @@ def fig4(results: Results, out_dir: Path) -> Drawn:
     return Drawn("fig4", [*paths, out_dir / "fig4.csv"], caption, missing)
 
 
-def fig7(results: Results, out_dir: Path) -> Drawn:
-    """Fig. 7 (pegs14): adaptation curves aggregated over the 14 pegs, and one small panel per peg."""
-    trials = results.trials[results.trials["suite"] == "pegs14"]
+FIG7_READINGS = {"pegs14": "fig7", "pegs14-loosegrasp": "fig7-loosegrasp"}
+"""Fig. 7 once per reading of the pegs' grasp error (the paper's first), and the file stem of each."""
+
+
+def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
+    """Fig. 7 (a pegs suite): adaptation curves aggregated over the 14 pegs, and one small panel per peg."""
+    stem = FIG7_READINGS[suite]
+    trials = results.trials[results.trials["suite"] == suite]
     present = sort_methods(trials["method"].unique())
-    aggregate = adaptation_curves(results.trials, "pegs14", present, shift=True)
+    aggregate = adaptation_curves(results.trials, suite, present, shift=True)
     per_peg = []
     for label in [p for p in PEGS14 if p in set(trials["label"])]:
         curves = adaptation_curves(
-            trials[trials["label"] == label], "pegs14", present, shift=True, statistics=("mean",)
+            trials[trials["label"] == label], suite, present, shift=True, statistics=("mean",)
         )
         per_peg.append(curves.assign(label=label))
     per_peg_frame = pd.concat(per_peg, ignore_index=True) if per_peg else aggregate.assign(label="")
     missing = _missing(FIG3B_METHODS + FIG4_METHODS[1:], present)
     pegs_missing = [p for p in PEGS14 if p not in set(trials["label"])]
     caption = (
-        f"Fig. 7 (pegs14 suite, simulated Table I pegs, policy trained on sim without further training; "
-        f"profile {results.profile}). Return per adaptation trial, shifted right by the demonstrations used; "
+        f"Fig. 7 ({suite} suite, simulated Table I pegs, {PEG_READINGS[suite]}; policy trained on sim "
+        f"without further training; profile {results.profile}). Return per adaptation trial, shifted right "
+        "by the demonstrations used; "
         f"left: pooled over pegs ({pooled(trials, present)}); right: one panel per peg. {BAND}. "
         f"{_missing_text(missing)}"
         + (f"Pegs missing: {', '.join(pegs_missing)}." if pegs_missing and not trials.empty else "")
@@ -268,7 +276,7 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
         left, right = fig.subfigures(1, 2, width_ratios=(1, 2.8))
         ax = left.subplots()
         if aggregate.empty:
-            _no_data(ax, "pegs14")
+            _no_data(ax, f"{suite} (not run)")
         _draw_curves(ax, aggregate)
         ax.set(
             title=f"{len(per_peg)} of {len(PEGS14)} pegs pooled",
@@ -290,11 +298,11 @@ def fig7(results: Results, out_dir: Path) -> Drawn:
         right.supxlabel("episodes of task data", fontsize=8)
         right.supylabel("return", fontsize=8)
         _caption(fig, caption, width=260)
-        paths = save(fig, out_dir, "fig7")
+        paths = save(fig, out_dir, stem)
     _write_csv(
-        pd.concat([aggregate.assign(label="all"), per_peg_frame], ignore_index=True), out_dir / "fig7.csv"
+        pd.concat([aggregate.assign(label="all"), per_peg_frame], ignore_index=True), out_dir / f"{stem}.csv"
     )
-    return Drawn("fig7", [*paths, out_dir / "fig7.csv"], caption, missing)
+    return Drawn(stem, [*paths, out_dir / f"{stem}.csv"], caption, missing)
 
 
 def _write_csv(frame: pd.DataFrame, path: Path) -> None:

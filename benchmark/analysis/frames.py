@@ -4,12 +4,18 @@ The analysis never trusts a folder that the runner has not closed: only cells wi
 are read; the others are reported (a warning naming each folder) and skipped, so a figure drawn
 while a run is still going shows what is finished and says what is not. A damaged CSV in a finished
 cell is an error naming the file, because silently dropping it would bias every aggregate.
+
+A cell is labelled by its suite folder, with one exception: a ``pegs14`` cell whose config.json
+records no ``grasp`` was made before ``pegs14``'s grasp error followed the board's clearance, with
+the +-1 mm / +-1 deg grasp that ``pegs14-loosegrasp`` now draws, so it is read as a
+``pegs14-loosegrasp`` cell (``LEGACY_READINGS``; the shipped reference logs predate the record).
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -24,6 +30,8 @@ TRAIN_COLUMNS = ("iteration", "env_steps", "method", "task", "metric", "value")
 ADAPT_COLUMNS = ("task", "label", "session", "trial", "env_steps", "metric", "value")
 ADAPT_METRICS = ("return", "success", "insertion_step", "peak_force")
 _SEED_DIR = re.compile(r"^seed=(-?\d+)$")
+LEGACY_READINGS = {"pegs14": "pegs14-loosegrasp"}
+"""A cell of the key suite whose config.json records no ``grasp`` ran the value's grasp reading."""
 
 
 class IncompleteCellWarning(UserWarning):
@@ -57,6 +65,8 @@ class Results:
     train: pd.DataFrame
     adapt: pd.DataFrame
     trials: pd.DataFrame = field(repr=False)
+    relabelled: list[Path] = field(default_factory=list)
+    """Cell folders read under another suite than their folder's (``LEGACY_READINGS``)."""
 
     def methods(self, suite: str) -> list[str]:
         """Methods with adaptation rows on ``suite``."""
@@ -121,8 +131,35 @@ def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
                     cells.append(Cell(suite_dir.name, method_dir.name, int(match.group(1)), seed_dir))
                 else:
                     incomplete.append(seed_dir)
+    cells = [_reading(c) for c in cells]
+    identities = [(c.suite, c.method, c.seed) for c in cells]
+    for cell in cells:
+        if (
+            identities.count((cell.suite, cell.method, cell.seed)) > 1
+            and cell.path.parent.parent.name != cell.suite
+        ):
+            raise ValueError(
+                f"{cell.path} records no grasp reading (read as {cell.suite}), but "
+                f"{cell.suite}/{cell.method}/seed={cell.seed} exists too: move or remove one of them"
+            )
     cells.sort(key=lambda c: (c.suite, c.method, c.seed))
     return cells, incomplete
+
+
+def _reading(cell: Cell) -> Cell:
+    """``cell`` under the suite whose grasp reading it ran (see ``LEGACY_READINGS``)."""
+    if cell.suite not in LEGACY_READINGS:
+        return cell
+    path = cell.path / "config.json"
+    try:
+        config = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"corrupt results file {path}: unreadable ({error})") from None
+    if not isinstance(config, dict):
+        raise ValueError(f"corrupt results file {path}: not a JSON object")
+    if "grasp" in config:
+        return cell
+    return Cell(LEGACY_READINGS[cell.suite], cell.method, cell.seed, cell.path)
 
 
 def read_csv_checked(
@@ -219,7 +256,10 @@ def load_results(results_dir: Path, profile: str | None = None) -> Results:
     adapt_cols = ["suite", "method", "seed", *ADAPT_COLUMNS]
     train = pd.concat(trains, ignore_index=True) if trains else pd.DataFrame(columns=train_cols)
     adapt = pd.concat(adapts, ignore_index=True) if adapts else pd.DataFrame(columns=adapt_cols)
-    return Results(profile_dir, profile_dir.name, cells, incomplete, train, adapt, pivot_trials(adapt))
+    relabelled = [c.path for c in cells if c.path.parent.parent.name != c.suite]
+    return Results(
+        profile_dir, profile_dir.name, cells, incomplete, train, adapt, pivot_trials(adapt), relabelled
+    )
 
 
 def pivot_trials(adapt: pd.DataFrame) -> pd.DataFrame:

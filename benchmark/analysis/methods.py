@@ -26,6 +26,12 @@ SUITES: tuple[str, ...] = tuple(task_suites.names())
 PEGS14: tuple[str, ...] = tuple(pegs.PEGS14_LABELS)
 """The 14 pegs of the paper's Table I, in its column order."""
 
+PEG_READINGS: dict[str, str] = {
+    "pegs14": "grasp error within the clearance of the board the peg is picked from",
+    "pegs14-loosegrasp": "grasp error +-1 mm and +-1 deg for every peg",
+}
+"""The two readings of the pegs' grasp error (``tasks.suites``), the paper's first, with what each draws."""
+
 PEGS_2MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-2"))
 PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
 
@@ -43,11 +49,12 @@ COLORS.update(
         "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
         "oracle": (0.35, 0.35, 0.35),
         "oracle-demo": (0.62, 0.62, 0.62),
+        "true-aim": (0.27, 0.12, 0.38),
     }
 )
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
-MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hH", strict=True))
+MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hHd", strict=True))
 """A marker per method too, so curves stay apart in greyscale print."""
 
 

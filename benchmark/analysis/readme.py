@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-BLOCKS: tuple[str, ...] = ("table1", "sensitivity", "budgets")
+BLOCKS: tuple[str, ...] = ("verdicts", "table1", "sensitivity", "budgets")
 """The generated files the README embeds, by stem (``paper_figures/<stem>.md``)."""
 BEGIN, END = "<!-- table1:begin -->", "<!-- table1:end -->"
 """Table I's markers (kept as names for callers that embed only it)."""

@@ -7,9 +7,10 @@ This module puts the zero-trial success of the methods that bracket the question
 both suites, each model trained on its own suite: the paper's MRPL and its no-demo twin, our
 privileged variant and its twin, the two oracle brackets and the two hand-engineered controllers.
 
-Outputs ``sensitivity.csv`` (one row per suite and method: rate, 95 % CI, runs, tasks, trials),
-``sensitivity.md`` and ``sensitivity.png``/``.pdf``. Intervals are the stratified bootstrap of
-``benchmark.analysis.stats`` over runs (seed x session) within tasks.
+Outputs ``sensitivity.csv`` (one row per suite and method: rate, 95 % CI, seeds, sessions, tasks,
+trials), ``sensitivity.md`` and ``sensitivity.png``/``.pdf``. Intervals are the stratified bootstrap
+of ``benchmark.analysis.stats`` over seeds (trained models, each the mean of its sessions) within
+tasks.
 """
 
 from __future__ import annotations
@@ -45,8 +46,8 @@ COLUMNS = (
     "zero_trial_success",
     "low",
     "high",
-    "n_runs",
     "n_seeds",
+    "n_sessions",
     "n_tasks",
     "n_trials",
 )
@@ -67,7 +68,7 @@ class Sensitivity:
             float(row.zero_trial_success),
             float(row.low),
             float(row.high),
-            (int(row.n_runs),),
+            (int(row.n_seeds),),
             int(row.n_tasks),
         )
 
@@ -91,8 +92,8 @@ def compute(results: Results) -> Sensitivity:
                     "zero_trial_success": interval.point,
                     "low": interval.low,
                     "high": interval.high,
-                    "n_runs": matrix.values.shape[0],
                     "n_seeds": matrix.n_seeds,
+                    "n_sessions": matrix.n_sessions,
                     "n_tasks": matrix.values.shape[1],
                     "n_trials": len(rows),
                 }
@@ -110,7 +111,7 @@ def markdown(result: Sensitivity, profile: str) -> str:
         f"# Sensitivity of the zero-trial claim to the noise reading (profile `{profile}`)",
         "",
         "Zero-trial success (%) on the unseen test tasks, with its 95 % stratified-bootstrap CI "
-        f"(runs = seed x session resampled within tasks; {stats.REPS} replicates, "
+        f"(seeds resampled within tasks, each seed the mean of its sessions; {stats.REPS} replicates, "
         f"seed {stats.BOOTSTRAP_SEED}). Each model is trained on the suite it is evaluated on. Methods "
         "marked [privileged] use simulator knowledge a real robot lacks (the task's goal offset in "
         "training, and for the oracle rows also at test time): they are reference brackets, not "
@@ -129,7 +130,7 @@ def markdown(result: Sensitivity, profile: str) -> str:
                 own = result.rows[(result.rows["suite"] == suite) & (result.rows["method"] == method)].iloc[0]
                 cells.append(
                     f"{_percent(interval.point)} [{_percent(interval.low)}, {_percent(interval.high)}] "
-                    f"({int(own.n_trials)} zero-trials)"
+                    f"({int(own.n_seeds)} seeds, {int(own.n_trials)} zero-trials)"
                 )
         if any(c != "no data" for c in cells):
             lines.append(f"| {display_name(method)} | " + " | ".join(cells) + " |")
@@ -170,7 +171,8 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
         _caption(
             fig,
             f"Zero-trial success on unseen tasks under the two readings of the state noise, mean and "
-            f"95 % stratified-bootstrap CI (profile {profile}; see sensitivity.md for the counts). "
+            f"95 % stratified-bootstrap CI over seeds, each the mean of its sessions (profile {profile}; "
+            "see sensitivity.md for the counts). "
             "[privileged] rows use simulator knowledge.",
             width=120,
         )

@@ -1,9 +1,13 @@
 """Aggregates with 95 % stratified-bootstrap confidence intervals, always from a fixed bootstrap seed.
 
-Scores are matrices ``(runs, tasks)``: a *run* is one independent adaptation (or training) run on a
-task, a *task* is a stratum. The bootstrap resamples runs with replacement within each task
-(rliable's stratified bootstrap over runs, ``task_bootstrap=False``), so the interval says how much
-the aggregate would move if the experiment were repeated with other runs on the same tasks.
+Scores are matrices ``(runs, tasks)``: a *run* (row) is one independent unit, a *task* is a
+stratum. The analysis fills the rows with trained models, one seed each, its sessions averaged
+(``benchmark.analysis.aggregate``): sessions of one seed share the model, so counting them as runs
+would make intervals claim more than the number of models trained allows. The bootstrap resamples
+rows with replacement within each task (rliable's stratified bootstrap over runs,
+``task_bootstrap=False``), so the interval says how much the aggregate would move if the methods
+were trained again with other seeds and evaluated on the same tasks. Several matrices (two
+methods) are resampled independently of each other: their seeds are different models.
 
 Why not call ``rliable.library.get_interval_estimates``: in rliable 1.2.0 its
 ``StratifiedBootstrap.update_indices`` draws the resampling indices with ``np.random.choice``, the
@@ -47,6 +51,7 @@ class Interval:
     low: float
     high: float
     n_runs: tuple[int, ...]
+    """Rows resampled per matrix: in the analysis, the seeds (trained models) of each method."""
     n_tasks: int
 
     def format(self, digits: int = 2, percent: bool = False) -> str:

@@ -1,18 +1,24 @@
 """Table I (pegs14): success rate, insertion steps and zero-trial insertion per peg, beside the paper's.
 
-How each number is computed (the paper's exact protocol is not stated: it reports "average
-performance after the adaptation" over three evaluations per peg, and rates such as 83 % or 97 %
-that three evaluations alone cannot give, so its rate is over trials):
+The paper: "The results in TABLE I are average performance after the adaptation, where the end of
+the adaptation refers to the robot inserting the peg into the hole for the first time." So Table I
+measures, per session, the trials *after* its first insertion:
 
-- success rate (%): successful trials / all adaptation trials (zero-trial included), pooled over
-  seeds x sessions x trials of the peg;
-- insertion steps: mean ``insertion_step`` over the successful trials of the peg (empty when none);
-- zero-trial insertion: a check mark when the zero-trial (trial 0) success rate over seeds x
-  sessions is at least 50 %, with that rate beneath it.
+- success rate (%): successful trials / trials after the session's first insertion; a session with
+  no insertion counts as failed throughout (all its trials enter as failures), and the caption
+  says how many there were;
+- insertion steps: mean ``insertion_step`` over the successful trials after the first insertion;
+- zero-trial insertion: a check mark when the zero-trial (trial 0) success rate over all seeds and
+  sessions of the peg is at least 50 % (a point estimate, as the paper's mark is), the rate beneath.
 
-The success-rate interval in the CSV is a 95 % bootstrap CI over runs (seed x session) of the peg.
+The all-trials reading (every trial, the zero-trial included) is kept beside it in
+``table1_extended`` and the CSVs. Each number is a mean over seeds of the seed's value (its sessions
+pooled), and its 95 % CI in the CSV resamples seeds: the trained model is the unit
+(``benchmark.analysis.aggregate``). The paper's MRPL zero-trial row has 7 legible marks in the text
+available here; they are assigned to the first 7 pegs by position (S-2 to T-2), the rest shown '?'.
 The pegs are simulated models of the paper's real pegs, evaluated with the policy trained on the
-``sim`` suite without further training; the paper's numbers come from a real robot.
+``sim`` suite without further training, under both grasp-error readings (``PEG_READINGS``); the
+paper's numbers come from a real robot.
 """
 
 from __future__ import annotations
@@ -26,8 +32,8 @@ import pandas as pd
 
 from benchmark.analysis import stats
 from benchmark.analysis.aggregate import score_matrix
-from benchmark.analysis.frames import Results
-from benchmark.analysis.methods import PEGS14, display_name, sort_methods
+from benchmark.analysis.frames import LEGACY_READINGS, Results
+from benchmark.analysis.methods import PEG_READINGS, PEGS14, display_name, sort_methods
 
 ZERO_TRIAL_MARK = 0.5
 """A peg gets the zero-trial check mark when at least this share of its zero-trials succeed."""
@@ -36,14 +42,23 @@ MAIN_METHODS = ("mrpl", "mrpl-privileged", "pearl")
 """The methods of Table I: the paper's two, and our privileged variant beside MRPL (marked as such)."""
 PAPER_METHODS = ("mrpl", "pearl")
 """The methods whose published numbers the paper's Table I gives."""
+BRACKET = "true-aim"
+"""The bracket row of Table I extended: aimed at the true hole, not told the grasp error."""
 PAPER_COLUMNS = ("peg", "method", "success_rate", "insertion_steps", "zero_trial")
+LEGIBLE_MARKS = 7
+"""MRPL's zero-trial marks legible in the paper's text: assigned to the first 7 pegs by position."""
 HOW = (
-    "Success rate: successful trials / all adaptation trials (zero-trial included), pooled over seeds x "
-    "sessions x trials. Insertion steps: mean over successful trials. Zero-trial: check mark when the "
-    f"trial-0 success rate over seeds x sessions is >= {ZERO_TRIAL_MARK:.0%}, the rate beneath it. "
-    "Pegs simulated (Table I's real pegs modelled at their clearances), policy trained on sim, "
-    "no further training; the paper's numbers are from a real robot (3 evaluations per peg). "
-    "The CSV adds a 95 % bootstrap CI of each success rate over runs (seed x session)."
+    "Success rate: successful trials / trials after each session's first insertion (the paper's "
+    "'average performance after the adaptation'); a session with no insertion counts as failed "
+    "throughout. Insertion steps: mean over the successful trials after the first insertion. Each number is "
+    "the mean over seeds of the seed's value (its sessions pooled); the CSV adds a 95 % bootstrap CI "
+    "over seeds (the trained model as the unit) and the all-trials reading (zero-trial included). "
+    f"Zero-trial: check mark when the trial-0 success rate over all seeds and sessions is >= "
+    f"{ZERO_TRIAL_MARK:.0%} (a point estimate), the rate beneath it. The paper's MRPL zero-trial row has "
+    f"{LEGIBLE_MARKS} legible marks in its text; they are assigned to the first {LEGIBLE_MARKS} pegs by "
+    "position (S-2 to T-2), the others shown '?'. Pegs simulated (Table I's real pegs modelled at their "
+    "clearances), policy trained on sim, no further training; the paper's numbers are from a real robot "
+    "(3 evaluations per peg)."
 )
 
 
@@ -73,8 +88,9 @@ def load_paper_table(path: Path | None = None) -> pd.DataFrame:
 
 @dataclass(frozen=True)
 class TableI:
-    """Our Table I (every method) joined with the paper's numbers where the paper has them."""
+    """Our Table I of one pegs suite (every method) joined with the paper's numbers where it has them."""
 
+    suite: str
     rows: pd.DataFrame
     paper: pd.DataFrame
     pegs: list[str]
@@ -83,9 +99,9 @@ class TableI:
     missing_pegs: list[str]
 
 
-def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
-    """Per (method, peg): our success rate, insertion steps, zero-trial rate, and the paper's."""
-    trials = results.trials[results.trials["suite"] == "pegs14"]
+def compute(results: Results, paper: pd.DataFrame | None = None, suite: str = "pegs14") -> TableI:
+    """Per (method, peg) of ``suite``: our success rate, insertion steps, zero-trial rate, and the paper's."""
+    trials = results.trials[results.trials["suite"] == suite]
     labels = set(trials["label"])
     pegs = list(PEGS14) + sorted(labels - set(PEGS14))
     methods = sort_methods(trials["method"].unique())
@@ -96,7 +112,7 @@ def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
             if own.empty:
                 continue
             records.append(_peg_row(method, peg, own))
-    rows = pd.DataFrame(records, columns=_ROW_COLUMNS)
+    rows = pd.DataFrame(records, columns=_ROW_COLUMNS[1:])
     paper = load_paper_table() if paper is None else paper
     paper_columns = {
         "success_rate": "paper_success_rate",
@@ -104,6 +120,7 @@ def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
         "zero_trial": "paper_zero_trial",
     }
     rows = rows.merge(paper.rename(columns=paper_columns), on=["method", "peg"], how="outer")
+    rows.insert(0, "suite", suite)
     rows["success_rate_diff"] = rows["success_rate"] - rows["paper_success_rate"]
     rows["insertion_steps_diff"] = rows["insertion_steps"] - rows["paper_insertion_steps"]
     order = {m: i for i, m in enumerate(sort_methods(rows["method"].unique()))}
@@ -112,6 +129,7 @@ def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
         ["method", "peg"], key=lambda c: c.map(order if c.name == "method" else peg_order), ignore_index=True
     )
     return TableI(
+        suite,
         rows,
         paper,
         pegs,
@@ -122,40 +140,79 @@ def compute(results: Results, paper: pd.DataFrame | None = None) -> TableI:
 
 
 _ROW_COLUMNS = [
+    "suite",
     "method",
     "peg",
     "success_rate",
     "success_low",
     "success_high",
     "insertion_steps",
+    "success_rate_all",
+    "success_all_low",
+    "success_all_high",
+    "insertion_steps_all",
     "zero_trial_rate",
     "zero_trial",
     "n_seeds",
-    "n_runs",
+    "n_sessions",
+    "n_sessions_no_insertion",
+    "n_trials_after",
     "n_trials",
     "n_successes",
 ]
 
 
+def after_first_insertion(trials: pd.DataFrame) -> pd.DataFrame:
+    """The trials after each session's first insertion; every trial of a session that never inserted.
+
+    A session is one (seed, task, session): its trials up to and including the first success are the
+    adaptation; a session with no success keeps all its trials, each a failure (failed throughout).
+    """
+    keys = [k for k in ("seed", "task", "label", "session") if k in trials]
+    success_trial = trials["trial"].where(trials["success"] == 1)
+    first = success_trial.groupby([trials[k] for k in keys]).transform("min")
+    return trials[first.isna() | (trials["trial"] > first)]
+
+
+def _seed_mean(trials: pd.DataFrame, value: str) -> tuple[stats.Interval, float]:
+    """The CI over seeds of the mean of ``value`` (one task column) and its mean over seeds (NaN skipped)."""
+    if trials.empty:
+        return stats.Interval(np.nan, np.nan, np.nan, (0,), 1), np.nan
+    matrix = score_matrix(trials, value, task="label")
+    interval = stats.bootstrap_interval(stats.nanmean, matrix.values)
+    values = matrix.values[np.isfinite(matrix.values)]
+    return interval, float(values.mean()) if values.size else np.nan
+
+
 def _peg_row(method: str, peg: str, own: pd.DataFrame) -> dict:
-    matrix = score_matrix(own, "success", task="label")
-    interval = stats.bootstrap_interval(stats.mean, matrix.values)
-    successes = own[own["success"] == 1]
+    after = after_first_insertion(own)
+    rate, rate_point = _seed_mean(after, "success")
+    rate_all, rate_all_point = _seed_mean(own, "success")
+    _, steps = _seed_mean(after, "insertion_step")
+    _, steps_all = _seed_mean(own, "insertion_step")
+    sessions = own.groupby(["seed", "task", "session"])["success"].max()
     zero = own[own["trial"] == 0]
     zero_rate = float(zero["success"].mean()) if not zero.empty else np.nan
+    matrix = score_matrix(own, "success", task="label")
     return {
         "method": method,
         "peg": peg,
-        "success_rate": 100.0 * float(own["success"].mean()),
-        "success_low": 100.0 * interval.low,
-        "success_high": 100.0 * interval.high,
-        "insertion_steps": float(successes["insertion_step"].mean()) if not successes.empty else np.nan,
+        "success_rate": 100.0 * rate_point,
+        "success_low": 100.0 * rate.low,
+        "success_high": 100.0 * rate.high,
+        "insertion_steps": steps,
+        "success_rate_all": 100.0 * rate_all_point,
+        "success_all_low": 100.0 * rate_all.low,
+        "success_all_high": 100.0 * rate_all.high,
+        "insertion_steps_all": steps_all,
         "zero_trial_rate": 100.0 * zero_rate,
         "zero_trial": bool(zero_rate >= ZERO_TRIAL_MARK) if np.isfinite(zero_rate) else pd.NA,
         "n_seeds": matrix.n_seeds,
-        "n_runs": len(matrix.runs),
+        "n_sessions": len(sessions),
+        "n_sessions_no_insertion": int((sessions < 1).sum()),
+        "n_trials_after": len(after),
         "n_trials": len(own),
-        "n_successes": len(successes),
+        "n_successes": int((own["success"] == 1).sum()),
     }
 
 
@@ -180,7 +237,7 @@ def _mark(flag, latex: bool) -> str:
 def _cell(table: TableI, method: str, peg: str):
     """Our row of ``method`` on ``peg``, or None when the store has none."""
     rows = table.rows
-    found = rows[(rows["method"] == method) & (rows["peg"] == peg) & rows["n_runs"].notna()]
+    found = rows[(rows["method"] == method) & (rows["peg"] == peg) & rows["n_seeds"].notna()]
     return None if found.empty else found.iloc[0]
 
 
@@ -189,14 +246,25 @@ def _paper(table: TableI, method: str, peg: str, key: str):
     return None if found.empty else found.iloc[0][key]
 
 
+GROUPS = (
+    ("Success rate (%)", "success_rate", 0),
+    ("Insertion steps", "insertion_steps", 1),
+)
+"""Table I's groups: after each session's first insertion (the paper's rule)."""
+EXTENDED_GROUPS = (
+    ("Success rate (%), after the first insertion", "success_rate", 0),
+    ("Success rate (%), all trials", "success_rate_all", 0),
+    ("Insertion steps, after the first insertion", "insertion_steps", 1),
+    ("Insertion steps, all trials", "insertion_steps_all", 1),
+)
+"""Table I extended's groups: the paper's rule and the all-trials reading beside it."""
+
+
 def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[str, str, list[str]]]:
     """Rows (group, row label, one cell per peg) in the paper's layout."""
     out = []
     newline = r"\\" if latex else "<br>"
-    for group, key, digits in (
-        ("Success rate (%)", "success_rate", 0),
-        ("Insertion steps", "insertion_steps", 1),
-    ):
+    for group, key, digits in GROUPS if with_paper else EXTENDED_GROUPS:
         for method in methods:
             ours = [_cell(table, method, p) for p in table.pegs]
             out.append(
@@ -282,65 +350,104 @@ def _tex(text: str) -> str:
 
 
 def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
-    """``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper) and ``table1_extended.*`` (every method)."""
+    """``table1.{csv,md,tex}`` (``pegs14``: MRPL and PEARL beside the paper) and ``table1_extended.*``
+    (every method on both grasp readings, with the all-trials reading and the bracket row)."""
     table = compute(results)
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for stem, methods, with_paper, title in (
-        (
-            "table1",
-            list(MAIN_METHODS),
-            True,
-            "Table I (pegs14, simulated): MRPL, PEARL and our MRPL-Privileged, beside the paper's published "
-            "numbers",
-        ),
-        ("table1_extended", table.methods, False, "Table I extended (pegs14, simulated): every method"),
-    ):
-        chosen = table.rows[table.rows["method"].isin(methods)]
-        if not with_paper:
-            chosen = chosen.loc[chosen["n_runs"].notna(), _ROW_COLUMNS]
-        csv = out_dir / f"{stem}.csv"
-        chosen.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
-        md = out_dir / f"{stem}.md"
-        body = markdown(table, methods, with_paper, title) if methods else f"**{title}**\n\nNo results.\n"
-        note = _note(table, results, methods)
-        md.write_text(body + "\n" + note + "\n", encoding="utf-8")
-        tex = out_dir / f"{stem}.tex"
-        tex.write_text(
-            (latex(table, methods, with_paper, title) if methods else "")
-            + "% "
-            + note.replace("\n", "\n% ")
-            + "\n",
-            encoding="utf-8",
-        )
-        paths += [csv, md, tex]
-    return table, paths
+    title = (
+        f"Table I ({table.suite}, simulated: {PEG_READINGS[table.suite]}): MRPL, PEARL and our "
+        "MRPL-Privileged, beside the paper's published numbers"
+    )
+    methods = list(MAIN_METHODS)
+    csv = out_dir / "table1.csv"
+    table.rows[table.rows["method"].isin(methods)].to_csv(
+        csv, index=False, float_format="%.6g", lineterminator="\n"
+    )
+    note = _note(table, results, methods)
+    body = markdown(table, methods, True, title)
+    md = out_dir / "table1.md"
+    md.write_text(body + "\n" + note + "\n", encoding="utf-8")
+    tex = out_dir / "table1.tex"
+    tex.write_text(latex(table, methods, True, title) + _tex_note(note), encoding="utf-8")
+    readings = [table] + [compute(results, suite=s) for s in PEG_READINGS if s != table.suite]
+    frames, mds, texs = [], [], []
+    for reading in readings:
+        title = f"Table I extended ({reading.suite}, simulated: {PEG_READINGS[reading.suite]}): every method"
+        frames.append(reading.rows.loc[reading.rows["n_seeds"].notna(), _ROW_COLUMNS])
+        if not reading.methods:
+            mds.append(f"**{title}**\n\nNot run: no finished `{reading.suite}` cells in these results.\n")
+            texs.append(f"% {title}: not run\n")
+            continue
+        note = _note(reading, results, reading.methods, bracket=True)
+        mds.append(markdown(reading, reading.methods, False, title) + "\n" + note + "\n")
+        texs.append(latex(reading, reading.methods, False, title) + _tex_note(note))
+    csv_ext = out_dir / "table1_extended.csv"
+    pd.concat(frames, ignore_index=True).to_csv(
+        csv_ext, index=False, float_format="%.6g", lineterminator="\n"
+    )
+    md_ext = out_dir / "table1_extended.md"
+    md_ext.write_text("\n".join(mds), encoding="utf-8")
+    tex_ext = out_dir / "table1_extended.tex"
+    tex_ext.write_text("".join(texs), encoding="utf-8")
+    return table, [csv, md, tex, csv_ext, md_ext, tex_ext]
 
 
-def _note(table: TableI, results: Results, methods: list[str]) -> str:
+def _tex_note(note: str) -> str:
+    return "% " + note.replace("\n", "\n% ") + "\n"
+
+
+def _note(table: TableI, results: Results, methods: list[str], bracket: bool = False) -> str:
     parts = [HOW, f"Profile {results.profile}."]
-    rows = table.rows[table.rows["method"].isin(methods) & table.rows["n_runs"].notna()]
+    rows = table.rows[table.rows["method"].isin(methods) & table.rows["n_seeds"].notna()]
     if rows.empty:
-        parts.append("No finished pegs14 cells of these methods: nothing to tabulate.")
+        parts.append(
+            f"Not run: no finished {table.suite} cells of these methods ('-' in every cell of ours)."
+        )
     else:
-        pooled = rows.groupby("method")[["n_seeds", "n_runs"]].max()
-        counts = {(int(r.n_seeds), int(r.n_runs)) for r in pooled.itertuples()}
+        pooled = rows.groupby("method")[["n_seeds", "n_sessions"]].max()
+        counts = {(int(r.n_seeds), int(r.n_sessions)) for r in pooled.itertuples()}
         if len(counts) == 1:
-            seeds, runs = counts.pop()
-            parts.append(f"Pooled per peg and method: {seeds} seed(s), {runs} runs (seed x session).")
+            seeds, sessions = counts.pop()
+            parts.append(f"Pooled per peg and method: {seeds} seed(s), {sessions} sessions in all.")
         else:
             parts.append(
                 "Pooled per peg: "
                 + "; ".join(
-                    f"{display_name(m)} {int(r.n_seeds)} seed(s), {int(r.n_runs)} runs (seed x session)"
+                    f"{display_name(m)} {int(r.n_seeds)} seed(s), {int(r.n_sessions)} sessions"
                     for m, r in pooled.loc[[m for m in methods if m in pooled.index]].iterrows()
                 )
                 + "."
             )
+        failed = rows.groupby("method")["n_sessions_no_insertion"].sum()
+        total = rows.groupby("method")["n_sessions"].sum()
+        parts.append(
+            "Sessions with no insertion (failed throughout), of all sessions over the pegs: "
+            + ", ".join(
+                f"{display_name(m)} {int(failed[m])} of {int(total[m])}" for m in methods if m in failed.index
+            )
+            + "."
+        )
     missing = [m for m in methods if m not in table.methods]
     if missing:
         parts.append("Missing (no finished cells): " + ", ".join(display_name(m) for m in missing) + ".")
+    if bracket:
+        name = display_name(BRACKET)
+        if BRACKET in table.methods:
+            parts.append(
+                f"{name}: the bracket row, a straight-down insertion aimed at the true hole and not told the "
+                "grasp error (what perfect vision plus the demonstration allow)."
+            )
+        else:
+            parts.append(
+                f"{name} (the bracket row, aimed at the true hole, not told the grasp error): not run."
+            )
+    relabelled = [p for p in results.relabelled if LEGACY_READINGS.get(p.parent.parent.name) == table.suite]
+    if relabelled:
+        folder = relabelled[0].parent.parent.name
+        parts.append(
+            f"{len(relabelled)} cells of `{folder}/` record no grasp reading (made before its grasp error "
+            f"followed the clearance, with +-1 mm / +-1 deg): read as {table.suite}."
+        )
     if table.missing_pegs and not rows.empty:
         parts.append("Pegs missing: " + ", ".join(table.missing_pegs) + ".")
-    parts.append("Paper zero-trial marks shown '?' are not legible in the paper's text available here.")
     return " ".join(parts)

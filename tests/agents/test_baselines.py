@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import agents
+from agents import registry
 from agents.baselines import RandomSearchConfig, RandomSearchPolicy
-from tasks import suites
+from tasks import episode, suites
 from tasks.controllers import ACTION_LIMIT, pi_h
 
 
@@ -36,8 +39,33 @@ def test_he_dg_aims_at_where_the_demonstration_ended(suite) -> None:
         agents.make("he-dg").adapter(task, None)
 
 
+def test_true_aim_aims_at_the_true_hole_without_the_grasp_error() -> None:
+    pegs = suites.load("pegs14")
+    agent = agents.make("true-aim")
+    declared = registry.info("true-aim")
+    assert declared.privileged and not declared.trains and "[privileged]" in declared.display_name
+    with pytest.raises(RuntimeError, match="task oracle"):
+        agent.adapter(0, None)
+    agent.attach_oracle(pegs.oracle())
+    task = pegs.task_ids[12]  # USB
+    policy = agent.adapter(task, None).policy()
+    policy.reset([task])
+    obs = np.array([[0.001, -0.002, 0.02]])
+    goal = np.array([-pegs.spec(task).hole_error[0], -pegs.spec(task).hole_error[1], 0.0])
+    np.testing.assert_allclose(policy.act(obs, 10), pi_h(obs, 10, goal))
+    # where the episode rules put the true inserted position: exactly the aim when the grasp is
+    # perfect, off by the grasp error otherwise (which it is not told)
+    spec = pegs.spec(task)
+    for grasp in (0.0, spec.grasp_error):
+        drawn = dataclasses.replace(spec, grasp_error=grasp)
+        init = episode.draw_episode(drawn, np.random.default_rng(1))
+        true_goal = episode.EpisodeFrame([drawn], [init]).true_goal_state()[0]
+        np.testing.assert_allclose(true_goal[:2] - goal[:2], -init.grasp[:2], atol=1e-12)
+        assert (grasp == 0.0) == bool(np.allclose(true_goal, goal))
+
+
 def test_baselines_train_nothing_and_keep_no_state() -> None:
-    for name in ("he-ng", "he-dg", "random-search"):
+    for name in ("he-ng", "he-dg", "random-search", "true-aim"):
         agent = agents.make(name)
         assert not agent.trains and agent.train_iteration(None) == {} and agent.state_dict() == {}
         with pytest.raises(ValueError, match="no trained state"):

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.analysis import claims
+from benchmark.analysis import claims, stats
 from benchmark.analysis.aggregate import Matrix
 
 
 def _matrix(values) -> Matrix:
     values = np.asarray(values, dtype=float)
     return Matrix(
-        values, [(i, 0) for i in range(values.shape[0])], list(range(values.shape[1])), values.shape[0]
+        values, [(i,) for i in range(values.shape[0])], list(range(values.shape[1])), values.shape[0]
     )
 
 
@@ -25,25 +25,49 @@ def test_a_comparison_holds_only_when_the_lower_bound_clears_one_half():
         and "P(MRPL > PEARL) on a score = 1.00 [1.00, 1.00]" in verdict.statistic
     )
     reversed_ = claims._pairs_hold([("mrpl", "pearl")], lambda x, y: (worse, better), "a score")
-    assert reversed_.status == claims.FAILS
+    assert reversed_.status == claims.REFUTED  # the interval lies below one half: excluded
     noise = _matrix(rng.normal(0.0, 1.0, (5, 4)))
     unresolved = claims._pairs_hold(
         [("mrpl", "pearl")], lambda x, y: (noise, _matrix(noise.values[::-1])), "s"
     )
-    assert unresolved.status == claims.FAILS  # equal in distribution: the interval straddles 0.5
+    assert unresolved.status == claims.INCONCLUSIVE  # equal in distribution: the interval straddles 0.5
 
 
 def test_every_pair_must_hold():
     better, worse = _matrix(np.ones((3, 2))), _matrix(np.zeros((3, 2)))
     pairs = {("mrpl", "pearl"): (better, worse), ("mrpl", "maml"): (worse, better)}
     verdict = claims._pairs_hold(list(pairs), lambda x, y: pairs[(x, y)], "s")
-    assert verdict.status == claims.FAILS and verdict.statistic.count("P(MRPL >") == 2
+    assert verdict.status == claims.REFUTED and verdict.statistic.count("P(MRPL >") == 2
 
 
-def test_too_few_runs_is_not_enough_data():
-    with pytest.raises(claims.NotEnoughData, match="2 run"):
+def _interval(low: float, high: float) -> stats.Interval:
+    return stats.Interval((low + high) / 2, low, high, (3,), 1)
+
+
+def test_three_verdicts_from_where_the_interval_lies():
+    # "the difference > 0": above it holds, below or touching it is refuted, across it inconclusive
+    assert claims.judge(_interval(0.01, 0.04), 0.0) == claims.HOLDS
+    assert claims.judge(_interval(-0.04, 0.0), 0.0) == claims.REFUTED
+    assert claims.judge(_interval(-0.02, 0.04), 0.0) == claims.INCONCLUSIVE
+    # ">= 50 %": a lower bound on the mark holds, an upper bound below it refutes
+    assert claims.judge(_interval(0.5, 0.6), 0.5, strict=False) == claims.HOLDS
+    assert claims.judge(_interval(0.3, 0.5), 0.5, strict=False) == claims.INCONCLUSIVE
+    # "< 0": fewer steps
+    assert claims.judge(_interval(-3.0, -1.0), 0.0, above=False) == claims.HOLDS
+    assert claims.judge(_interval(0.0, 2.0), 0.0, above=False) == claims.REFUTED
+    assert claims.judge(_interval(float("nan"), float("nan")), 0.0) == claims.INCONCLUSIVE
+
+
+def test_a_claim_of_several_parts():
+    assert claims.combine([claims.HOLDS, claims.HOLDS]) == claims.HOLDS
+    assert claims.combine([claims.HOLDS, claims.INCONCLUSIVE]) == claims.INCONCLUSIVE
+    assert claims.combine([claims.INCONCLUSIVE, claims.REFUTED, claims.HOLDS]) == claims.REFUTED
+
+
+def test_too_few_seeds_is_not_enough_data():
+    with pytest.raises(claims.NotEnoughData, match="2 seed"):
         claims._checked(_matrix(np.zeros((2, 5))), "x")
-    assert claims._checked(_matrix(np.zeros((claims.MIN_RUNS, 5))), "x").values.shape == (3, 5)
+    assert claims._checked(_matrix(np.zeros((claims.MIN_SEEDS, 5))), "x").values.shape == (3, 5)
 
 
 def test_comparisons_use_the_tasks_both_methods_have():

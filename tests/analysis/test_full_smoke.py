@@ -3,7 +3,7 @@
 The fast tests use the cheap methods only; this one runs the runner's real smoke grid of every
 method so that every claim's test meets the methods it compares. The smoke budget says nothing
 about the methods, so the verdicts themselves are not asserted: only that every sim claim reaches
-a verdict (holds or does not hold) instead of 'not enough data', and that the outputs repeat.
+a verdict (holds, refuted or inconclusive) instead of 'not enough data', and that the outputs repeat.
 """
 
 from __future__ import annotations
@@ -31,7 +31,10 @@ def test_every_sim_claim_reaches_a_verdict_on_the_smoke_profile(tmp_path, grid_r
     assert done.returncode == 0, done.stderr[-2000:]
     verdicts = {claim.key: verdict for claim, verdict in claims.evaluate(load_results(results_dir))}
     for key in SIM_CLAIMS:
-        assert verdicts[key].status in (claims.HOLDS, claims.FAILS), (key, verdicts[key])
+        assert verdicts[key].status in (claims.HOLDS, claims.REFUTED, claims.INCONCLUSIVE), (
+            key,
+            verdicts[key],
+        )
     first = generate_all(results_dir, tmp_path / "a")
     second = generate_all(results_dir, tmp_path / "b")
     assert [p.read_bytes() for p in first] == [p.read_bytes() for p in second]

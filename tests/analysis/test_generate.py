@@ -28,6 +28,9 @@ EXPECTED = [
     "fig7.png",
     "fig7.pdf",
     "fig7.csv",
+    "fig7-loosegrasp.png",
+    "fig7-loosegrasp.pdf",
+    "fig7-loosegrasp.csv",
     "table1.csv",
     "table1.md",
     "table1.tex",
@@ -41,6 +44,7 @@ EXPECTED = [
     "budgets.csv",
     "budgets.md",
     "claims.md",
+    "verdicts.md",
     "index.md",
 ]
 
@@ -98,7 +102,8 @@ def test_figures_show_what_exists_and_say_what_is_missing(generated):
     assert (mean.loc[mean["method"] == "he-ng", "x"] == mean.loc[mean["method"] == "he-ng", "trial"]).all()
     index = (out / "index.md").read_text()
     assert "Missing (no finished cells): MRPL, PEARL." in index
-    assert "3 seeds x 1 session x 3 tasks" in index and "2 seeds x 1 session x 14 tasks" in index
+    assert "3 seeds (1 session each, averaged) x 3 tasks" in index
+    assert "2 seeds (1 session each, averaged) x 14 tasks" in index
     fig7 = pd.read_csv(out / "fig7.csv")
     assert set(fig7["label"]) == {"all", *PEGS14}
 
@@ -158,7 +163,7 @@ def test_table_numbers_match_the_logs(smoke_store, generated):
     assert set(rows["peg"]) == set(PEGS14) and len(rows) == 3 * 14
     raw = pd.concat(
         [
-            pd.read_csv(p)
+            pd.read_csv(p).assign(seed=int(p.parent.name.removeprefix("seed=")))
             for p in sorted((smoke_store / "smoke" / "pegs14" / "he-dg").glob("seed=*/adapt.csv"))
         ]
     )
@@ -166,16 +171,31 @@ def test_table_numbers_match_the_logs(smoke_store, generated):
         own = raw[raw["label"] == peg]
         success = own[own["metric"] == "success"]
         row = rows[(rows["method"] == "he-dg") & (rows["peg"] == peg)].iloc[0]
-        assert row["success_rate"] == pytest.approx(100 * success["value"].mean(), rel=1e-5)
+        assert row["suite"] == "pegs14"
+        # all trials: balanced seeds, so the mean over seeds of their means is the pooled mean
+        assert row["success_rate_all"] == pytest.approx(100 * success["value"].mean(), rel=1e-5)
+        # the paper's rule, recomputed here: per session, the trials after its first success (all of
+        # them, as failures, when it has none), pooled per seed, then averaged over seeds
+        kept, never = [], 0
+        for _, session in success.sort_values("trial").groupby(["seed", "session"]):
+            hits = session.loc[session["value"] == 1, "trial"]
+            kept.append(session[session["trial"] > hits.min()] if not hits.empty else session)
+            never += hits.empty
+        after = pd.concat(kept)
+        assert row["n_trials_after"] == len(after)
+        assert row["n_sessions_no_insertion"] == never
+        expected_rate = after.groupby("seed")["value"].mean().mean() if not after.empty else np.nan
+        assert row["success_rate"] == pytest.approx(100 * expected_rate, rel=1e-5, nan_ok=True)
         assert row["n_trials"] == len(success) == 2 * 1 * 2  # seeds x sessions x trials
         zero = success[success["trial"] == 0]["value"].mean()
         assert row["zero_trial_rate"] == pytest.approx(100 * zero, rel=1e-5)
         assert bool(row["zero_trial"]) == (zero >= table.ZERO_TRIAL_MARK)
-        steps = own[own["metric"] == "insertion_step"]["value"].dropna()
+        steps = own[own["metric"] == "insertion_step"].dropna(subset=["value"])
         if steps.empty:
-            assert np.isnan(row["insertion_steps"])
-        else:  # the CSV holds 6 significant digits
-            assert row["insertion_steps"] == pytest.approx(steps.mean(), rel=1e-5)
+            assert np.isnan(row["insertion_steps_all"])
+        else:  # a mean over seeds of each seed's mean; the CSV holds 6 significant digits
+            expected = steps.groupby("seed")["value"].mean().mean()
+            assert row["insertion_steps_all"] == pytest.approx(expected, rel=1e-5)
     main = (out / "table1.md").read_text()
     assert "MRPL (paper)" in main and "| 100 | 100 | 100 | 100 | 83 | 70 | 97 |" in main  # the paper's row
     tex = (out / "table1.tex").read_text()
@@ -194,11 +214,11 @@ def test_claims_need_the_methods_they_compare(generated):
 def test_claim_statistics_on_real_matrices(smoke_store):
     results = load_results(smoke_store)
     x, y = claims.same_data(results, "sim", "he-dg", "he-ng")
-    assert x.values.shape == y.values.shape == (3, 3)  # runs = 3 seeds x 1 session, 3 tasks
+    assert x.values.shape == y.values.shape == (3, 3)  # rows = 3 seeds (1 session each), 3 tasks
     interval = claims.poi(x, y)
     assert 0.0 <= interval.low <= interval.point <= interval.high <= 1.0
     assert claims.poi(x, x).point == 0.5
-    with pytest.raises(claims.NotEnoughData, match="2 run"):  # two seeds on pegs14: too few for a CI
+    with pytest.raises(claims.NotEnoughData, match="2 seed"):  # two seeds on pegs14: too few for a CI
         claims.at_trial(results, "pegs14", "he-ng", "first", metric="success", task="label")
     pegs = results.trials[(results.trials["suite"] == "pegs14") & (results.trials["method"] == "he-ng")]
     first = score_matrix(pegs[pegs["trial"] == 0], "success", task="label")

@@ -9,10 +9,12 @@ state, and they are the only way to make rliable's own bootstrap repeatable for 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 import rliable.metrics as rl_metrics
 
 from benchmark.analysis import stats
+from benchmark.analysis.aggregate import score_matrix
 
 
 def test_constant_scores_give_a_point_interval():
@@ -163,3 +165,29 @@ def test_agrees_with_rliables_own_bootstrap():
     assert abs(ours.high - theirs["m"][1, 0]) < 0.1 * spread
     # the reason we resample ourselves: the same random_state with another global state differs
     assert not np.array_equal(theirs_again["m"], theirs_same_state["m"])
+
+
+def test_the_unit_is_the_seed_not_the_session():
+    """5 sessions of each seed agree perfectly, 3 seeds disagree: the interval spans the seeds' spread.
+
+    A resample of 3 seeds is all one seed with probability 1/27 > 2.5 %, so the 95 % interval reaches
+    the lowest and the highest seed. Counted as 15 independent runs, the same numbers would give an
+    interval less than half as wide, claiming more than 3 trained models allow.
+    """
+    by_seed = {0: 0.2, 1: 0.5, 2: 0.8}
+    frame = pd.DataFrame(
+        [
+            {"seed": seed, "session": session, "task": 0, "trial": trial, "success": value}
+            for seed, value in by_seed.items()
+            for session in range(5)
+            for trial in range(2)
+        ]
+    )
+    matrix = score_matrix(frame, "success")
+    assert matrix.values.shape == (3, 1) and matrix.n_seeds == 3 and matrix.n_sessions == 5
+    interval = stats.bootstrap_interval(stats.mean, matrix.values)
+    assert interval.point == pytest.approx(0.5) and interval.n_runs == (3,)
+    assert (interval.low, interval.high) == pytest.approx((0.2, 0.8))
+    as_runs = frame.groupby(["seed", "session"])["success"].mean().to_numpy()[:, None]
+    pseudo = stats.bootstrap_interval(stats.mean, as_runs)
+    assert pseudo.n_runs == (15,) and (pseudo.high - pseudo.low) < 0.5 * (interval.high - interval.low)
