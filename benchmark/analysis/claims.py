@@ -27,7 +27,7 @@ from benchmark.analysis import frames, methods, stats
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, score_matrix
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import PEGS14, PEGS_06MM, PEGS_2MM, demonstrations_used, display_name
-from benchmark.analysis.table import ZERO_TRIAL_MARK
+from benchmark.analysis.table import ZERO_TRIAL_MARK, after_first_insertion
 
 HOLDS, REFUTED, INCONCLUSIVE = "holds", "refuted", "inconclusive"
 NO_DATA, NOT_RUN = "not enough data", "not run"
@@ -107,6 +107,18 @@ def at_trial(
     elif which != "all":
         raise ValueError(f"unknown trial selection {which!r}")
     return _checked(score_matrix(rows, metric, task=task), f"{display_name(method)} on {suite}")
+
+
+def after_adaptation(results: Results, suite: str, method: str, metric: str) -> Matrix:
+    """(seeds, pegs) of ``metric`` over the trials after each session's first insertion (Table I's rule).
+
+    The adaptation trials are blanked (NaN), not dropped, so every seed keeps every peg even where all
+    its sessions first inserted at the last trial; aggregate with ``stats.nanmean``.
+    """
+    rows = _trials(results, suite, method)
+    kept = rows.index.isin(after_first_insertion(rows).index)
+    masked = rows.assign(**{metric: rows[metric].where(kept)})
+    return _checked(score_matrix(masked, metric, task="label"), f"{display_name(method)} on {suite}")
 
 
 def same_data(results: Results, suite: str, method: str, other: str) -> tuple[Matrix, Matrix]:
@@ -308,24 +320,24 @@ def _pegs_curves(results: Results) -> Verdict:
 
 
 def _pegs_success(results: Results) -> Verdict:
-    x = at_trial(results, "pegs14", "mrpl", "all", metric="success", task="label")
-    y = at_trial(results, "pegs14", "pearl", "all", metric="success", task="label")
-    interval = stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(x, y))
+    x, y = (after_adaptation(results, "pegs14", m, "success") for m in ("mrpl", "pearl"))
+    interval = stats.bootstrap_interval(stats.difference_of(stats.nanmean), *_aligned(x, y))
     return Verdict(
         judge(interval, 0.0, strict=False),
-        f"success rate MRPL - PEARL, pegs pooled = {interval.format(percent=True)} ({_pool(interval)})",
+        f"success rate after the first insertion MRPL - PEARL, pegs pooled = {interval.format(percent=True)} "
+        f"({_pool(interval)})",
     )
 
 
 def _pegs_steps(results: Results) -> Verdict:
-    x = at_trial(results, "pegs14", "mrpl", "all", metric="insertion_step", task="label")
-    y = at_trial(results, "pegs14", "pearl", "all", metric="insertion_step", task="label")
+    x, y = (after_adaptation(results, "pegs14", m, "insertion_step") for m in ("mrpl", "pearl"))
     interval = stats.bootstrap_interval(stats.difference_of(stats.nanmean), *_aligned(x, y))
     if not np.isfinite(interval.point):
         raise NotEnoughData("no successful insertions to count steps of")
     return Verdict(
         judge(interval, 0.0, above=False),
-        f"insertion steps MRPL - PEARL (successful trials, pegs pooled) = {interval.format(1)} "
+        f"insertion steps MRPL - PEARL (successful trials after the first insertion, pegs pooled) = "
+        f"{interval.format(1)} "
         f"({_pool(interval)})",
     )
 
@@ -442,14 +454,16 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "pegs-success",
         "On the 14 pegs MRPL's success rate is at least PEARL's.",
-        "lower CI bound of mean-over-pegs success rate MRPL - PEARL >= 0",
+        "lower CI bound of the mean-over-pegs success rate MRPL - PEARL >= 0 (Table I's rule: the trials "
+        "after each session's first insertion)",
         "table1.md",
         _pegs_success,
     ),
     Claim(
         "pegs-steps",
         "On the 14 pegs MRPL needs fewer insertion steps than PEARL.",
-        "upper CI bound of mean insertion steps (successful trials) MRPL - PEARL < 0",
+        "upper CI bound of the mean insertion steps MRPL - PEARL < 0 (successful trials after each "
+        "session's first insertion)",
         "table1.md",
         _pegs_steps,
     ),

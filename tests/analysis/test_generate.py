@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -16,6 +17,7 @@ import pytest
 from benchmark.analysis import claims, frames, generate_all, load_results, stats, table
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.methods import PEGS14
+from tasks import suites
 
 REPO = Path(__file__).resolve().parents[2]
 EXPECTED = [
@@ -236,6 +238,28 @@ def test_unfinished_cells_are_skipped_with_a_warning(smoke_store, tmp_path):
     assert results.seeds("sim", "he-ng") == [0, 2]
     _, report = claims.write(results, tmp_path / "out")
     assert "1 unfinished cell(s) skipped: `sim/he-ng/seed=1`" in report.read_text()
+
+
+def test_pegs14_cells_without_a_grasp_record_are_the_loose_reading(smoke_store, tmp_path):
+    copy = tmp_path / "results"
+    shutil.copytree(smoke_store, copy)
+    cell = copy / "smoke" / "pegs14" / "he-dg" / "seed=0"
+    config = json.loads((cell / "config.json").read_text())
+    assert config["grasp"] == suites.info("pegs14").grasp  # the runner records the reading
+    del config["grasp"]  # as a cell made before the record (the shipped reference logs) reads
+    (cell / "config.json").write_text(json.dumps(config))
+    results = load_results(copy)
+    assert results.relabelled == [cell]
+    assert results.seeds("pegs14-loosegrasp", "he-dg") == [0] and results.seeds("pegs14", "he-dg") == [1]
+    out = tmp_path / "out"
+    _, report = claims.write(results, out)
+    assert "1 `pegs14` cell(s) record no grasp reading" in report.read_text()
+    table.write(results, out)
+    assert "1 cells of `pegs14/` record no grasp reading" in (out / "table1_extended.md").read_text()
+    twin = copy / "smoke" / "pegs14-loosegrasp" / "he-dg" / "seed=0"
+    shutil.copytree(cell, twin)
+    with pytest.raises(ValueError, match="exists too: move or remove one of them"):
+        load_results(copy)
 
 
 @pytest.mark.parametrize("damage", ["truncate", "lines", "text", "header"])
