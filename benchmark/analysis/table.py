@@ -353,6 +353,17 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     """``table1.{csv,md,tex}`` (``pegs14``: MRPL and PEARL beside the paper) and ``table1_extended.*``
     (every method on both grasp readings, with the all-trials reading and the bracket row)."""
     table = compute(results)
+    stand_in = ""
+    if not table.methods:
+        # Results made before pegs14's grasp followed the clearance hold only the loose reading: the
+        # table shows that one, titled as such, rather than a grid of dashes.
+        loose = compute(results, suite="pegs14-loosegrasp")
+        if loose.methods:
+            table = loose
+            stand_in = (
+                f"The `pegs14` reading (grasp error within the clearance) has no finished cells in these "
+                f"results; this table shows the `{loose.suite}` reading instead. "
+            )
     out_dir.mkdir(parents=True, exist_ok=True)
     title = (
         f"Table I ({table.suite}, simulated: {PEG_READINGS[table.suite]}): MRPL, PEARL and our "
@@ -363,13 +374,13 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     table.rows[table.rows["method"].isin(methods)].to_csv(
         csv, index=False, float_format="%.6g", lineterminator="\n"
     )
-    note = _note(table, results, methods)
+    note = stand_in + _note(table, results, methods)
     body = markdown(table, methods, True, title)
     md = out_dir / "table1.md"
     md.write_text(body + "\n" + note + "\n", encoding="utf-8")
     tex = out_dir / "table1.tex"
     tex.write_text(latex(table, methods, True, title) + _tex_note(note), encoding="utf-8")
-    readings = [table] + [compute(results, suite=s) for s in PEG_READINGS if s != table.suite]
+    readings = [compute(results, suite=s) for s in PEG_READINGS]
     frames, mds, texs = [], [], []
     for reading in readings:
         title = f"Table I extended ({reading.suite}, simulated: {PEG_READINGS[reading.suite]}): every method"
