@@ -51,7 +51,7 @@ _TRAIN_STREAM, _EVAL_STREAM = 1, 2
 class CheckConfig:
     """What the CPU forces to shrink (oyster: 500 iterations of 1,000 updates at 16 x 256)."""
 
-    iterations: int = 60
+    iterations: int = 45
     """Training iterations (each: 5 sampled tasks x (200 prior + 200 posterior) env steps)."""
     updates: int = 200
     """Gradient updates per iteration."""
@@ -272,7 +272,9 @@ def figure(rows: list[dict[str, float]], path: Path) -> None:
     sns.lineplot(x=steps, y=col["r2"], ax=right, marker="o", label="goal from posterior mean")
     right.axhline(R2_FLOOR, color="grey", lw=0.8, label="pass")
     right.set(
-        xlabel="env steps (thousands)", ylabel="R$^2$ on test goals", ylim=(min(-0.1, col["r2"].min()), 1.02)
+        xlabel="env steps (thousands)",
+        ylabel="R$^2$ on test goals",
+        ylim=(min(-0.1, col["r2"].min() - 0.05), 1.02),
     )
     right.set_title("Encoder after the first trajectory")
     right.legend(fontsize=7)
