@@ -26,6 +26,10 @@ VAR_MIN = 1e-7
 """Smallest per-transition variance the encoder may predict: keeps 1/var of eq. 3 finite."""
 LAST_LAYER_INIT = 3e-3
 """Half-width of the uniform init of output layers (SAC/PEARL): outputs start near zero."""
+NARROW = 16
+"""Output widths below this (the policy's 6, the encoder's 10) are computed transposed, as
+(out x in) @ (in x N): with N rows and a narrow right-hand side, the CPU BLAS (MKL) runs several
+times slower per FLOP, mostly in the weight gradient (measured on an AMD EPYC, 4096 rows)."""
 
 
 def _uniform(
@@ -43,6 +47,15 @@ def _layer_bounds(sizes: Sequence[int]) -> list[tuple[int, int, float]]:
         (fan_in, fan_out, LAST_LAYER_INIT if i == last else 1.0 / math.sqrt(fan_in))
         for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True))
     ]
+
+
+def _linear(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """x @ w + b for a flat (N, in) batch; a narrow output layer as its transpose (see ``NARROW``).
+
+    The same products and sums either way; only the BLAS kernel and hence float rounding differ."""
+    if w.shape[1] < NARROW:
+        return torch.addmm(b.unsqueeze(1), w.t(), x.t()).t()
+    return torch.addmm(b, x, w)
 
 
 class MLP(nn.Module):
@@ -73,7 +86,7 @@ class MLP(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = torch.addmm(b, x, w) if x.dim() == 2 else x @ w + b
+            x = _linear(x, w, b) if x.dim() == 2 else x @ w + b
             if i < last:
                 x = F.relu(x)
         return x
@@ -83,9 +96,10 @@ class EnsembleMLP(nn.Module):
     """``members`` independent MLPs of one shape, evaluated together with batched matrix products.
 
     Used for SAC's twin Q networks: Q1 and Q2 see the same input, so one ``baddbmm`` per layer
-    replaces two passes. ``forward`` takes (N, in) (shared input) or (members, N, in) and returns
-    (members, N, out). ``params`` lets a caller evaluate the ensemble with detached weights (the
-    actor's loss must move the actions, not the critics).
+    replaces two passes (a one-unit output layer is a row-wise dot product instead). ``forward``
+    takes (N, in) (shared input) or (members, N, in) and returns (members, N, out). ``params``
+    lets a caller evaluate the ensemble with detached weights (the actor's loss must move the
+    actions, not the critics).
     """
 
     def __init__(
@@ -119,7 +133,12 @@ class EnsembleMLP(nn.Module):
             x = x.unsqueeze(0).expand(self.members, *x.shape)
         last = len(weights) - 1
         for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-            x = torch.baddbmm(b, x, w)
+            if w.shape[-1] == 1:
+                # A one-unit output (Q): a row-wise dot product. A batched matmul with one output
+                # column, and its backward (an outer product), are BLAS's slowest cases here.
+                x = (x * w.transpose(1, 2)).sum(-1, keepdim=True) + b
+            else:
+                x = torch.baddbmm(b, x, w)
             if i < last:
                 x = F.relu(x)
         return x
