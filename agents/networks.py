@@ -26,10 +26,6 @@ VAR_MIN = 1e-7
 """Smallest per-transition variance the encoder may predict: keeps 1/var of eq. 3 finite."""
 LAST_LAYER_INIT = 3e-3
 """Half-width of the uniform init of output layers (SAC/PEARL): outputs start near zero."""
-NARROW = 16
-"""Output widths below this (the policy's 6, the encoder's 10) are computed transposed, as
-(out x in) @ (in x N): with N rows and a narrow right-hand side, the CPU BLAS (MKL) runs several
-times slower per FLOP, mostly in the weight gradient (measured on an AMD EPYC, 4096 rows)."""
 
 
 def _uniform(
@@ -47,15 +43,6 @@ def _layer_bounds(sizes: Sequence[int]) -> list[tuple[int, int, float]]:
         (fan_in, fan_out, LAST_LAYER_INIT if i == last else 1.0 / math.sqrt(fan_in))
         for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True))
     ]
-
-
-def _linear(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """x @ w + b for a flat (N, in) batch; a narrow output layer as its transpose (see ``NARROW``).
-
-    The same products and sums either way; only the BLAS kernel and hence float rounding differ."""
-    if w.shape[1] < NARROW:
-        return torch.addmm(b.unsqueeze(1), w.t(), x.t()).t()
-    return torch.addmm(b, x, w)
 
 
 class MLP(nn.Module):
@@ -86,7 +73,7 @@ class MLP(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = _linear(x, w, b) if x.dim() == 2 else x @ w + b
+            x = torch.addmm(b, x, w) if x.dim() == 2 else x @ w + b
             if i < last:
                 x = F.relu(x)
         return x
