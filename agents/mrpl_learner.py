@@ -34,7 +34,7 @@ from agents.networks import (
     kl_to_standard_normal,
     product_of_gaussians,
 )
-from agents.replay import COLUMNS, CONTEXT, ROW_DIM
+from agents.replay import COLUMNS, CONTEXT
 
 OBS_DIM = 3
 """State: end-effector position relative to the assumed goal (m)."""
@@ -76,26 +76,14 @@ class Scales:
     action_limit: float
     reward_scale: float
 
-    def columns(self, reward: float) -> list[float]:
-        """Per-column factors (``COLUMNS`` order) that take a stored row into network units:
-        positions times ``position``, actions and pi_H over the action limit, the reward times
-        ``reward`` (``position`` in a context, ``reward_scale`` in the Bellman target)."""
-        scale = [1.0] * ROW_DIM
-        for name, factor in (
-            ("obs", self.position),
-            ("action", 1.0 / self.action_limit),
-            ("reward", reward),
-            ("next_obs", self.position),
-            ("base", 1.0 / self.action_limit),
-        ):
-            column = COLUMNS[name]
-            scale[column] = [factor] * (column.stop - column.start)
-        return scale
-
     def context(self, rows: torch.Tensor) -> torch.Tensor:
         """Stored rows (..., >=10) in metres -> normalised (s, u, r, s') context (..., 10)."""
         c = rows[..., CONTEXT]
-        scale = torch.tensor(self.columns(self.position)[CONTEXT], dtype=c.dtype, device=c.device)
+        scale = torch.tensor(
+            [self.position] * 3 + [1.0 / self.action_limit] * 3 + [self.position] * 4,
+            dtype=c.dtype,
+            device=c.device,
+        )
         return c * scale
 
 
@@ -145,18 +133,21 @@ class MRPLLearner:
         self.log_alpha = torch.nn.Parameter(
             torch.zeros((), device=device), requires_grad=target_entropy is not None
         )
-        params = [p for net in (self.encoder, self.policy, self.qf, self.vf) for p in net.parameters()]
+        groups = [
+            {"params": self.encoder.parameters()},
+            {"params": self.policy.parameters()},
+            {"params": self.qf.parameters()},
+            {"params": self.vf.parameters()},
+        ]
         if target_entropy is not None:
-            params.append(self.log_alpha)
+            groups.append({"params": [self.log_alpha]})
         self.optimizer = torch.optim.Adam(
-            params,
+            groups,
             lr=lr,
             # One fused kernel over all parameters instead of a dozen elementwise passes per tensor
-            # (CPU and CUDA), and one parameter group, so that it is one kernel call per step.
+            # (CPU and CUDA): the update's element-wise work is a visible share at these sizes.
             fused=True,
         )
-        self._rl_scale = torch.tensor(scales.columns(scales.reward_scale), device=device)
-        self._context_scale = torch.tensor(scales.columns(scales.position)[CONTEXT], device=device)
 
     # --- inference -----------------------------------------------------------------------------
 
@@ -242,35 +233,37 @@ class MRPLLearner:
         reparameterised z and policy samples. Summing the four and calling backward once gives each
         network exactly the gradient of its own objective (see the module docstring).
         """
+        s = self.scales
         tasks, batch, _ = rl_rows.shape
-        flat = rl_rows.reshape(tasks * batch, -1) * self._rl_scale  # one pass into network units
-        obs, action, reward = flat[:, COLUMNS["obs"]], flat[:, COLUMNS["action"]], flat[:, COLUMNS["reward"]]
-        next_obs, base = flat[:, COLUMNS["next_obs"]], flat[:, COLUMNS["base"]]
+        flat = rl_rows.reshape(tasks * batch, -1)
+        obs = flat[:, COLUMNS["obs"]] * s.position
+        action = flat[:, COLUMNS["action"]] / s.action_limit
+        reward = flat[:, COLUMNS["reward"]] * s.reward_scale
+        next_obs = flat[:, COLUMNS["next_obs"]] * s.position
         not_done = 1.0 - flat[:, COLUMNS["done"]]
-        context = context_rows[..., CONTEXT] * self._context_scale
+        base = flat[:, COLUMNS["base"]] / s.action_limit
 
         if told is None:
             # Eq. 3 and the reparameterised z ~ q(z|c) of each task; the KL term of eq. 4.
-            mu, var = self.posterior(context)
+            mu, var = self.posterior(s.context(context_rows))
             z_task = mu + var.sqrt() * z_noise
             kl = kl_to_standard_normal(mu, var).sum()
             encoder_term = self.kl_weight * kl
         else:
             # Privileged: z is told; the encoder learns to infer it (Gaussian negative log-likelihood
             # of the target under the product posterior of the task's real context rows).
-            mu, var = self.posterior(context, told.mask)
+            mu, var = self.posterior(s.context(context_rows), told.mask)
             z_task = told.latents
             kl = kl_to_standard_normal(mu, var).sum().detach()
             nll = 0.5 * (var.log() + (told.targets - mu).pow(2) / var + np.log(2 * np.pi)).sum(-1)
             encoder_term = nll.mean()
         z = z_task.repeat_interleave(batch, dim=0)
         z_free = z.detach()
-        state = torch.cat([obs, z_free], -1)  # what the actor and V see
 
         with self.autocast():
-            new_action, log_pi, pre_mean, log_std = self.policy(state, a_noise)
+            new_action, log_pi, pre_mean, log_std = self.policy(torch.cat([obs, z_free], -1), a_noise)
             q_pred = self.qf(torch.cat([obs, action, z], -1)).float()  # (2, TB, 1)
-            v_pred = self.vf(state).float()
+            v_pred = self.vf(torch.cat([obs, z_free], -1)).float()
             with torch.no_grad():
                 v_next = self.target_vf(torch.cat([next_obs, z_free], -1)).float()
             if self.clip_aware_critic:

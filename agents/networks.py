@@ -83,10 +83,9 @@ class EnsembleMLP(nn.Module):
     """``members`` independent MLPs of one shape, evaluated together with batched matrix products.
 
     Used for SAC's twin Q networks: Q1 and Q2 see the same input, so one ``baddbmm`` per layer
-    replaces two passes (a one-unit output layer is a row-wise dot product instead). ``forward``
-    takes (N, in) (shared input) or (members, N, in) and returns (members, N, out). ``params``
-    lets a caller evaluate the ensemble with detached weights (the actor's loss must move the
-    actions, not the critics).
+    replaces two passes. ``forward`` takes (N, in) (shared input) or (members, N, in) and returns
+    (members, N, out). ``params`` lets a caller evaluate the ensemble with detached weights (the
+    actor's loss must move the actions, not the critics).
     """
 
     def __init__(
@@ -120,12 +119,7 @@ class EnsembleMLP(nn.Module):
             x = x.unsqueeze(0).expand(self.members, *x.shape)
         last = len(weights) - 1
         for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-            if w.shape[-1] == 1:
-                # A one-unit output (Q): a row-wise dot product. A batched matmul with one output
-                # column, and its backward (an outer product), are BLAS's slowest cases here.
-                x = (x * w.transpose(1, 2)).sum(-1, keepdim=True) + b
-            else:
-                x = torch.baddbmm(b, x, w)
+            x = torch.baddbmm(b, x, w)
             if i < last:
                 x = F.relu(x)
         return x
