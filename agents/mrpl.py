@@ -451,6 +451,9 @@ class MRPLAgent(Agent):
         """Algorithm 1's first data: prior-z rollouts of every training task into both buffers."""
         self._collect(sampler, train_ids, self.config.num_initial_steps, posterior=False, to_context=True)
 
+    def _extra_collection(self, sampler: Sampler, sampled: list[int]) -> None:
+        """A subclass's own rollouts of the iteration's sampled tasks, after Algorithm 1's (none here)."""
+
     def _update(self, batch_tasks: list[int]) -> dict[str, torch.Tensor]:
         """One gradient step on a meta-batch of tasks: B_rl and B_c samples into the learner."""
         cfg = self.config
@@ -473,6 +476,7 @@ class MRPLAgent(Agent):
         self._collect(sampler, sampled, cfg.num_steps_prior, posterior=False, to_context=True)
         self._collect(sampler, sampled, cfg.num_steps_posterior, posterior=True, to_context=True)
         self._collect(sampler, sampled, cfg.num_extra_rl_steps_posterior, posterior=True, to_context=False)
+        self._extra_collection(sampler, sampled)
 
         ready = [t for t in train_ids if self.rl_buffer.size(t) > 0 and self.context_buffer.size(t) > 0]
         totals: dict[str, torch.Tensor] = {}

@@ -162,12 +162,19 @@ class MRPLLearner:
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """q(z | c) for (..., N, 10) normalised context rows: (mu, var), each (..., latent).
 
-        ``mask`` (..., N), 1 for real rows and 0 for padding, drops rows from the product."""
-        with self.autocast():
-            mu_n, var_n = self.encoder(context)
+        ``mask`` (..., N), 1 for real rows and 0 for padding, drops rows from the product; only the
+        real rows go through the encoder (contexts of whole trials are mostly padding)."""
         if mask is None:
+            with self.autocast():
+                mu_n, var_n = self.encoder(context)
             return product_of_gaussians(mu_n, var_n)
-        precision = mask.unsqueeze(-1).to(var_n.dtype) / var_n  # padding rows: zero precision
+        real = mask > 0
+        with self.autocast():
+            mu_real, var_real = self.encoder(context[real])
+        mu_n = context.new_zeros(*mask.shape, self.latent_size)
+        precision = context.new_zeros(*mask.shape, self.latent_size)  # padding rows: zero precision
+        mu_n[real] = mu_real
+        precision[real] = var_real.reciprocal()
         post_var = precision.sum(-2).reciprocal()
         return post_var * (mu_n * precision).sum(-2), post_var
 

@@ -34,6 +34,8 @@ name                        recipe            z in training       z at adaptatio
 ``mrpl-privileged``         mrpl-privileged   blurred truth       TEN posterior of demo + trials
 ``mrpl-privileged-nodemo``  mrpl-privileged   blurred truth       prior, then TEN posterior of trials
 ``oracle-demo``             mrpl-privileged   blurred truth       the demonstration's final state
+``oracle-trials``           mrpl-privileged   blurred truth       mean of the final states of the
+                                                                  demo and each successful trial
 ``oracle``                  oracle            exact truth         exact truth (a privileged bracket)
 ==========================  ================  ==================  ===================================
 """
@@ -47,7 +49,7 @@ import numpy as np
 import torch
 
 from agents.interface import Adapter, Sampler
-from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, transition_rows
+from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, TCRPPolicy, transition_rows
 from agents.mrpl_learner import ToldLatents
 from agents.replay import COLUMNS, ROW_DIM, TaskReplay
 from tasks.controllers import KP_ALIGN, KP_INSERT, ExpertPolicy
@@ -56,7 +58,7 @@ from tasks.trajectory import Trajectory
 LATENT_UNIT = 1000.0
 """z is the goal offset in millimetres (metres x 1000): order one, like the prior's scale."""
 
-Adaptation = Literal["encoder", "truth", "demo-estimate"]
+Adaptation = Literal["encoder", "truth", "demo-estimate", "trials-estimate"]
 
 
 @dataclass(frozen=True)
@@ -72,8 +74,17 @@ class PrivilegedConfig(MRPLConfig):
     demos_per_task: int = 10
     """Controller demonstrations recorded per training task (fresh resets) for training the TEN."""
     own_context_rows: int = 32
-    """At most this many of the agent's own transitions follow the demonstration in a TEN training
-    context (a uniform number from 0 to it), as trials follow it during adaptation."""
+    """Only with ``context_trials`` = 0: at most this many random rows of B_c follow the demonstration
+    in a TEN training context (a uniform number from 0 to it)."""
+    context_trials: int = 0
+    """Whole trials that follow the demonstration in a TEN training context: a uniform number k from
+    0 to this (the default profile's adaptation trials after the zero-trial), the first k of an
+    adaptation-like sequence of the training task (``trial_sequences_kept``). 0: none are collected
+    and ``own_context_rows`` random B_c rows follow the demonstration instead."""
+    trial_sequences_kept: int = 2
+    """Adaptation-like sequences kept per training task (the newest): each iteration's sampled tasks
+    get a fresh one, ``context_trials`` rollouts with z the TEN's posterior mean of the
+    demonstration and the sequence's earlier trials, as Algorithm 2 rolls them out."""
     latent_at_adaptation: Literal["sample", "mean"] = "mean"
     """z for a trial: the mean of q(z | c) (of the prior, 0, while c is empty), or a sample from it
     (Algorithm 2, line 7). The mean, because the TCRP was trained on z blurred by exactly what one
@@ -101,6 +112,12 @@ class PrivilegedConfig(MRPLConfig):
             )
         if self.own_context_rows < 0:
             raise ValueError(f"PrivilegedConfig.own_context_rows must be >= 0, got {self.own_context_rows}")
+        if self.context_trials < 0:
+            raise ValueError(f"PrivilegedConfig.context_trials must be >= 0, got {self.context_trials}")
+        if self.trial_sequences_kept < 1:
+            raise ValueError(
+                f"PrivilegedConfig.trial_sequences_kept must be >= 1, got {self.trial_sequences_kept}"
+            )
 
 
 @dataclass(frozen=True)
@@ -117,6 +134,7 @@ VARIANTS: dict[str, PrivilegedVariant] = {
     "mrpl-privileged": PrivilegedVariant("mrpl-privileged", True, True, "encoder"),
     "mrpl-privileged-nodemo": PrivilegedVariant("mrpl-privileged", True, False, "encoder"),
     "oracle-demo": PrivilegedVariant("mrpl-privileged", True, True, "demo-estimate"),
+    "oracle-trials": PrivilegedVariant("mrpl-privileged", True, True, "trials-estimate"),
     "oracle": PrivilegedVariant("oracle", False, False, "truth"),
 }
 
@@ -148,22 +166,48 @@ def shift_rows(rows: np.ndarray, shift: np.ndarray) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class TrialSequence:
+    """One adaptation-like sequence of a training task: which recorded demonstration it started from,
+    and the rows of its trials in order (each a whole episode)."""
+
+    demo: int
+    trials: list[np.ndarray]
+
+
 class OracleMissingError(RuntimeError):
     """A privileged agent was asked for task knowledge before ``attach_oracle``."""
 
 
+def end_estimate(trajectory: Trajectory) -> torch.Tensor:
+    """The goal offset (mm) that an episode ending inserted reveals: minus its final state, in x, y
+    (up to that episode's own reset noise on ``sim``)."""
+    return torch.tensor(-trajectory.next_obs[-1][:2] * LATENT_UNIT, dtype=torch.float32)
+
+
 class PrivilegedAdapter(MRPLAdapter):
-    """Algorithm 2 with the TEN (``encoder``), or z told outright (``truth``, ``demo-estimate``)."""
+    """Algorithm 2 with the TEN (``encoder``), or z told outright (``truth``, ``demo-estimate``,
+    ``trials-estimate``)."""
 
     def __init__(self, agent: PrivilegedAgent, task_id: int, demonstration: Trajectory | None) -> None:
         super().__init__(agent, task_id, demonstration)
         self._told: torch.Tensor | None = None
-        mode = agent.privileged_variant.adaptation
-        if mode == "truth":
+        self._ends: list[torch.Tensor] = []
+        self._mode = agent.privileged_variant.adaptation
+        if self._mode == "truth":
             self._told = agent.true_latents([task_id])[0]
-        elif mode == "demo-estimate":
+        elif self._mode in ("demo-estimate", "trials-estimate"):
             # What the demonstration reveals: the state in which it ended is (minus) the goal offset.
-            self._told = torch.tensor(-demonstration.next_obs[-1][:2] * LATENT_UNIT, dtype=torch.float32)
+            self._ends.append(end_estimate(demonstration))
+            self._told = self._ends[0]
+
+    def observe(self, trial: Trajectory) -> None:
+        super().observe(trial)
+        if self._mode == "trials-estimate" and trial.succeeded:
+            # A successful trial ended in the hole too: the mean of the end states so far averages
+            # the per-reset noise of the demonstration and of these trials.
+            self._ends.append(end_estimate(trial))
+            self._told = torch.stack(self._ends).mean(0)
 
     def latent(self) -> torch.Tensor:
         if self._told is not None:
@@ -209,6 +253,7 @@ class PrivilegedAgent(MRPLAgent):
         self.recipe = chosen.recipe
         self.demo_buffer = TaskReplay(self.config.replay_capacity)
         self._demo_lengths: dict[int, list[int]] = {}
+        self._trial_sequences: dict[int, list[TrialSequence]] = {}
         self._oracle = None
 
     # --- privileged knowledge ----------------------------------------------------------------------
@@ -262,25 +307,88 @@ class PrivilegedAgent(MRPLAgent):
             self._demo_lengths.setdefault(demo.task_id, []).append(len(demo))
         self.env_steps += sum(len(d) for d in demos)
 
-    def _encoder_context(self, batch_tasks: list[int]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Per task: one recorded demonstration, then 0..own_context_rows of its own B_c rows, padded,
-        all shifted by U(-encoder_shift, encoder_shift) per axis; returns (rows, mask, target z)."""
+    def _demo_rows(self, task: int, k: int) -> np.ndarray:
+        """The rows of recorded demonstration ``k`` of a training task."""
+        lengths = self._demo_lengths[task]
+        start = sum(lengths[:k])
+        return self.demo_buffer.rows(task)[start : start + lengths[k]]
+
+    def _posterior_mean(self, rows: np.ndarray) -> torch.Tensor:
+        """The TEN's posterior mean (mm) of one context of stored rows (metres), on the CPU."""
+        context = self.scales.context(torch.from_numpy(np.ascontiguousarray(rows)).to(self.device))
+        with torch.no_grad():
+            mu, _ = self.learner.posterior(context)
+        return mu.cpu().float()
+
+    def _extra_collection(self, sampler: Sampler, sampled: list[int]) -> None:
+        """One adaptation-like sequence per sampled task, all tasks stepped together: a recorded
+        demonstration, then ``context_trials`` trials, each with z the TEN's posterior mean of the
+        demonstration and the trials before it (Algorithm 2). The trials go into B_rl too."""
         cfg = self.config
+        if cfg.context_trials == 0:
+            return
+        demos = {t: int(self._rng.integers(len(self._demo_lengths[t]))) for t in sampled}
+        contexts = {t: [self._demo_rows(t, demos[t])] for t in sampled}
+        trials: dict[int, list[np.ndarray]] = {t: [] for t in sampled}
+        for _ in range(cfg.context_trials):
+            latents = {t: self._posterior_mean(np.concatenate(contexts[t])) for t in sampled}
+            policy = TCRPPolicy(self, latents, self._generator, deterministic=cfg.deterministic_adaptation)
+            episodes = sampler.rollouts(sampled, policy, 1)
+            self._store(episodes, to_context=False)
+            for episode in episodes:
+                rows = transition_rows(episode, residual=True).astype(np.float32)
+                contexts[episode.task_id].append(rows)
+                trials[episode.task_id].append(rows)
+        for t in sampled:
+            kept = self._trial_sequences.setdefault(t, [])
+            kept.append(TrialSequence(demos[t], trials[t]))
+            del kept[: -cfg.trial_sequences_kept]
+
+    def _context_of(self, task: int) -> np.ndarray:
+        """A TEN training context of a task as adaptation builds it: the demonstration of one of its
+        kept sequences, then the first k (uniform 0..context_trials) of that sequence's trials; the
+        demonstration alone (any recorded one) before the task has a sequence."""
+        kept = self._trial_sequences.get(task)
+        if not kept:
+            return self._demo_rows(task, int(self._rng.integers(len(self._demo_lengths[task]))))
+        sequence = kept[int(self._rng.integers(len(kept)))]
+        k = int(self._rng.integers(self.config.context_trials + 1))
+        return np.concatenate([self._demo_rows(task, sequence.demo), *sequence.trials[:k]])
+
+    def _encoder_context(self, batch_tasks: list[int]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Per task one context (``_context_of``, or with ``context_trials`` = 0 a recorded demonstration
+        and 0..own_context_rows of its own B_c rows), padded, all shifted by U(-encoder_shift,
+        encoder_shift) per axis; returns (rows, mask, target z)."""
+        cfg = self.config
+        if cfg.context_trials > 0:
+            contexts = [self._context_of(t) for t in batch_tasks]
+            width = max(len(c) for c in contexts)
+            rows = np.zeros((len(batch_tasks), width, ROW_DIM), dtype=np.float32)
+            mask = np.zeros((len(batch_tasks), width), dtype=np.float32)
+            for i, context in enumerate(contexts):
+                rows[i, : len(context)] = context
+                mask[i, : len(context)] = 1.0
+            return self._shifted(batch_tasks, rows, mask)
         horizon = max(max(lengths) for lengths in self._demo_lengths.values())
         width = horizon + cfg.own_context_rows
         rows = np.zeros((len(batch_tasks), width, ROW_DIM), dtype=np.float32)
         mask = np.zeros((len(batch_tasks), width), dtype=np.float32)
         own = self.context_buffer.sample(batch_tasks, max(1, cfg.own_context_rows), self._rng)
         for i, task in enumerate(batch_tasks):
-            lengths = self._demo_lengths[task]
-            k = int(self._rng.integers(len(lengths)))
-            start = sum(lengths[:k])
-            demo = self.demo_buffer.rows(task)[start : start + lengths[k]]
+            demo = self._demo_rows(task, int(self._rng.integers(len(self._demo_lengths[task]))))
             rows[i, : len(demo)] = demo
             mask[i, : len(demo)] = 1.0
             n_own = int(self._rng.integers(cfg.own_context_rows + 1))
             rows[i, len(demo) : len(demo) + n_own] = own[i, :n_own]
             mask[i, len(demo) : len(demo) + n_own] = 1.0
+        return self._shifted(batch_tasks, rows, mask)
+
+    def _shifted(
+        self, batch_tasks: list[int], rows: np.ndarray, mask: np.ndarray
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The contexts seen with each task's hole moved by U(-encoder_shift, encoder_shift) per axis,
+        and the targets moved with them (``shift_rows``)."""
+        cfg = self.config
         shift = self._rng.uniform(-1.0, 1.0, size=(len(batch_tasks), 2)) * cfg.encoder_shift
         rows = shift_rows(rows, shift)
         targets = self.true_latents(batch_tasks) - torch.as_tensor(shift * LATENT_UNIT, dtype=torch.float32)
@@ -308,12 +416,20 @@ class PrivilegedAgent(MRPLAgent):
         state = super().state_dict()
         state["demo_buffer"] = self.demo_buffer.state_dict()
         state["demo_lengths"] = {int(t): list(v) for t, v in self._demo_lengths.items()}
+        state["trial_sequences"] = {
+            int(t): [{"demo": s.demo, "trials": [torch.from_numpy(r.copy()) for r in s.trials]} for s in v]
+            for t, v in self._trial_sequences.items()
+        }
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         super().load_state_dict(state)
         self.demo_buffer.load_state_dict(state["demo_buffer"])
         self._demo_lengths = {int(t): [int(n) for n in v] for t, v in state["demo_lengths"].items()}
+        self._trial_sequences = {
+            int(t): [TrialSequence(int(s["demo"]), [r.numpy().copy() for r in s["trials"]]) for s in v]
+            for t, v in state.get("trial_sequences", {}).items()
+        }
 
 
 __all__ = [

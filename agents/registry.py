@@ -214,6 +214,7 @@ BUILTINS: tuple[tuple[str, str, bool, bool, bool, str], ...] = (
     ("mrpl-privileged-nodemo", "mrpl-privileged", True, False, True, "MRPL-Privileged-NoDemo"),
     ("oracle", "oracle", True, False, True, "Oracle"),
     ("oracle-demo", "mrpl-privileged", True, True, True, "Oracle-Demo"),
+    ("oracle-trials", "mrpl-privileged", True, True, True, "Oracle-Trials"),
     ("maml", "maml", True, False, False, "MAML"),
     ("random-search", "random-search", False, False, False, "Random search"),
     ("he-ng", "he-ng", False, False, False, "HE-NG"),

@@ -43,11 +43,12 @@ COLORS.update(
         "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
         "oracle": (0.35, 0.35, 0.35),
         "oracle-demo": (0.62, 0.62, 0.62),
+        "oracle-trials": (0.50, 0.50, 0.50),
     }
 )
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
-MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hH", strict=True))
+MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>dX*hH", strict=True))
 """A marker per method too, so curves stay apart in greyscale print."""
 
 

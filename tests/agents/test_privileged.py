@@ -27,6 +27,7 @@ TINY = {
     "num_train_steps_per_itr": 3,
     "demos_per_task": 2,
     "own_context_rows": 8,
+    "context_trials": 2,
     "amp_bf16": False,
 }
 
@@ -44,10 +45,17 @@ def _sampler(suite, seed=0, tasks=4):
 
 def test_registry_marks_exactly_the_privileged_methods():
     privileged = {n for n in agents.names() if agents.registry.info(n).privileged}
-    assert privileged == {"mrpl-privileged", "mrpl-privileged-nodemo", "oracle", "oracle-demo"}
+    assert privileged == {
+        "mrpl-privileged",
+        "mrpl-privileged-nodemo",
+        "oracle",
+        "oracle-demo",
+        "oracle-trials",
+    }
     for name in privileged:
         assert "[privileged]" in agents.registry.info(name).display_name
-    assert agents.recipe_of("oracle-demo") == agents.recipe_of("mrpl-privileged-nodemo") == "mrpl-privileged"
+    for name in ("oracle-demo", "oracle-trials", "mrpl-privileged-nodemo"):
+        assert agents.recipe_of(name) == "mrpl-privileged"
     assert not hasattr(agents.make("mrpl"), "attach_oracle")  # an ordinary method has no way to be told
 
 
@@ -108,6 +116,30 @@ def test_each_variant_is_told_what_it_should_be(sim):
     assert nodemo.adapter(task, None).context().shape == (0, 10)  # the prior, then trials only
 
 
+def test_oracle_trials_averages_where_the_demonstration_and_each_successful_trial_ended(sim):
+    from tasks.controllers import ExpertPolicy, HandEngineeredPolicy
+
+    test = sim[1]
+    task = test.task_ids[0]
+    demo = test.demonstration(task)
+    agent = agents.make("oracle-trials", **TINY)
+    agent.attach_oracle(test.oracle())
+    adapter = agent.adapter(task, demo)
+    demo_end = torch.tensor(-demo.next_obs[-1][:2] * LATENT_UNIT).float()
+    assert torch.allclose(adapter.latent(), demo_end)  # trial 0: what oracle-demo is told
+    sampler = test.sampler(3, threads=1)
+    missed = sampler.rollouts([task], HandEngineeredPolicy({task: np.array([0.01, 0.01, 0.0])}), 1)[0]
+    assert not missed.succeeded
+    adapter.observe(missed)
+    assert torch.allclose(adapter.latent(), demo_end)  # a failed trial tells no end state
+    inserted = sampler.rollouts([task], ExpertPolicy(), 1)[0]
+    assert inserted.succeeded
+    adapter.observe(inserted)
+    trial_end = torch.tensor(-inserted.next_obs[-1][:2] * LATENT_UNIT).float()
+    assert torch.allclose(adapter.latent(), (demo_end + trial_end) / 2)
+    assert not torch.allclose(trial_end, demo_end, atol=1e-2)  # another reset, another noise
+
+
 def test_training_tells_the_critic_and_trains_the_encoder_to_regress(sim):
     train, test = sim
     agent = agents.make("mrpl-privileged", seed=0, **TINY)
@@ -115,6 +147,13 @@ def test_training_tells_the_critic_and_trains_the_encoder_to_regress(sim):
     stats = agent.train_iteration(_sampler(train))
     assert "encoder_nll" in stats and "kl_loss" not in stats and np.isfinite(stats["encoder_nll"])
     assert agent.demo_buffer.size(0) > 0 and len(agent._demo_lengths[0]) == TINY["demos_per_task"]
+    # each sampled task got one adaptation-like sequence of whole trials, which TEN contexts extend
+    assert len(agent._trial_sequences) == TINY["num_tasks_sample"]
+    for task, (sequence,) in agent._trial_sequences.items():
+        assert len(sequence.trials) == TINY["context_trials"]
+        demo = agent._demo_rows(task, sequence.demo)
+        lengths = {len(agent._context_of(task)) - len(demo) for _ in range(40)}
+        assert lengths == {0, len(sequence.trials[0]), sum(len(t) for t in sequence.trials)}
     # blur: the z told in training stays within b = the reset noise of the truth, and varies
     truth = agent.true_latents([0, 1])
     blurred = torch.stack([agent._blurred_latents([0, 1]) for _ in range(50)])

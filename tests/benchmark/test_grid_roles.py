@@ -26,6 +26,7 @@ def test_each_suite_trains_its_own_models_and_pegs14_loads_sims(tmp_path):
         "mrpl-privileged",
         "mrpl-privileged-nodemo",
         "oracle-demo",
+        "oracle-trials",
     }
 
 
