@@ -1,4 +1,4 @@
-"""MRPL with a privileged teacher (our extension, not the paper's method), and the two oracle brackets.
+"""MRPL with a privileged teacher (our extension, not the paper's method), and the oracle brackets.
 
 The paper's MRPL trains its task encoder (TEN) only through the critic loss (eq. 4); on the ``sim``
 suite that signal is too weak to carry the hole position, so MRPL never uses the demonstration
@@ -18,6 +18,14 @@ not with privileged supervision from the simulator, as rapid motor adaptation do
    log-likelihood of the target under the product posterior; it never sees the critic. Each
    context is shifted with its target (``shift_rows``, ``encoder_shift``): with only 40 training
    offsets the TEN could otherwise fit them instead of reading a new task's demonstration.
+   ``context_trials`` > 0 makes the contexts as adaptation makes them instead: the demonstration
+   and the first k (uniform 0..context_trials) whole trials of an adaptation-like sequence, rolled
+   out each iteration for the sampled tasks with z the TEN's posterior mean of what came before.
+   It is off by default: measured on ``sim`` (default profile, seed 0) its success by trial did
+   not rise (0.70 at trial 0, 0.68 over trials 3-7) at twice the training time, because a
+   successful trial ends wherever the hole's clearance lets the peg sit (up to 1.8 mm per axis off
+   the goal offset), so its end state says less than the demonstration's; ``oracle-trials``, told
+   the mean of those end states, falls with the trials too (README).
 3. Adaptation is Algorithm 2: demonstration -> TEN -> z -> TCRP, every trial appended to the
    context, with z the posterior's mean rather than a sample (``latent_at_adaptation``).
 

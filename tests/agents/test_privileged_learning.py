@@ -7,7 +7,8 @@ method: the zero-trial success of MRPL-Privileged (z from the task encoder's pos
 demonstration), of its no-demo twin (z from the prior) and of HE-DG.
 
 The fast check (CI) uses ``sim-tasknoise``, where the demonstration reveals the task exactly and
-learning is quick; the slow check is the issue's claim on both suites.
+learning is quick, and also follows one adaptation session per test task over the default
+profile's trials (success by trial); the slow check is the issue's claim on both suites.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import torch
 import agents
 import agents.precision
 from benchmark.config import load_profile, method_config
+from benchmark.sessions import Session
 from tasks import suites
 
 FAST_ITERATIONS = 20
@@ -30,12 +32,18 @@ SLOW_ITERATIONS = 40
 """Slow check: the default profile's 40 iterations on each suite."""
 
 
+ADAPT_TRIALS = int(load_profile("default").run.adapt_trials)
+"""Trials per adaptation session in the per-trial check: the default profile's (trial 0 = zero-trial)."""
+
+
 @dataclass(frozen=True)
 class Measured:
     suite: str
     iterations: int
     wall_s: float
     success: dict[str, float]
+    by_trial: tuple[float, ...]
+    """MRPL-Privileged's success at each trial of one adaptation session per test task (Algorithm 2)."""
 
 
 def privileged_config(amp_bf16: bool = False) -> dict:
@@ -51,6 +59,22 @@ def zero_trials(agent, suite: suites.Suite, episodes: int, seed: int) -> float:
         demo = suite.demonstration(task) if agent.uses_demonstration else None
         wins += [t.succeeded for t in sampler.rollouts([task], agent.adapter(task, demo).policy(), episodes)]
     return float(np.mean(wins))
+
+
+def success_by_trial(agent, suite: suites.Suite, trials: int, seed: int) -> tuple[float, ...]:
+    """Success at each trial of one adaptation session per task of ``suite``, every trial appended to
+    the context before the next (``benchmark.sessions.Session``, as the cells adapt)."""
+    wins = np.array(
+        [
+            [
+                trajectory.succeeded
+                for trajectory, _ in Session(agent, suite, task, seed + task, demo).run(trials)
+            ]
+            for task in suite.task_ids
+            for demo in [suite.demonstration(task)]
+        ]
+    )
+    return tuple(float(rate) for rate in wins.mean(axis=0))
 
 
 def train_and_measure(
@@ -73,16 +97,39 @@ def train_and_measure(
         evaluator.attach_oracle(oracle)
         evaluator.load_state_dict(agent.state_dict())
         success[name] = zero_trials(evaluator, test, episodes, seed=1000)
+        if name == "mrpl-privileged":
+            by_trial = success_by_trial(evaluator, test, ADAPT_TRIALS, seed=2000)
     success["he-dg"] = zero_trials(agents.make("he-dg"), test, episodes, seed=1000)
-    return Measured(suite_name, iterations, wall, success)
+    return Measured(suite_name, iterations, wall, success, by_trial)
 
 
-def test_mrpl_privileged_adapts_from_the_demonstration_fast() -> None:
+@pytest.fixture(scope="module")
+def fast_measured() -> Measured:
+    """The fast check's one trained model and its measurements, shared by the fast tests."""
     measured = train_and_measure("sim-tasknoise", FAST_ITERATIONS, episodes=2)
     print(f"fast privileged learning check: {measured}")
-    rates = measured.success
+    return measured
+
+
+def test_mrpl_privileged_adapts_from_the_demonstration_fast(fast_measured: Measured) -> None:
+    rates = fast_measured.success
     assert rates["mrpl-privileged"] >= 0.65, rates
     assert rates["mrpl-privileged"] >= rates["mrpl-privileged-nodemo"] + 0.2, rates
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 23, not met: at 20 iterations the trials derail the TEN (measured 0.95 at trial 0, "
+    "0.80 at trial 7; 1.00 and 0.85 with context_trials=7)",
+)
+def test_trials_do_not_lower_the_success_below_the_zero_trials_fast(fast_measured: Measured) -> None:
+    """Trials appended to the context must not derail the TEN: on sim-tasknoise the demonstration
+    already tells the task, so the last trial should do at least as well as the zero-trial. Measured
+    (one session per test task, float32): 0.95, 0.95, 0.75, 0.85, 0.85, 0.75, 0.75, 0.80 by trial;
+    with ``context_trials = 7`` 1.00, 0.95, 0.95, 0.95, 0.90, 0.80, 0.95, 0.85. Strict: once the
+    TEN stops being derailed this passes and the marker must go."""
+    by_trial = fast_measured.by_trial
+    assert by_trial[-1] >= by_trial[0], by_trial
 
 
 @pytest.mark.slow
