@@ -22,7 +22,7 @@ not with privileged supervision from the simulator, as rapid motor adaptation do
    and the first k (uniform 0..context_trials) whole trials of an adaptation-like sequence, rolled
    out each iteration for the sampled tasks with z the TEN's posterior mean of what came before.
    It is off by default: measured on ``sim`` (default profile, seed 0) its success by trial did
-   not rise (0.70 at trial 0, 0.68 over trials 3-7) at twice the training time, because a
+   not rise (0.70 at trial 0, 0.68 over trials 3-7) at 1.3 times the training time, because a
    successful trial ends wherever the hole's clearance lets the peg sit (up to 1.8 mm per axis off
    the goal offset), so its end state says less than the demonstration's; ``oracle-trials``, told
    the mean of those end states, falls with the trials too (README).
