@@ -49,12 +49,15 @@ COLORS.update(
         "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
         "oracle": (0.35, 0.35, 0.35),
         "oracle-demo": (0.62, 0.62, 0.62),
+        "oracle-trials": (0.50, 0.50, 0.50),
         "true-aim": (0.27, 0.12, 0.38),
     }
 )
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
-MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hHd", strict=True))
+_MARKER_SHAPES = "osD^vpP<>dX*hH8+x|_"
+assert len(_MARKER_SHAPES) >= len(METHODS), "add marker shapes for the new methods"
+MARKERS: dict[str, str] = dict(zip(METHODS, _MARKER_SHAPES, strict=False))
 """A marker per method too, so curves stay apart in greyscale print."""
 
 
