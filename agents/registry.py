@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -53,6 +54,9 @@ class _Entry:
 
 
 _REGISTRY: dict[str, _Entry] = {}
+NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]*")
+"""What a method name may be: it becomes a folder of the results store, so no separator, no
+``..``, no upper case (two names that differ only in case would share a folder on some disks)."""
 PRIVILEGED_MARK = " [privileged]"
 """Appended to the display name of every privileged method, so no figure or table hides it."""
 
@@ -100,8 +104,11 @@ def register(
     factory's class attributes when it is a class (else True, False, False); ``display_name``
     defaults to ``name``. Re-registering a name needs ``overwrite=True``.
     """
-    if not isinstance(name, str) or not name or name != name.strip():
-        raise ValueError(f"a method name must be a non-empty string without surrounding spaces, got {name!r}")
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+        raise ValueError(
+            f"method name {name!r} is not allowed: use lowercase letters, digits, '-' and '_', "
+            f"starting with a letter or digit (it names the method's results folder)"
+        )
     if name in _REGISTRY and not overwrite:
         raise ValueError(f"method '{name}' is already registered (pass overwrite=True to replace it)")
     if not isinstance(factory, str) and not callable(factory):

@@ -69,6 +69,28 @@ def _one_line(err: BaseException) -> str:
     return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(": ")
 
 
+PARENT_CHECK_S = 0.5
+"""How often a pool worker checks that the run that started it is still there."""
+
+
+def _watch_parent() -> None:
+    """The pool's worker initializer: a worker whose parent is gone (killed, or died) stops.
+
+    Without it, a SIGKILLed or crashed driver leaves its workers (children of init by then)
+    finishing their cells and then idling for ever at hundreds of MB each, racing the rerun.
+    A daemon thread polls ``os.getppid()``, which changes when the parent dies; a stopped worker
+    leaves its cell unfinished (every file is written atomically), and the rerun resumes it.
+    """
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
 def _pool_cell(spec: CellSpec) -> str:
     """The task of the process pool (a module-level function, importable in spawned workers)."""
     return run_cell(spec, _report)
@@ -91,6 +113,9 @@ class SerialBackend:
     def wait(self, handles: Sequence[Any]) -> list[tuple[Any, str | None, BaseException | None]]:
         return [(h, *self.results.pop(h)) for h in handles]
 
+    def abort(self) -> None:
+        pass
+
     def close(self) -> None:
         pass
 
@@ -104,7 +129,9 @@ class LocalBackend:
 
     def _new_pool(self) -> concurrent.futures.ProcessPoolExecutor:
         return concurrent.futures.ProcessPoolExecutor(
-            max_workers=self.capacity, mp_context=multiprocessing.get_context("spawn")
+            max_workers=self.capacity,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_watch_parent,
         )
 
     def submit(self, spec: CellSpec) -> concurrent.futures.Future:
@@ -123,6 +150,22 @@ class LocalBackend:
             err = future.exception()
             out.append((future, None if err else future.result(), err))
         return out
+
+    def abort(self) -> None:
+        """Stop now (the run was signalled): terminate the workers, then wait for them to be gone.
+
+        Their cells stay unfinished, to be resumed from their last checkpoint by the rerun. The
+        pool's own ``shutdown`` cannot do this: it lets running cells finish, which may take hours.
+        """
+        workers = list((self.pool._processes or {}).values())  # no public handle on the workers
+        for worker in workers:
+            worker.terminate()
+        for worker in workers:
+            worker.join(timeout=10)
+            if worker.is_alive():
+                worker.kill()
+                worker.join()
+        self.pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -163,22 +206,36 @@ class RayBackend:
                 configure_logging=False,
             )
         self.task = ray.remote(num_cpus=1, max_retries=1)(_pool_cell)
+        self.running: set[Any] = set()
         self.capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
 
     def submit(self, spec: CellSpec):
         # a CUDA cell gets a GPU of its own, so that cells never share one unknowingly
         gpus = 1 if spec.run.device.startswith("cuda") else 0
-        return self.task.options(num_gpus=gpus).remote(spec)
+        ref = self.task.options(num_gpus=gpus).remote(spec)
+        self.running.add(ref)
+        return ref
 
     def wait(self, handles: Sequence[Any]):
         ready, _ = self.ray.wait(list(handles), num_returns=1)
         out = []
         for ref in ready:
+            self.running.discard(ref)
             try:
                 out.append((ref, self.ray.get(ref), None))
             except Exception as err:  # noqa: BLE001 - reported with the cell
                 out.append((ref, None, err))
         return out
+
+    def abort(self) -> None:
+        """Stop now: cancel every task (forcefully), then leave the cluster (a local Ray, started
+        by this run, goes down with its workers)."""
+        for ref in self.running:
+            try:
+                self.ray.cancel(ref, force=True)
+            except Exception:  # noqa: BLE001 - a task that already ended cannot be cancelled
+                pass
+        self.ray.shutdown()
 
     def close(self) -> None:
         self.ray.shutdown()

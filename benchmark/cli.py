@@ -1,7 +1,8 @@
-"""``python -m benchmark`` (and ``mrpl-bench``): run, status, render, figures, table, reproduce, fields.
+"""``python -m benchmark``: run, status, render, evaluate, figures, table, reproduce, fields.
 
-Every mistake on the command line or in a profile ends in one line on stderr that names it and a
-non-zero exit, before anything is written.
+Also installed as ``mrpl-bench``. Every mistake on the command line, in a profile or in the
+results folder ends in one line on stderr that names it and exit status 2, before anything is
+written; any other error is a bug, shown with its traceback (:func:`main`).
 
 Where outputs go, and which results are read: ``run`` writes to ``<results>/<profile>/`` and notes
 there (``<results>/.last-run``) which profile it ran. ``figures`` and ``table`` read one profile
@@ -15,12 +16,16 @@ too (else ``default``), like ``run``'s own default.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import os
+import signal
 import sys
+import threading
 import time
-from collections.abc import Sequence
+import traceback
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +40,7 @@ from benchmark.config import (
     method_config,
     profile_names,
 )
+from benchmark.errors import UserError
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; inherited by spawned workers
 
@@ -272,15 +278,56 @@ def _plan(profile: Profile, results: Path, check_disk: bool = True):
 def _import(modules: Sequence[str] | None) -> None:
     from benchmark.cell import import_modules
 
-    import_modules(tuple(modules or ()))
+    try:
+        import_modules(tuple(modules or ()))
+    except ValueError as err:  # the user's module failed to import: their input, one line
+        raise ConfigError(str(err)) from None
 
 
 # ---------------------------------------------------------------------------------------------
 # run, reproduce
 
 
+class RunStopped(BaseException):
+    """A signal (SIGTERM: ``kill``, a scheduler's timeout) asked the run to stop.
+
+    A ``BaseException``, like ``KeyboardInterrupt`` (SIGINT), so that no ``except Exception``
+    on the way (a cell's failure handling in the serial backend) mistakes it for a failed cell.
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _stop_on_sigterm() -> Iterator[None]:
+    """Turn SIGTERM into :class:`RunStopped` in the main thread while a run executes (left alone
+    elsewhere: signal handlers can only be set there)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: Any) -> None:
+        raise RunStopped(signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _report(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    """Check everything (settings, backend options, the results folder), then run the grid."""
+    """Check everything (settings, backend options, the results folder, its lock), then run the grid.
+
+    SIGTERM and SIGINT stop the workers (none outlives the run) and end the run with one line:
+    the finished cells are intact and the rerun resumes the others from their checkpoints.
+    """
     from benchmark.backends import check_options, execute, make_backend
     from benchmark.progress import Display
 
@@ -294,14 +341,27 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise ConfigError(f"run.device={profile.run.device}, but torch finds no CUDA device here")
     profile_dir = args.results / profile.name
     store.check_writable(profile_dir)
-    backend = make_backend(args.backend, args.workers, args.address, args.connect_timeout)
-    started = time.time()
-    try:
-        store.record_last_run(args.results, profile.name, _profile_source(args))
-        with Display(specs) as display:
-            failures = execute(specs, backend, display)
-    finally:
-        backend.close()
+    with store.run_lock(profile_dir, _report):
+        backend = make_backend(args.backend, args.workers, args.address, args.connect_timeout)
+        started = time.time()
+        try:
+            with _stop_on_sigterm():
+                store.record_last_run(args.results, profile.name, _profile_source(args))
+                with Display(specs) as display:
+                    failures = execute(specs, backend, display)
+        except (KeyboardInterrupt, RunStopped) as stop:
+            signum = stop.signum if isinstance(stop, RunStopped) else signal.SIGINT
+            backend.abort()
+            done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
+            print(
+                f"error: run stopped by {signal.Signals(signum).name}: its workers are stopped, "
+                f"the {done} finished cell(s) of {len(specs)} in {profile_dir} are intact; rerun "
+                f"the same command to resume",
+                file=sys.stderr,
+            )
+            return 128 + signum
+        finally:
+            backend.close()
     done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
     print(
         f"{done} of {len(specs)} cells complete in {profile_dir} ({time.time() - started:.1f} s)",
@@ -338,10 +398,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
+    """The state of every cell of the grid ``run`` would compute; a finished cell of another config
+    (which ``run`` refuses) says so. A folder that holds no results is an error, not "0 done"."""
     from benchmark.progress import print_status
 
     profile = _profile(args)
-    return print_status(_plan(profile, args.results, check_disk=False), args.results / profile.name)
+    profile_dir = args.results / profile.name
+    specs = _plan(profile, args.results, check_disk=False)
+    if not store.holds_cells(profile_dir):
+        raise store.StoreError(
+            f"no results in {profile_dir}: nothing has been run into it (check --results and "
+            f"--profile, or start it with python -m benchmark run)"
+        )
+    return print_status(specs, profile_dir)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -350,8 +419,11 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     from benchmark.render import render_policy
+    from tasks import suites
 
     seed = parse_seeds([args.seed])[0]
+    if args.suite not in suites.names():
+        raise ConfigError(f"unknown suite {args.suite!r} (known: {', '.join(suites.names())})")
     profile = args.profile
     if profile is None:
         last = store.last_run(args.results)
@@ -378,26 +450,40 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def profile_to_read(results: Path, profile: str | None) -> Path:
-    """The profile folder ``figures`` and ``table`` read (see the module docstring for the rule)."""
+    """The profile folder ``figures`` and ``table`` read (see the module docstring for the rule).
+
+    Without ``--profile``, a folder that is not the one last run into ``results`` (a fresh
+    clone's ``results/`` holds only ``reference/default``) is named on stderr, so that nobody
+    mistakes the figures of one profile for those of another.
+    """
     from benchmark.analysis.frames import find_profile_dir
 
     results = Path(results)
     if not results.is_dir():
         raise ConfigError(f"no results folder {results}")
-    if profile is None:
+    try:
+        if profile is not None:
+            return find_profile_dir(results, profile)
         last = store.last_run(results)
         try:
-            return find_profile_dir(results, None)
+            chosen = find_profile_dir(results, None)
         except ValueError as err:
             if last is None or "several profiles" not in str(err):
                 raise
+            print(
+                f"reading {results / last['profile']}, the profile last run into {results} "
+                f"(--profile names another)",
+                file=sys.stderr,
+            )
+            return find_profile_dir(results, last["profile"])
+    except ValueError as err:  # the folder holds no (or no such) profile: the user's input
+        raise ConfigError(str(err)) from None
+    if chosen != results and (last is None or chosen != results / last["profile"]):
         print(
-            f"reading {results / last['profile']}, the profile last run into {results} "
-            f"(--profile names another)",
+            f"reading {chosen}, the only profile folder under {results} (--profile names another)",
             file=sys.stderr,
         )
-        profile = last["profile"]
-    return find_profile_dir(results, profile)
+    return chosen
 
 
 def check_logs(profile_dir: Path) -> None:
@@ -519,7 +605,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise ConfigError(f"--policy must be MODULE:NAME, got {args.policy!r}")
     if args.episodes < 1:
         raise ConfigError(f"--episodes must be a positive integer, got {args.episodes}")
-    suite = suites.load(args.suite, args.split, args.task_seed)  # unknown names: one-line KeyError
+    try:
+        suite = suites.load(args.suite, args.split, args.task_seed)
+    except KeyError as err:  # an unknown suite or split: the user's input
+        raise ConfigError(err.args[0]) from None
     try:
         factory = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as err:
@@ -544,11 +633,20 @@ COMMANDS = {
 }
 
 
+BUG_NOTICE = (
+    "error: this is a bug in the benchmark, not a mistake in your input: please report it "
+    "with the traceback above"
+)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The error boundary: a :class:`UserError` is one line and exit 2; any other exception is a
+    bug, printed with its traceback and :data:`BUG_NOTICE`, exit 1 (so that no bug hides behind a
+    one-line message that reads like the user's mistake)."""
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except (ValueError, KeyError) as err:  # ConfigError and StoreError are ValueErrors
+    except UserError as err:  # ConfigError and StoreError included
         message = err.args[0] if err.args else repr(err)
         print(f"error: {message}".splitlines()[0], file=sys.stderr)
         return 2
@@ -562,6 +660,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted; rerun the same command to resume", file=sys.stderr)
         return 130
+    except Exception:  # noqa: BLE001 - the boundary: everything else is a bug, shown in full
+        traceback.print_exc()
+        print(BUG_NOTICE, file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

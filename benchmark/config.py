@@ -22,12 +22,13 @@ from pathlib import Path
 from typing import Any
 
 from agents.typecheck import build, checked
+from benchmark.errors import UserError
 from benchmark.seeds import PUBLISHED_SEEDS
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError):
     """A bad setting; its message is one line that names the setting."""
 
 
@@ -216,6 +217,8 @@ def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any)
         tables = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"profile {path} is not valid TOML: {err}") from None
+    if not tables:  # an empty file would silently run every built-in default (the whole grid)
+        raise ConfigError(f"profile {path} is empty: give it a [run] table (see benchmark/profiles/)")
     unknown = set(tables) - {"run", "methods"}
     if unknown:
         raise ConfigError(f"profile {path.name} has unknown table(s) {sorted(unknown)} (known: run, methods)")

@@ -166,6 +166,17 @@ def alive(info: dict) -> bool:
 
 def describe_cell(spec: CellSpec, now: float) -> tuple[str, str]:
     """The kind (done, running, failed, remaining) of one cell of the grid and a detail to show."""
+    kind, detail = _describe(spec, now)
+    other = store.finished_under_other_config(spec.folder, spec.config) if kind == "done" else None
+    if other is not None:  # the cell run refuses: said here too, so that the two agree
+        detail = (
+            f"{detail + '; ' if detail else ''}computed with another config ({other}): "
+            f"run refuses it (another --results folder, or remove the cell)"
+        )
+    return kind, detail
+
+
+def _describe(spec: CellSpec, now: float) -> tuple[str, str]:
     state = store.inspect_cell(spec.folder)
     info = store.read_progress(Path(spec.profile_dir), spec.cell)
     if state.state == "done":

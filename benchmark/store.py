@@ -20,6 +20,7 @@ several); neither is part of the results.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -27,14 +28,17 @@ import json
 import math
 import os
 import shutil
+import socket
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from benchmark.errors import UserError
 
 TRAIN_COLUMNS = ("iteration", "env_steps", "method", "task", "metric", "value")
 ADAPT_COLUMNS = ("task", "label", "session", "trial", "env_steps", "metric", "value")
@@ -49,7 +53,7 @@ CHECKPOINT_KEYS = ("iteration", "env_steps", "agent", "sampler", "rows")
 train.csv rows so far (so that a resumed cell writes the same log as an uninterrupted one)."""
 
 
-class StoreError(ValueError):
+class StoreError(UserError):
     """Results that cannot be used as asked (e.g. a cell computed with another config)."""
 
 
@@ -206,6 +210,9 @@ class CellState:
 def inspect_cell(folder: Path) -> CellState:
     """The state of the cell in ``folder``; a ``done`` cell has a marker whose hashes all match."""
     folder = Path(folder)
+    link = link_problem(folder)
+    if link:
+        return CellState("corrupt", link)
     checkpoint = latest_checkpoint_iteration(folder)
     if not folder.exists():
         return CellState("missing")
@@ -221,6 +228,9 @@ def inspect_cell(folder: Path) -> CellState:
             return CellState("corrupt", problem, checkpoint)
     if not (folder / MANIFEST).exists():
         return CellState("corrupt", "manifest.json is missing", checkpoint)
+    problem = placement_problem(folder)
+    if problem:
+        return CellState("corrupt", problem, checkpoint)
     return CellState("done")
 
 
@@ -246,6 +256,9 @@ def inspect_logs(folder: Path) -> CellState:
     cut at a line boundary parses, but is caught by its hash.
     """
     folder = Path(folder)
+    link = link_problem(folder)
+    if link:
+        return CellState("corrupt", link)
     if not folder.exists():
         return CellState("missing")
     if not (folder / DONE).exists():
@@ -266,7 +279,47 @@ def inspect_logs(folder: Path) -> CellState:
             return CellState("corrupt", problem)
     if not (folder / MANIFEST).exists():
         return CellState("corrupt", "manifest.json is missing")
+    problem = placement_problem(folder)
+    if problem:
+        return CellState("corrupt", problem)
     return CellState("done")
+
+
+def link_problem(folder: Path) -> str | None:
+    """Why ``folder`` (``<suite>/<method>/seed=<n>``) cannot be trusted as a cell of its own place:
+    it, or its method or suite folder, is a symbolic link. A linked cell reads another cell's
+    results under this cell's name, and recomputing it would write through the link, possibly
+    outside the results folder; so links are refused, never followed."""
+    folder = Path(folder)
+    for level in (folder, folder.parent, folder.parent.parent):
+        if level.is_symlink():
+            target = os.readlink(level)
+            return f"{level.name} is a symbolic link (to {target}); a cell must be a folder of its own"
+    return None
+
+
+def placement_problem(folder: Path) -> str | None:
+    """Why a finished cell's recorded identity (config.json: suite, method, seed and cell seed)
+    does not match the place it sits in, or None if it does: a cell copied or moved into another
+    cell's place passes every checksum, and would be drawn as the wrong method."""
+    from benchmark.seeds import cell_seed
+
+    folder = Path(folder)
+    try:
+        place = CellId(folder.parent.parent.name, folder.parent.name, int(folder.name.removeprefix("seed=")))
+    except ValueError:
+        return f"{folder.name} is not a seed=<n> folder"
+    try:
+        config = json.loads((folder / "config.json").read_text())
+        recorded = CellId(str(config["suite"]), str(config["method"]), int(config["seed"]))
+        recorded_seed = int(config["cell_seed"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return "config.json does not record the cell's suite, method, seed and cell seed"
+    if recorded != place:
+        return f"config.json is that of cell {recorded}, not of the cell whose place it sits in"
+    if recorded_seed != cell_seed(place.seed, place.suite, place.method):
+        return f"config.json records cell seed {recorded_seed}, not that of cell {place}"
+    return None
 
 
 def unshipped_checkpoints(folder: Path) -> list[str]:
@@ -297,6 +350,14 @@ def finished_cell_folders(profile_dir: Path) -> list[Path]:
     return sorted(p.parent for p in Path(profile_dir).glob(f"*/*/seed=*/{DONE}") if p.parent.is_dir())
 
 
+def holds_cells(profile_dir: Path) -> bool:
+    """Whether ``profile_dir`` holds any cell folder (finished or not) or a running cell's progress."""
+    profile_dir = Path(profile_dir)
+    return any(p.is_dir() for p in profile_dir.glob("*/*/seed=*")) or any(
+        profile_dir.glob(f"{PROGRESS}/*.json")
+    )
+
+
 def mark_done(folder: Path, files: Sequence[str]) -> None:
     """Write the completion marker, with the hash of every result file, as the cell's last write."""
     digests = {name: sha256(Path(folder) / name) for name in files}
@@ -325,17 +386,15 @@ def check_config(
     writes nothing) it is accepted as it is.
     """
     folder = Path(folder)
+    link = link_problem(folder)
+    if link:
+        raise StoreError(f"cell {cell}: {link}; replace the link by the cell's own folder or remove it")
     path = folder / "config.json"
     if not path.exists():
         return False
-    try:
-        existing = json.loads(path.read_text())
-    except (OSError, ValueError):
-        existing = None  # unreadable: a damaged config, whatever it was
-    wanted = json.loads(canonical_json(config))
-    if existing == wanted:
+    existing, diff = _config_difference(path, config)
+    if diff is None:
         return False
-    diff = "config.json is unreadable" if existing is None else _first_difference(existing, wanted)
     if existing is not None and _config_vouched(folder):
         raise StoreError(
             f"cell {cell} in {folder} was computed with another config ({diff}); "
@@ -351,6 +410,25 @@ def check_config(
     remove_cell(folder)
     replace(f"cell {cell}: {why} ({diff}); starting it afresh")
     return True
+
+
+def _config_difference(path: Path, config: dict[str, Any]) -> tuple[Any, str | None]:
+    """The config.json at ``path`` (None if unreadable) and its first difference from ``config``."""
+    try:
+        existing = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None, "config.json is unreadable"  # a damaged config, whatever it was
+    wanted = json.loads(canonical_json(config))
+    return existing, None if existing == wanted else _first_difference(existing, wanted)
+
+
+def finished_under_other_config(folder: Path, config: dict[str, Any]) -> str | None:
+    """How the finished cell in ``folder`` differs from ``config`` when its marker vouches for
+    another config (the cell :func:`check_config` refuses), else None: ``status`` says so."""
+    path = Path(folder) / "config.json"
+    if not path.exists() or not _config_vouched(folder):
+        return None
+    return _config_difference(path, config)[1]
 
 
 def _config_vouched(folder: Path) -> bool:
@@ -543,6 +621,61 @@ def read_progress(profile_dir: Path, cell: CellId) -> dict[str, Any] | None:
 
 def clear_progress(profile_dir: Path, cell: CellId) -> None:
     progress_path(profile_dir, cell).unlink(missing_ok=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# One run per results folder
+
+RUN_LOCK = ".run.lock"
+"""The advisory lock file of a profile folder, held by the ``run`` that writes into it."""
+
+
+@contextlib.contextmanager
+def run_lock(profile_dir: Path, report: Callable[[str], None]) -> Iterator[None]:
+    """Hold the lock of ``profile_dir`` while a run writes into it; a second run is refused.
+
+    Two runs on one folder would each recompute the other's unfinished cells (twice the work and
+    a race on every file). The lock is a POSIX record lock (``fcntl.lockf``, which NFS and other
+    shared filesystems honour, so the nodes of a Ray cluster see it too) on a file that names its
+    holder (pid, host, start time). The kernel drops the lock when its process dies however it
+    dies, so a lock file whose holder is gone is taken over, with a notice naming the old holder.
+    The file is read and written only through the one descriptor that holds the lock: closing any
+    other descriptor of it would drop a POSIX lock.
+    """
+    import fcntl
+
+    profile_dir = Path(profile_dir)
+    profile_dir.mkdir(parents=True, exist_ok=True)
+    fd = os.open(profile_dir / RUN_LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise StoreError(
+                f"{profile_dir} is in use by another run ({_holder(fd)}); wait for it to end, "
+                f"or run into another --results folder"
+            ) from None
+        if os.fstat(fd).st_size:
+            report(f"taking over the lock of {profile_dir} from a run that is gone ({_holder(fd)})")
+        record = {"pid": os.getpid(), "host": socket.gethostname(), "started": time.time()}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(record).encode(), 0)
+        try:
+            yield
+        finally:
+            os.ftruncate(fd, 0)  # a clean exit leaves no holder behind
+    finally:
+        os.close(fd)  # drops the lock
+
+
+def _holder(fd: int) -> str:
+    """Who a lock file names: ``pid N on HOST since TIME``."""
+    try:
+        record = json.loads(os.pread(fd, 4096, 0) or b"{}")
+        since = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(float(record["started"])))
+        return f"pid {int(record['pid'])} on {record['host']} since {since}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "holder unknown"
 
 
 # ---------------------------------------------------------------------------------------------

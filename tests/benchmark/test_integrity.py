@@ -97,3 +97,36 @@ def test_shipped_logs_without_checkpoints_are_done_for_status(capsys):
         for method in ("mrpl", "mrpl-noresi", "maml"):
             assert f"done      sim/{method}/seed={seed}  logs complete, checkpoint not shipped" in out, out
     assert "damaged" not in out
+
+
+@pytest.mark.parametrize("kind", ["copy", "link"])
+def test_a_cell_in_another_cells_place_is_named_and_never_drawn(finished, tmp_path, capsys, kind):
+    """HE-DG's cell copied (or linked) into HE-NG's place passes every checksum; only its recorded
+    identity tells. figures, table and status name it; run refuses to compute through a link."""
+    root = tmp_path / "results"
+    shutil.copytree(finished[0], root)
+    place, other = root / "smoke/sim/he-ng/seed=0", root / "smoke/sim/he-dg/seed=0"
+    shutil.rmtree(place)
+    if kind == "copy":
+        shutil.copytree(other, place)
+        why = "config.json is that of cell sim/he-dg/seed=0, not of the cell whose place it sits in"
+    else:
+        place.symlink_to(other, target_is_directory=True)
+        why = f"seed=0 is a symbolic link (to {other}); a cell must be a folder of its own"
+    out = tmp_path / "out"
+    for command in ("figures", "table"):
+        assert main([command, "--results", str(root), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"sim/he-ng/seed=0 ({why})" in err, err
+        assert not out.exists() or not any(out.iterdir())
+    grid = cli_args(root, *CELLS)[1:]
+    assert main(["status", *grid]) == 0
+    assert f"remaining sim/he-ng/seed=0  damaged: {why}" in capsys.readouterr().out
+    if kind == "link":
+        before = snapshot(other)
+        (other / "adapt.csv").write_bytes(b"task\n")  # damaged: a rerun would rewrite it
+        assert main(["run", *grid, "--backend", "serial"]) == 2
+        err = capsys.readouterr().err
+        fix = "replace the link by the cell's own folder or remove it"
+        assert err == f"error: cell sim/he-ng/seed=0: {why}; {fix}\n"
+        assert (other / "adapt.csv").read_bytes() == b"task\n" and before != snapshot(other)

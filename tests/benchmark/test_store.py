@@ -10,11 +10,16 @@ import pytest
 import torch
 
 from benchmark import store
+from benchmark.seeds import cell_seed
 from benchmark.store import CellId
+
+CELL = CellId("sim", "he-ng", 0)
+IDENTITY = {"suite": "sim", "method": "he-ng", "seed": 0, "cell_seed": cell_seed(0, "sim", "he-ng")}
 
 
 def _finished_cell(folder):
-    store.write_atomic(folder / "config.json", store.canonical_json({"a": 1}))
+    """A finished cell in ``folder`` (which must be the place of :data:`CELL`)."""
+    store.write_atomic(folder / "config.json", store.canonical_json({**IDENTITY, "a": 1}))
     store.write_atomic(
         folder / "adapt.csv",
         store.csv_bytes(
@@ -38,7 +43,7 @@ def test_csv_floats_round_trip_exactly():
 
 
 def test_done_cell_and_each_kind_of_damage(tmp_path):
-    folder = tmp_path / "cell"
+    folder = store.cell_dir(tmp_path, CELL)
     assert store.inspect_cell(folder).state == "missing"
     _finished_cell(folder)
     assert store.inspect_cell(folder).state == "done"
@@ -63,7 +68,7 @@ def test_done_cell_and_each_kind_of_damage(tmp_path):
 
 
 def test_config_mismatch_of_a_finished_cell_names_the_cell_and_keeps_it(tmp_path):
-    folder = tmp_path / "cell"
+    folder = store.cell_dir(tmp_path, CELL)
     store.write_atomic(folder / "config.json", store.canonical_json({"run": {"iterations": 2}}))
     store.mark_done(folder, ["config.json"])
     assert store.check_config(folder, {"run": {"iterations": 2}}, CellId("sim", "mrpl", 0)) is False
@@ -78,7 +83,7 @@ def test_config_mismatch_of_a_finished_cell_names_the_cell_and_keeps_it(tmp_path
 def test_unfinished_cell_with_another_config_is_replaced_with_a_notice(tmp_path):
     """A cell that never finished (e.g. it failed on a bad setting) must not block the corrected rerun,
     and its checkpoints, trained under the other config, must not be resumed from."""
-    folder = tmp_path / "cell"
+    folder = store.cell_dir(tmp_path, CELL)
     cell = CellId("sim", "mrpl", 0)
     store.write_atomic(folder / "config.json", store.canonical_json({"method_config": {"lr": 1e30}}))
     store.save_checkpoint(folder, 1, {"iteration": 1})
@@ -96,7 +101,7 @@ def test_unfinished_cell_with_another_config_is_replaced_with_a_notice(tmp_path)
 
 
 def test_garbage_config_of_a_finished_cell_is_replaced_not_trusted(tmp_path):
-    folder = tmp_path / "cell"
+    folder = store.cell_dir(tmp_path, CELL)
     _finished_cell(folder)
     (folder / "config.json").write_text("{garbage")
     assert store.inspect_cell(folder).reason == "config.json differs from what was written"
@@ -109,7 +114,7 @@ def test_garbage_config_of_a_finished_cell_is_replaced_not_trusted(tmp_path):
 def test_logs_are_verified_without_the_checkpoint(tmp_path):
     """What figures and status read: the logs' hashes, with a checkpoint the marker records but that
     is not shipped (the reference run ships none)."""
-    folder = tmp_path / "cell"
+    folder = store.cell_dir(tmp_path, CELL)
     _finished_cell(folder)
     store.save_checkpoint(folder, 2, {"iteration": 2})
     store.mark_done(folder, ["config.json", "adapt.csv", "checkpoints/iter_000002.pt"])
@@ -123,7 +128,8 @@ def test_logs_are_verified_without_the_checkpoint(tmp_path):
     adapt.write_bytes(b"".join(lines[:-1]))  # cut at a line boundary: parses, but fails its hash
     assert store.check_csv(adapt, store.ADAPT_COLUMNS) is None
     assert store.inspect_logs(folder).reason == "adapt.csv differs from what was written"
-    assert store.finished_cell_folders(tmp_path) == []  # not a <suite>/<method>/seed=<n> layout
+    assert store.finished_cell_folders(tmp_path) == [folder]
+    assert store.finished_cell_folders(folder.parent) == []  # not a <suite>/<method>/seed=<n> layout
 
 
 def test_failed_atomic_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
