@@ -61,7 +61,7 @@ def run_cli(
 
 def snapshot(profile_dir: Path) -> dict[str, bytes]:
     """Every result file of a store (config, metrics, markers) by relative path; not the manifests
-    (times and hosts may differ), the checkpoints or the progress files."""
+    (times and hosts may differ), the checkpoints, the progress files or the run's lock file."""
     files = {}
     for path in sorted(Path(profile_dir).rglob("*")):
         rel = path.relative_to(profile_dir)
@@ -69,7 +69,7 @@ def snapshot(profile_dir: Path) -> dict[str, bytes]:
             path.is_file()
             and rel.parts[0] != ".progress"
             and "checkpoints" not in rel.parts
-            and path.name != "manifest.json"
+            and path.name not in ("manifest.json", ".run.lock")
         ):
             files[str(rel)] = path.read_bytes()
     return files
