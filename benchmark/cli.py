@@ -511,15 +511,21 @@ def _generate(results: Path, profile: str | None, out: Path | None, only_table: 
         from benchmark.analysis import table
     except ImportError as err:
         raise ConfigError(f"the analysis (benchmark.analysis) is not available: {err}") from None
+    from benchmark import outputs
+
     profile_dir = profile_to_read(results, profile)
     out = Path(out) if out is not None else profile_dir / FIGURES_FOLDER
     store.check_writable(out, "figures")
     check_logs(profile_dir)
-    if only_table:
-        out.mkdir(parents=True, exist_ok=True)
-        _, paths = table.write(analysis.load_results(profile_dir), out)
-    else:
-        paths = analysis.generate_all(profile_dir, out)
+    if out.is_dir() and any(not p.name.startswith(outputs.STAGING) for p in out.iterdir()):
+        problem = outputs.check_set(out)
+        if problem:
+            print(f"replacing an incomplete set of figures: {problem}", file=sys.stderr)
+    with outputs.staged(out, outputs.sources(profile_dir)) as staging:
+        if only_table:
+            _, paths = table.write(analysis.load_results(profile_dir), staging)
+        else:
+            paths = analysis.generate_all(profile_dir, staging)
     print(f"wrote {len(paths)} files to {out}", file=sys.stderr)
     return 0
 

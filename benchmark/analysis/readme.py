@@ -12,6 +12,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from benchmark.store import write_atomic
+
 BLOCKS: tuple[str, ...] = ("table1", "sensitivity", "budgets")
 """The generated files the README embeds, by stem (``paper_figures/<stem>.md``)."""
 BEGIN, END = "<!-- table1:begin -->", "<!-- table1:end -->"
@@ -48,7 +50,7 @@ def embed(readme: Path, generated: Path, name: str = "table1") -> bool:
     new = f"{head}{begin}\n{body(generated, name)}\n{end}{tail}"
     if new == text:
         return False
-    readme.write_text(new, encoding="utf-8")
+    write_atomic(readme, new.encode("utf-8"))  # a killed update leaves the old README whole
     return True
 
 

@@ -130,3 +130,83 @@ def test_a_cell_in_another_cells_place_is_named_and_never_drawn(finished, tmp_pa
         fix = "replace the link by the cell's own folder or remove it"
         assert err == f"error: cell sim/he-ng/seed=0: {why}; {fix}\n"
         assert (other / "adapt.csv").read_bytes() == b"task\n" and before != snapshot(other)
+
+
+def test_figures_killed_while_drawing_leave_the_previous_set_whole(finished, tmp_path, capsys, monkeypatch):
+    """SIGKILL during figures, over a table of other results (without pegs14/he-dg), leaves that
+    previous set exactly as it was. A publish cut short (the disk fails between two renames of
+    table) has no record, so figures says it replaces an incomplete set; the rerun leaves exactly the new
+    set, recorded with the results it was drawn from, and no staging folder."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from benchmark import outputs
+
+    root, out = tmp_path / "results", tmp_path / "figures"
+    shutil.copytree(finished[0], root)
+    shutil.move(root / "smoke/pegs14/he-dg", tmp_path / "aside")
+    assert main(["table", "--results", str(root), "--out", str(out)]) == 0
+    old = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert outputs.check_set(out) is None and "table1_extended.md" in old
+    shutil.move(tmp_path / "aside", root / "smoke/pegs14/he-dg")
+
+    env = dict(os.environ, OMP_NUM_THREADS="1", MUJOCO_GL="egl", PYTHONPATH=str(REPO))
+    args = [sys.executable, "-m", "benchmark", "figures", "--results", str(root), "--out", str(out)]
+    drawing = subprocess.Popen(args, cwd=REPO, env=env, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not any(p.is_file() for p in out.glob(f"{outputs.STAGING}*/*")):  # half-way through
+        assert drawing.poll() is None and time.monotonic() < deadline
+        time.sleep(0.01)
+    drawing.send_signal(signal.SIGKILL)
+    drawing.communicate(timeout=30)
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == old
+    assert outputs.check_set(out) is None
+
+    real_replace, moved = os.replace, []
+
+    def failing_disk(source, target):
+        if len(moved) == 2:
+            raise OSError(28, "No space left on device")
+        moved.append(target)
+        real_replace(source, target)
+
+    monkeypatch.setattr(outputs.os, "replace", failing_disk)
+    assert main(["table", "--results", str(root), "--out", str(out)]) == 1
+    monkeypatch.undo()
+    assert "No space left on device" in capsys.readouterr().err
+    assert (
+        outputs.check_set(out)
+        == f"{out} has no readable {outputs.RECORD} (a figures run that did not finish, or none)"
+    )
+
+    assert main(["figures", "--results", str(root), "--out", str(out)]) == 0
+    assert capsys.readouterr().err.startswith("replacing an incomplete set of figures: ")
+    assert outputs.check_set(out) is None
+    new = {p.name: p.read_bytes() for p in out.iterdir()}  # files only: no staging folder left
+    assert new["table1_extended.md"] != old["table1_extended.md"] and "fig3.pdf" in new
+    record = outputs.read_record(out)
+    assert sorted(record["files"]) == sorted(set(new) - {outputs.RECORD})
+    assert record["profile"] == "smoke" and "pegs14/he-dg/seed=0" in record["cells"]
+    assert record["cells"]["sim/he-ng/seed=0"] == store.sha256(root / "smoke/sim/he-ng/seed=0" / store.DONE)
+
+
+def test_a_table_rerun_keeps_the_figures_of_the_same_results_and_drops_those_of_others(
+    finished, tmp_path, capsys
+):
+    from benchmark import outputs
+
+    root, out = tmp_path / "results", tmp_path / "figures"
+    shutil.copytree(finished[0], root)
+    (out / "fig3.png").parent.mkdir()
+    staging = out / "staging"
+    staging.mkdir()
+    (staging / "fig3.png").write_bytes(b"a figure")
+    outputs.publish(staging, out, outputs.sources(root / "smoke"))
+    assert main(["table", "--results", str(root), "--out", str(out)]) == 0
+    assert (out / "fig3.png").read_bytes() == b"a figure" and outputs.check_set(out) is None
+    shutil.rmtree(root / "smoke/pegs14/he-dg")  # other results now
+    assert main(["table", "--results", str(root), "--out", str(out)]) == 0
+    assert not (out / "fig3.png").exists() and outputs.check_set(out) is None
