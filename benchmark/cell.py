@@ -43,6 +43,7 @@ from benchmark.sessions import (
     trial_rows,
 )
 from benchmark.store import CHECKPOINT_KEYS
+from benchmark.torch_first import load_torch_before_mujoco
 
 
 class CellRunner:
@@ -244,6 +245,7 @@ def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str
 
     On failure the cell's progress file records the error (for ``status``) and it is re-raised.
     """
+    load_torch_before_mujoco()  # before the user's modules or tasks load dm_control (EGL)
     import_modules(spec.run.imports)
     runner = CellRunner(spec, report)
     try:

@@ -41,6 +41,7 @@ from benchmark.config import (
     profile_names,
 )
 from benchmark.errors import UserError
+from benchmark.torch_first import load_torch_before_mujoco
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; inherited by spawned workers
 
@@ -639,6 +640,8 @@ COMMANDS = {
 }
 
 
+BUILDS_AGENTS = ("run", "reproduce", "render", "evaluate")
+"""Commands that simulate and build agents (or a user's policy) in this process."""
 BUG_NOTICE = (
     "error: this is a bug in the benchmark, not a mistake in your input: please report it "
     "with the traceback above"
@@ -650,6 +653,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     bug, printed with its traceback and :data:`BUG_NOTICE`, exit 1 (so that no bug hides behind a
     one-line message that reads like the user's mistake)."""
     args = build_parser().parse_args(argv)
+    if args.command in BUILDS_AGENTS:
+        load_torch_before_mujoco()
     try:
         return COMMANDS[args.command](args)
     except UserError as err:  # ConfigError and StoreError included

@@ -210,3 +210,27 @@ def test_a_table_rerun_keeps_the_figures_of_the_same_results_and_drops_those_of_
     shutil.rmtree(root / "smoke/pegs14/he-dg")  # other results now
     assert main(["table", "--results", str(root), "--out", str(out)]) == 0
     assert not (out / "fig3.png").exists() and outputs.check_set(out) is None
+
+
+def test_status_and_run_agree_on_a_user_profile_named_like_a_built_in_one(finished, tmp_path, capsys):
+    """A user's smoke.toml writes into the built-in smoke's folder: run refuses its finished cells
+    (another config), and status says so instead of calling them done and nothing more."""
+    root = tmp_path / "results"
+    shutil.copytree(finished[0], root)
+    mine = tmp_path / "smoke.toml"
+    mine.write_text(
+        (REPO / "benchmark/profiles/smoke.toml").read_text().replace("adapt_trials = 3", "adapt_trials = 4")
+    )
+    sets = [s for s in TINY if not s.startswith("run.adapt_trials")]
+    grid = cli_args(root, *CELLS, sets=sets, profile=str(mine))[1:]
+    assert main(["run", *grid, "--backend", "serial"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "was computed with another config (run.adapt_trials: 2 on disk, 4" in err
+    assert main(["status", *grid]) == 0
+    out = capsys.readouterr().out
+    line = next(line for line in out.splitlines() if "sim/he-ng/seed=0" in line)
+    assert line.startswith("done      sim/he-ng/seed=0  took ")
+    assert line.endswith(
+        "computed with another config (run.adapt_trials: 2 on disk, 4 requested): run refuses it "
+        "(another --results folder, or remove the cell)"
+    )
