@@ -505,6 +505,23 @@ def check_logs(profile_dir: Path) -> None:
         )
 
 
+def check_methods_known(profile_dir: Path) -> None:
+    """Refuse results of methods that no imported module registers, once, before drawing anything.
+
+    Unregistered, a user's method would be drawn without what its registration says (the
+    demonstration that shifts its curve in Fig. 3, its display name): other figures, not an error.
+    """
+    from agents import registry
+
+    found = {folder.parent.name for folder in store.finished_cell_folders(profile_dir)}
+    unknown = sorted(found - set(registry.names()))
+    if unknown:
+        raise ConfigError(
+            f"the results in {profile_dir} hold method(s) {', '.join(unknown)} that no module "
+            f"registers here: pass --import with the module(s) that register them, as the run did"
+        )
+
+
 def _generate(results: Path, profile: str | None, out: Path | None, only_table: bool = False) -> int:
     """Figures, tables and claims (or Table I only) from one verified profile folder."""
     try:
@@ -518,6 +535,7 @@ def _generate(results: Path, profile: str | None, out: Path | None, only_table: 
     out = Path(out) if out is not None else profile_dir / FIGURES_FOLDER
     store.check_writable(out, "figures")
     check_logs(profile_dir)
+    check_methods_known(profile_dir)
     if out.is_dir() and any(not p.name.startswith(outputs.STAGING) for p in out.iterdir()):
         problem = outputs.check_set(out)
         if problem:
@@ -624,6 +642,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         policy = factory()
     except TypeError as err:
         raise ConfigError(f"--policy {args.policy} must be callable without arguments: {err}") from None
+    missing = [name for name in ("reset", "act") if not callable(getattr(policy, name, None))]
+    if missing:
+        raise ConfigError(
+            f"--policy {args.policy} made a {type(policy).__name__}, which has no {' or '.join(missing)}: "
+            f"a tasks.policy.Policy has reset(task_ids) and act(obs, step), obs an (N, 3) batch"
+        )
     print(evaluate(policy, suite, episodes=args.episodes, seed=args.seed))
     return 0
 

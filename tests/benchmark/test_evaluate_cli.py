@@ -37,9 +37,17 @@ def test_evaluate_prints_what_the_library_call_returns(capsys):
         (["--policy", "tasks.controllers:pi_h"], "without arguments"),
         (["--policy", "tasks.controllers:HandEngineeredPolicy", "--suite", "nowhere"], "unknown suite"),
         (["--policy", "tasks.controllers:HandEngineeredPolicy", "--episodes", "0"], "positive"),
+        (["--policy", "builtins:object"], "made a object, which has no reset or act: a tasks.policy.Policy"),
     ],
 )
 def test_bad_evaluate_requests_are_one_line_errors(capsys, args, message):
     assert main(["evaluate", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_the_top_level_help_names_every_command():
+    from benchmark.cli import COMMANDS, build_parser
+
+    description = build_parser().description
+    assert all(name in description for name in COMMANDS), description

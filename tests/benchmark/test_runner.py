@@ -421,6 +421,14 @@ def test_a_users_method_registered_in_their_own_module_runs_in_pool_workers(tmp_
     assert (env_root / "smoke/sim/my-he/seed=0/DONE").exists()
     out = run_cli(cli_args(env_root, "--import", "no_such_module", "--methods", "he-ng"), cwd=tmp_path)
     assert out.returncode == 2 and "cannot import module 'no_such_module'" in out.stderr
+    # drawn without the module that registers it, the method would be drawn as another: refused once
+    out = run_cli(["table", "--results", str(env_root)], cwd=tmp_path)
+    assert out.returncode == 2 and out.stderr == (
+        f"error: the results in {env_root / 'smoke'} hold method(s) my-he that no module registers "
+        f"here: pass --import with the module(s) that register them, as the run did\n"
+    )
+    out = run_cli(["table", "--results", str(env_root), "--import", "my_methods"], cwd=tmp_path)
+    assert out.returncode == 0 and "Warning" not in out.stderr, out.stderr
 
 
 def test_reproduce_runs_then_draws(tmp_path):
