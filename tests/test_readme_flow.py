@@ -109,3 +109,20 @@ def test_paper_figures_are_regenerated_only_when_asked(checkout):
     assert out.returncode == 0, out.stderr
     assert "wrote " in out.stderr and "files to paper_figures" in out.stderr
     assert "profile `default`" in index.read_text()
+
+
+def _readme_command(prefix: str) -> str:
+    """The README's command line that starts with ``prefix``, without its comment."""
+    lines = (REPO / "README.md").read_text().splitlines()
+    return next(line.split("  #")[0].strip() for line in lines if line.startswith(prefix))
+
+
+def test_the_readmes_full_render_and_evaluate_commands(checkout):
+    render = _readme_command("python -m benchmark render --results")
+    out = readme(checkout, render)
+    assert out.returncode == 0, out.stderr
+    picture = checkout / render.split("--out ")[1].split()[0]
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    out = readme(checkout, _readme_command("python -m benchmark evaluate"))
+    assert out.returncode == 0, out.stderr
+    assert "S-0.6" in out.stdout and "success" in out.stdout.lower(), out.stdout
