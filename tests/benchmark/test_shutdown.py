@@ -39,22 +39,32 @@ def uninterrupted(tmp_path_factory):
 
 
 def _start(root: Path) -> subprocess.Popen:
+    """The run, its stderr into ``<root>.stderr`` (a file, not a pipe: a worker that outlived the
+    run would hold a pipe open, and reading it would wait for that worker)."""
     env = dict(os.environ, OMP_NUM_THREADS="1", MUJOCO_GL="egl", PYTHONPATH=str(REPO))
-    return subprocess.Popen(
-        [sys.executable, "-m", "benchmark", *cli_args(root, *LOCAL, sets=SETS)],
-        cwd=REPO,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    with open(f"{root}.stderr", "w") as stderr:
+        return subprocess.Popen(
+            [sys.executable, "-m", "benchmark", *cli_args(root, *LOCAL, sets=SETS)],
+            cwd=REPO,
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+        )
+
+
+def _stop(run: subprocess.Popen, workers: set[int]) -> None:
+    """Whatever a failed check left running: the run and its workers (by their pids)."""
+    for pid in [run.pid, *workers]:
+        if _alive(pid):
+            os.kill(pid, signal.SIGKILL)
+    run.wait(timeout=30)
 
 
 def _wait_for(run: subprocess.Popen, path: Path, timeout: float = 120) -> None:
     """Until ``path`` exists (written by the run or its worker)."""
     deadline = time.monotonic() + timeout
     while not path.exists():
-        assert run.poll() is None, run.communicate()
+        assert run.poll() is None, "the run ended early"
         assert time.monotonic() < deadline, f"no {path} in time"
         time.sleep(0.05)
 
@@ -101,26 +111,27 @@ def test_a_signalled_run_stops_its_workers_says_so_and_resumes_bit_identically(
     tmp_path, capsys, request, signum
 ):
     root = tmp_path / "results"
-    run = _start(root)
+    run, workers = _start(root), set()
     try:
+        cell = store.progress_path(root / "smoke", store.CellId("sim", "mrpl", 0))
         if signum == signal.SIGTERM:  # meanwhile, a second run on the same folder is refused
-            _wait_for(run, store.progress_path(root / "smoke", store.CellId("sim", "mrpl", 0)))
+            _wait_for(run, cell)
             assert main(cli_args(root, *CELL, "--backend", "serial", sets=SETS)) == 2
             err = capsys.readouterr().err
             assert err.count("\n") == 1, err
             assert err.startswith(f"error: {root / 'smoke'} is in use by another run (pid {run.pid} on ")
             assert f"on {socket.gethostname()} since " in err
-        if signum == signal.SIGTERM:  # the rerun resumes from a checkpoint
-            _wait_for(run, store.checkpoint_path(root / MRPL, 1))
-        else:  # a worker is running the cell
-            _wait_for(run, store.progress_path(root / "smoke", store.CellId("sim", "mrpl", 0)))
+            _wait_for(run, store.checkpoint_path(root / MRPL, 1))  # the rerun resumes from it
+        else:
+            _wait_for(run, cell)  # a worker runs the cell
         workers = _descendants(run.pid)
         assert workers, "the local backend runs its cells in worker processes"
         run.send_signal(signum)
-        _, err = run.communicate(timeout=60)
+        run.wait(timeout=60)
+        assert _gone_within(workers, 5) == set(), "workers outlived their run"
     finally:
-        if run.poll() is None:
-            run.kill()
+        _stop(run, workers)
+    err = Path(f"{root}.stderr").read_text()
     assert run.returncode == 128 + signum, err
     name = signal.Signals(signum).name
     assert err.splitlines()[-1] == (
@@ -128,7 +139,6 @@ def test_a_signalled_run_stops_its_workers_says_so_and_resumes_bit_identically(
         f"{root / 'smoke'} are intact; rerun the same command to resume"
     ), err
     assert "Traceback" not in err and err.count("error:") == 1, err
-    assert _gone_within(workers, 5) == set(), "workers outlived their run"
     if signum != signal.SIGTERM:
         return  # resuming after either signal is the same: checked once (each rerun costs a cell)
     assert main(cli_args(root, *CELL, "--backend", "serial", sets=SETS)) == 0
@@ -139,17 +149,16 @@ def test_a_signalled_run_stops_its_workers_says_so_and_resumes_bit_identically(
 def test_workers_of_a_killed_run_stop_by_themselves(tmp_path):
     """SIGKILL cannot be handled: the workers notice that their parent is gone."""
     root = tmp_path / "results"
-    run = _start(root)
+    run, workers = _start(root), set()
     try:
         _wait_for(run, store.progress_path(root / "smoke", store.CellId("sim", "mrpl", 0)))
         workers = _descendants(run.pid)
         assert workers
         run.kill()
-        run.communicate(timeout=30)
+        run.wait(timeout=30)
         assert _gone_within(workers, 10) == set(), "workers outlived their killed parent"
     finally:
-        if run.poll() is None:
-            run.kill()
+        _stop(run, workers)
 
 
 def test_a_lock_left_by_a_run_that_is_gone_is_taken_over_with_a_notice(tmp_path, capsys):
