@@ -70,12 +70,12 @@ def staged(out: Path, drawn_from: dict[str, Any]) -> Iterator[Path]:
     """A staging folder to draw into; on success its files are published to ``out`` as one set.
 
     On any failure (or a signal) the staging folder is removed and ``out`` keeps its previous set.
-    Staging folders left by a killed run are removed first.
+    Staging folders left by killed runs are removed first (not those of a run still drawing).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     for leftover in out.glob(f"{STAGING}*"):
-        if leftover.is_dir():
+        if leftover.is_dir() and not _running(leftover.name.removeprefix(STAGING)):
             shutil.rmtree(leftover, ignore_errors=True)
     staging = out / f"{STAGING}{os.getpid()}"
     staging.mkdir()
@@ -84,6 +84,15 @@ def staged(out: Path, drawn_from: dict[str, Any]) -> Iterator[Path]:
         publish(staging, out, drawn_from)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+def _running(pid: str) -> bool:
+    """Whether the process that made a staging folder still runs (a figures run beside this one)."""
+    try:
+        os.kill(int(pid), 0)
+    except (OSError, ValueError):
+        return False
+    return True
 
 
 def publish(staging: Path, out: Path, drawn_from: dict[str, Any]) -> list[Path]:
