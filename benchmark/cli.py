@@ -342,27 +342,29 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise ConfigError(f"run.device={profile.run.device}, but torch finds no CUDA device here")
     profile_dir = args.results / profile.name
     store.check_writable(profile_dir)
-    with store.run_lock(profile_dir, _report):
-        backend = make_backend(args.backend, args.workers, args.address, args.connect_timeout)
-        started = time.time()
-        try:
-            with _stop_on_sigterm():
-                store.record_last_run(args.results, profile.name, _profile_source(args))
-                with Display(specs) as display:
-                    failures = execute(specs, backend, display)
-        except (KeyboardInterrupt, RunStopped) as stop:
-            signum = stop.signum if isinstance(stop, RunStopped) else signal.SIGINT
-            backend.abort()
-            done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
-            print(
-                f"error: run stopped by {signal.Signals(signum).name}: its workers are stopped, "
-                f"the {done} finished cell(s) of {len(specs)} in {profile_dir} are intact; rerun "
-                f"the same command to resume",
-                file=sys.stderr,
-            )
-            return 128 + signum
-        finally:
-            backend.close()
+    # the backend first: joining a Ray cluster may fail, and then nothing (no lock) is written
+    backend = make_backend(args.backend, args.workers, args.address, args.connect_timeout)
+    try:
+        with store.run_lock(profile_dir, _report):
+            started = time.time()
+            try:
+                with _stop_on_sigterm():
+                    store.record_last_run(args.results, profile.name, _profile_source(args))
+                    with Display(specs) as display:
+                        failures = execute(specs, backend, display)
+            except (KeyboardInterrupt, RunStopped) as stop:
+                signum = stop.signum if isinstance(stop, RunStopped) else signal.SIGINT
+                backend.abort()  # before the lock is released: no worker races the rerun
+                done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
+                print(
+                    f"error: run stopped by {signal.Signals(signum).name}: its workers are stopped, "
+                    f"the {done} finished cell(s) of {len(specs)} in {profile_dir} are intact; rerun "
+                    f"the same command to resume",
+                    file=sys.stderr,
+                )
+                return 128 + signum
+    finally:
+        backend.close()
     done = sum(store.inspect_cell(spec.folder).state == "done" for spec in specs)
     print(
         f"{done} of {len(specs)} cells complete in {profile_dir} ({time.time() - started:.1f} s)",
