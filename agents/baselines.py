@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from agents.interface import Adapter, Agent, Sampler
-from tasks.controllers import ACTION_LIMIT, HandEngineeredPolicy
+from tasks.controllers import ACTION_LIMIT, HandEngineeredPolicy, demonstration_goal
 from tasks.policy import Policy
 from tasks.trajectory import Trajectory
 
@@ -114,8 +114,9 @@ class HEDGAgent(_NonLearningAgent):
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
         if demonstration is None or len(demonstration) == 0:
             raise ValueError("method 'he-dg' aims at the goal of a demonstration, but none was given")
-        goal = np.asarray(demonstration.next_obs[-1], dtype=float)
-        return _FixedPolicyAdapter(HandEngineeredPolicy(goals={int(task_id): goal}))
+        return _FixedPolicyAdapter(
+            HandEngineeredPolicy(goals={int(task_id): demonstration_goal(demonstration)})
+        )
 
 
 class RandomSearchPolicy:

@@ -10,7 +10,17 @@ name                          residual  use_demonstration   protocol    recipe
 ``mrpl-noresi``               no        yes                 mrpl        mrpl-noresi
 ``mrpl-noresi-nodemo``        no        no                  mrpl        mrpl-noresi
 ``pearl``                     no        no                  pearl       mrpl-noresi
+``mrpl-demo-aim``             yes       yes (and pi_H aim)  mrpl        mrpl
 ============================  ========  ==================  ==========  ============
+
+``mrpl-demo-aim`` is the authors' evaluation path of MRPL: in code4MRPL ``rlkit/envs/peg_in_hole.py``
+the flag ``useDemo`` ("set true when evaluate C2 and MRPL") makes pi_H aim at the goal the
+demonstration gives, and the policy's action is added to that. Here pi_H aims where HE-DG aims (the
+demonstration's last ``next_obs``) during adaptation, the residual of the same trained ``mrpl``
+model is added, and z still comes from the TEN on the demonstration and then the trials. The
+context rows keep the convention the TEN was trained on (u = u' - pi_H(s, t) with pi_H on the
+assumed goal), so the demonstration and the trials reach it exactly as for ``mrpl``; the authors'
+code stores the policy's own output instead, which differs from it by pi_H's change of aim.
 
 Training (Algorithm 1) depends only on ``residual``, so methods of one recipe share one trained
 model and load each other's ``state_dict``. The flags are not config fields because changing them
@@ -61,7 +71,7 @@ from agents.interface import Adapter, Agent, Sampler
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
 from agents.precision import resolve_amp
 from agents.replay import ROW_DIM, TaskReplay
-from tasks.controllers import ACTION_LIMIT, pi_h
+from tasks.controllers import ACTION_LIMIT, demonstration_goal, pi_h
 from tasks.policy import Policy
 from tasks.trajectory import Trajectory
 
@@ -185,6 +195,8 @@ class MRPLVariant:
     residual: bool
     use_demonstration: bool
     protocol: Protocol
+    aim_at_demonstration: bool = False
+    """During adaptation, aim pi_H at the demonstration's last state (HE-DG's aim), not the origin."""
 
 
 VARIANTS: dict[str, MRPLVariant] = {
@@ -193,6 +205,9 @@ VARIANTS: dict[str, MRPLVariant] = {
     "mrpl-noresi": MRPLVariant(residual=False, use_demonstration=True, protocol="mrpl"),
     "mrpl-noresi-nodemo": MRPLVariant(residual=False, use_demonstration=False, protocol="mrpl"),
     "pearl": MRPLVariant(residual=False, use_demonstration=False, protocol="pearl"),
+    "mrpl-demo-aim": MRPLVariant(
+        residual=True, use_demonstration=True, protocol="mrpl", aim_at_demonstration=True
+    ),
 }
 """The registered MRPL-family methods."""
 
@@ -246,7 +261,8 @@ class TCRPPolicy:
 
     Each row's z is fixed for its episode: either given per task (``z_by_task``), or drawn from
     the prior for every row at ``reset`` (``z_by_task=None``). Actions are sampled with
-    ``generator``, or the mean action when ``deterministic``.
+    ``generator``, or the mean action when ``deterministic``. ``aim`` (3,) moves pi_H's goal from
+    the origin of the state frame to that point (``mrpl-demo-aim``'s adaptation).
     """
 
     def __init__(
@@ -255,8 +271,10 @@ class TCRPPolicy:
         z_by_task: dict[int, torch.Tensor] | None,
         generator: torch.Generator,
         deterministic: bool,
+        aim: np.ndarray | None = None,
     ) -> None:
         self._agent = agent
+        self._aim = None if aim is None else np.asarray(aim, dtype=float).reshape(3)
         self._z_by_task = z_by_task
         self._generator = generator
         self._deterministic = deterministic
@@ -286,7 +304,7 @@ class TCRPPolicy:
         )
         with torch.no_grad():
             u = agent.learner.act(x, self._z, noise).cpu().double().numpy() * ACTION_LIMIT
-        return u + pi_h(obs, step) if agent.variant.residual else u
+        return u + pi_h(obs, step, self._aim) if agent.variant.residual else u
 
 
 class MRPLAdapter(Adapter):
@@ -300,10 +318,14 @@ class MRPLAdapter(Adapter):
         self._action_generator = _seed_generator(agent.seed, _ADAPT_ACTION_STREAM, self._task_id)
         self._context: list[torch.Tensor] = []
         self._trials = 0
+        self.aim: np.ndarray | None = None
+        """Where pi_H aims during this session (None: the assumed goal, the origin)."""
         if agent.variant.use_demonstration:
             if demonstration is None:
                 raise ValueError(f"method '{agent.name}' adapts from a demonstration, but none was given")
             self._append(demonstration)
+            if agent.variant.aim_at_demonstration:
+                self.aim = demonstration_goal(demonstration)
 
     def _append(self, trajectory: Trajectory) -> None:
         rows = torch.as_tensor(transition_rows(trajectory, self._agent.variant.residual), dtype=torch.float32)
@@ -333,6 +355,7 @@ class MRPLAdapter(Adapter):
             {self._task_id: z},
             self._action_generator,
             deterministic=self._agent.config.deterministic_adaptation,
+            aim=self.aim,
         )
 
     def observe(self, trial: Trajectory) -> None:

@@ -208,6 +208,7 @@ BUILTINS: tuple[tuple[str, str, bool, bool, bool, str], ...] = (
     ("mrpl", "mrpl", True, True, False, "MRPL"),
     ("mrpl-noresi", "mrpl-noresi", True, True, False, "MRPL-NoResi"),
     ("mrpl-nodemo", "mrpl", True, False, False, "MRPL-NoDemo"),
+    ("mrpl-demo-aim", "mrpl", True, True, False, "MRPL-DemoAim"),
     ("mrpl-noresi-nodemo", "mrpl-noresi", True, False, False, "MRPL-NoResi-NoDemo"),
     ("pearl", "mrpl-noresi", True, False, False, "PEARL"),
     ("mrpl-privileged", "mrpl-privileged", True, True, True, "MRPL-Privileged"),

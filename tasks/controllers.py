@@ -40,6 +40,14 @@ def pi_h(obs: np.ndarray, step: int, goal: np.ndarray | None = None) -> np.ndarr
     return kp * (target - obs)
 
 
+def demonstration_goal(demonstration) -> np.ndarray:
+    """The goal a demonstration (a ``tasks.trajectory.Trajectory``) reveals in the state frame: the
+    state it ended in, its last ``next_obs``. HE-DG aims pi_H there, and so does ``mrpl-demo-aim``."""
+    if len(demonstration) == 0:
+        raise ValueError("an empty demonstration reveals no goal")
+    return np.asarray(demonstration.next_obs[-1], dtype=float).reshape(3)
+
+
 class HandEngineeredPolicy:
     """pi_H on the assumed goal (HE-NG) or, with ``goals``, on a per-task goal (HE-DG)."""
 

@@ -39,6 +39,9 @@ FIG4_METHODS = ("mrpl", "mrpl-nodemo", "mrpl-noresi", "mrpl-noresi-nodemo")
 REFERENCE_ROWS = ("mrpl-privileged", "oracle-demo", "oracle")
 """Privileged reference rows drawn (dashed) beside the paper's methods in Fig. 3 and 4, where present."""
 FIG4_REFERENCE_ROWS = ("mrpl-privileged", "mrpl-privileged-nodemo")
+AUTHORS_PATH = ("mrpl-demo-aim",)
+"""The authors' evaluation path of MRPL (the same model, pi_H aimed at the demonstration's goal):
+drawn beside MRPL in Fig. 3 and 4 where present."""
 
 PNG_METADATA = {"Software": None}
 PDF_METADATA = {"Creator": None, "Producer": None, "CreationDate": None, "ModDate": None}
@@ -151,12 +154,13 @@ def _legend(ax) -> None:
 def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
     references = _present_references(results, REFERENCE_ROWS)
+    authors = _present_references(results, AUTHORS_PATH)
     train = training_curves(
         results.train,
         "sim",
-        list(FIG3A_METHODS) + [m for m in references if m in ("mrpl-privileged", "oracle")],
+        list(FIG3A_METHODS) + authors + [m for m in references if m in ("mrpl-privileged", "oracle")],
     )
-    shown = list(FIG3B_METHODS) + references + _user_methods(results, "sim")
+    shown = list(FIG3B_METHODS) + authors + references + _user_methods(results, "sim")
     adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
     missing = sorted(
         set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
@@ -168,7 +172,8 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
         f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(FIG3A_METHODS))}). "
         f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
-        f"(MRPL, HE-DG: 1) ({pooled(sim_trials, shown)}). {BAND}. {_missing_text(missing)}{_REFERENCE_NOTE}"
+        f"(MRPL, MRPL-DemoAim, HE-DG: 1) ({pooled(sim_trials, shown)}). {BAND}. "
+        f"{_missing_text(missing)}{_REFERENCE_NOTE}"
     )
     with _style():
         fig = Figure(figsize=(10, 4.2), layout="constrained")
@@ -202,7 +207,8 @@ _REFERENCE_NOTE = (
 
 
 def _present_references(results: Results, candidates: tuple[str, ...]) -> list[str]:
-    """The privileged reference rows the store holds on sim (drawn only where present)."""
+    """The rows among ``candidates`` (privileged references, the authors' path) the store holds on sim
+    (drawn only where present)."""
     present = set(results.methods("sim"))
     return [m for m in candidates if m in present]
 
@@ -219,7 +225,8 @@ def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
 def fig4(results: Results, out_dir: Path) -> Drawn:
     """Fig. 4: adaptation curves of MRPL and its three ablations on sim (unshifted: trial index)."""
     references = _present_references(results, FIG4_REFERENCE_ROWS)
-    adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS) + references, shift=False)
+    authors = _present_references(results, AUTHORS_PATH)
+    adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS) + authors + references, shift=False)
     missing = _missing(FIG4_METHODS, adapt["method"])
     sim_trials = results.trials[results.trials["suite"] == "sim"]
     caption = (

@@ -31,8 +31,8 @@ PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
 
 _PALETTE = sns.color_palette("colorblind", 10)
 _PALETTE_INDEX = {
-    "mrpl": 0, "mrpl-noresi": 2, "mrpl-nodemo": 9, "mrpl-noresi-nodemo": 6, "pearl": 3, "maml": 4,
-    "random-search": 8, "he-ng": 7, "he-dg": 1,
+    "mrpl": 0, "mrpl-noresi": 2, "mrpl-nodemo": 9, "mrpl-demo-aim": 5, "mrpl-noresi-nodemo": 6,
+    "pearl": 3, "maml": 4, "random-search": 8, "he-ng": 7, "he-dg": 1,
 }  # fmt: skip
 COLORS: dict[str, tuple[float, float, float]] = {m: _PALETTE[i] for m, i in _PALETTE_INDEX.items()}
 COLORS["random-search"] = (0.15, 0.15, 0.15)  # the palette's tan is too close to HE-DG's orange
@@ -47,7 +47,10 @@ COLORS.update(
 )
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
-MARKERS: dict[str, str] = dict(zip(METHODS, "osD^vpP<>X*hH", strict=True))
+MARKERS: dict[str, str] = {
+    **dict(zip([m for m in METHODS if m != "mrpl-demo-aim"], "osD^vpP<>X*hH", strict=True)),
+    "mrpl-demo-aim": "d",
+}
 """A marker per method too, so curves stay apart in greyscale print."""
 
 

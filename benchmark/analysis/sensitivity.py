@@ -29,7 +29,7 @@ from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
 
 SENSITIVITY_METHODS: tuple[str, ...] = (
-    "mrpl", "mrpl-nodemo", "mrpl-privileged", "mrpl-privileged-nodemo",
+    "mrpl", "mrpl-demo-aim", "mrpl-nodemo", "mrpl-privileged", "mrpl-privileged-nodemo",
     "oracle", "oracle-demo", "he-dg", "he-ng",
 )  # fmt: skip
 """The methods of the study, in the order it lists them."""

@@ -109,6 +109,39 @@ def test_demonstration_preprocessing_subtracts_pi_h(full_test_suite: suites.Suit
         np.testing.assert_allclose(context[:, :3] / 100.0, demo.obs, rtol=1e-5, atol=1e-9)
 
 
+def test_demo_aim_aims_pi_h_where_he_dg_aims_and_still_feeds_the_demo_to_the_ten(
+    full_test_suite: suites.Suite,
+) -> None:
+    """mrpl-demo-aim (the authors' evaluation path): pi_H aims exactly at HE-DG's goal, the residual
+    is added to it, z comes from the same demonstration context as mrpl's, and the trained mrpl
+    model loads into it (evaluation only)."""
+    task = full_test_suite.task_ids[2]
+    demo = full_test_suite.demonstration(task)
+    mrpl = agents.make("mrpl", seed=4, **TINY)
+    aimed = agents.make("mrpl-demo-aim", seed=4, **TINY)
+    assert aimed.recipe == mrpl.recipe == "mrpl" and aimed.uses_demonstration
+    aimed.load_state_dict(mrpl.state_dict())
+    he_dg = agents.make("he-dg").adapter(task, demo).policy()
+    he_dg.reset([task])
+    plain, adapter = mrpl.adapter(task, demo), aimed.adapter(task, demo)
+    torch.testing.assert_close(adapter.context(), plain.context(), rtol=0, atol=0)
+    assert len(adapter.context()) == len(demo)
+    torch.testing.assert_close(adapter.latent(), plain.latent(), rtol=0, atol=0)  # same z draw
+    assert plain.aim is None
+    obs = np.random.default_rng(1).uniform(-0.01, 0.03, size=(1, 3))
+    z = {task: torch.ones(3)}
+    for step in (0, 5):
+        aimed_act = TCRPPolicy(aimed, z, torch.Generator(), deterministic=True, aim=adapter.aim)
+        plain_act = TCRPPolicy(mrpl, z, torch.Generator(), deterministic=True)
+        aimed_act.reset([task])
+        plain_act.reset([task])
+        residual = plain_act.act(obs, step) - pi_h(obs, step)
+        np.testing.assert_allclose(aimed_act.act(obs, step), residual + he_dg.act(obs, step), atol=1e-12)
+        assert not np.allclose(he_dg.act(obs, step), pi_h(obs, step))  # the aim moved
+    assert adapter.policy()._aim is not None
+    np.testing.assert_array_equal(adapter.policy()._aim, demo.next_obs[-1])
+
+
 def test_demo_methods_need_a_demonstration_and_nodemo_methods_ignore_it(test_suite: suites.Suite) -> None:
     task = test_suite.task_ids[0]
     with pytest.raises(ValueError, match="demonstration"):
