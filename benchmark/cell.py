@@ -29,7 +29,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmark import store
+from benchmark import encoder_info, store
 from benchmark.cellspec import CellSpec
 from benchmark.manifest import manifest
 from benchmark.seeds import derive_seed, training_seed
@@ -153,6 +153,7 @@ class CellRunner:
         else:
             start = 0
             rows = self.evaluate(agent, test_suite, 0, int(sampler.env_steps), seed)
+            rows += self.encoder_information(agent, train_suite, sampler.task_ids, test_suite, 0, 0)
         for iteration in range(start + 1, run.iterations + 1):
             self.progress(
                 phase="train",
@@ -166,6 +167,9 @@ class CellRunner:
                 rows.append((iteration, env_steps, spec.recipe, None, name, float(diagnostics[name])))
             if iteration % run.eval_every == 0 or iteration == run.iterations:
                 rows += self.evaluate(agent, test_suite, iteration, env_steps, seed)
+                rows += self.encoder_information(
+                    agent, train_suite, sampler.task_ids, test_suite, iteration, env_steps
+                )
             if iteration % run.checkpoint_every == 0 or iteration == run.iterations:
                 store.save_checkpoint(
                     self.folder,
@@ -211,6 +215,28 @@ class CellRunner:
                     (iteration, env_steps, method, task_id, "eval_success", float(last.succeeded)),
                 ]
         return rows
+
+    def encoder_information(
+        self, agent, train_suite, train_ids, test_suite, iteration: int, env_steps: int
+    ) -> list[tuple]:
+        """What the agent's TEN knows about the goal (``benchmark.encoder_info``; train.csv rows).
+
+        The true goal offsets it compares with come from the suites' oracle, read here in the
+        logging only: the agent is not handed it."""
+        from tasks import suites
+
+        if not suites.info(train_suite.name).knows_tasks:
+            return []
+        return encoder_info.encoder_rows(
+            agent,
+            self.spec.recipe,
+            iteration,
+            env_steps,
+            train_suite,
+            list(train_ids),
+            test_suite,
+            list(test_suite.task_ids),
+        )
 
     # -- adaptation ----------------------------------------------------------------------------
 
