@@ -7,6 +7,7 @@ it writes into the output folder:
   (mean and IQM per point, their 95 % CIs, runs, seeds and tasks pooled);
 - ``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper's published Table I and the difference)
   and ``table1_extended.{csv,md,tex}`` (every method);
+- ``encoder_info.{png,pdf,csv}`` (what each task encoder knows about the goal during training);
 - ``claims.md`` (each claim of the paper: verdict, statistic, test, figure) and ``index.md``
   (every figure with its caption, and Table I).
 
@@ -19,7 +20,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from benchmark.analysis import budgets, claims, figures, sensitivity, table
+from benchmark.analysis import budgets, claims, encoder_info, figures, sensitivity, table
 from benchmark.analysis.frames import IncompleteCellWarning, Results, load_results
 
 __all__ = ["IncompleteCellWarning", "Results", "generate_all", "load_results"]
@@ -40,6 +41,7 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     _, table_paths = table.write(results, out_dir)
     _, sensitivity_paths = sensitivity.write(results, out_dir)
     budget_paths = budgets.write(results, out_dir)
+    encoder_paths = encoder_info.figure(results, out_dir)
     _, claims_path = claims.write(results, out_dir)
     index = _write_index(results, out_dir, drawn)
     paths = (
@@ -47,6 +49,7 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
         + table_paths
         + sensitivity_paths
         + budget_paths
+        + encoder_paths
         + [claims_path, index]
     )
     return paths
@@ -87,6 +90,13 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
         "[PDF](sensitivity.pdf), [numbers](sensitivity.csv)",
         "",
         "Meta-training budgets and whether each curve reached its plateau: [budgets.md](budgets.md).",
+        "",
+        "## Encoder information",
+        "",
+        "![encoder information](encoder_info.png)",
+        "",
+        "What each task encoder's posterior after the demonstration tells about the goal, against "
+        "meta-training env steps ([PDF](encoder_info.pdf), [numbers](encoder_info.csv)).",
         "",
     ]
     path = out_dir / "index.md"

@@ -511,6 +511,82 @@ def evaluate_readings(results: Results, claims: tuple[Claim, ...]) -> dict[str, 
     return {reading: evaluate(as_reading(results, reading), claims) for reading in readings}
 
 
+METHOD_READINGS: dict[str, str] = {
+    "mrpl": "the text's (pi_H on the assumed goal; the demonstration reaches MRPL only through the TEN)",
+    "mrpl-demo-aim": "the authors' code's (useDemo: pi_H aimed at the demonstration's goal, as HE-DG)",
+}
+"""The two readings of the paper's MRPL at adaptation: the method whose rows stand for MRPL in each."""
+
+
+def as_method_reading(results: Results, method: str) -> Results:
+    """``results`` with the rows of ``method`` standing in for MRPL's (train.csv protocol rows and
+    adaptation rows), so that every claim about MRPL can be checked under the authors' evaluation path."""
+    if method == "mrpl":
+        return results
+
+    def swap(frame: pd.DataFrame) -> pd.DataFrame:
+        if frame.empty or "method" not in frame:
+            return frame
+        kept = frame[frame["method"] != "mrpl"].copy()
+        kept.loc[kept["method"] == method, "method"] = "mrpl"
+        return kept
+
+    return dataclasses.replace(
+        results, train=swap(results.train), adapt=swap(results.adapt), trials=swap(results.trials)
+    )
+
+
+def _about_mrpl(claim: Claim) -> bool:
+    return claim.key != "pearl-0.6mm"
+
+
+def _needs(text: Verdict, code: Verdict) -> str:
+    """Which reading of the method a verdict needs, from the two readings' verdicts."""
+    if NO_DATA in (text.status, code.status):
+        return "not enough data under " + " and ".join(
+            name for name, v in (("the text's", text), ("the code's", code)) if v.status == NO_DATA
+        )
+    holds = (text.status == HOLDS, code.status == HOLDS)
+    return {
+        (True, True): "holds under either reading",
+        (True, False): "holds only under the text's reading",
+        (False, True): "holds only under the code's reading (pi_H aimed at the demonstration)",
+        (False, False): "holds under neither reading",
+    }[holds]
+
+
+def _method_readings_section(results: Results) -> list[str]:
+    """claims.md's section: every claim about MRPL under both readings of the method (and of the noise)."""
+    claims = tuple(c for c in CLAIMS if _about_mrpl(c))
+    by_method = {m: evaluate_readings(as_method_reading(results, m), claims) for m in METHOD_READINGS}
+    noise = list(by_method["mrpl"])
+    columns = [(m, r) for r in noise for m in METHOD_READINGS]
+    lines = [
+        "## The paper's MRPL under both readings of the method",
+        "",
+        "The paper's text adapts MRPL with pi_H on the assumed goal, the demonstration reaching it only "
+        "through the task encoder (`mrpl`); the authors' released code (`useDemo`, set for MRPL) also aims "
+        "pi_H at the demonstration's goal, HE-DG's aim, and adds the same residual policy (`mrpl-demo-aim`, "
+        "the same trained model). Each claim about MRPL is checked with each standing for MRPL (in the "
+        "statistics, 'MRPL' is then the reading of the column); the last column says which reading the "
+        "`sim` verdict needs. " + " ".join(f"`{m}`: {text}." for m, text in METHOD_READINGS.items()),
+        "",
+        "| claim | " + "".join(f"`{m}` on `{r}` | " for m, r in columns) + "the `sim` verdict needs |",
+        "|---|" + "---|" * len(columns) + "---|",
+    ]
+    for index, claim in enumerate(claims):
+        cells = []
+        for method, reading in columns:
+            if reading != "sim" and not _uses_sim(claim):
+                cells.append("n/a (sim-trained models) | ")
+                continue
+            verdict = by_method[method][reading][index][1]
+            cells.append(f"**{verdict.status}**: {verdict.statistic} | ")
+        needs = _needs(by_method["mrpl"]["sim"][index][1], by_method["mrpl-demo-aim"]["sim"][index][1])
+        lines.append(f"| {claim.text} | {''.join(cells)}{needs} |")
+    return lines
+
+
 def _brackets(results: Results) -> list[str]:
     """Generated sentences placing the paper's MRPL between the privileged brackets, per reading."""
     from benchmark.analysis import sensitivity
@@ -518,10 +594,9 @@ def _brackets(results: Results) -> list[str]:
     table = sensitivity.compute(results)
     lines = []
     for suite in SIM_READINGS:
-        shown = [
-            (m, table.rate(suite, m))
-            for m in ("mrpl", "mrpl-nodemo", "he-dg", "mrpl-privileged", "oracle-demo", "oracle")
-        ]
+        methods = ("mrpl", "mrpl-demo-aim", "mrpl-nodemo", "he-dg", "mrpl-privileged", "oracle-demo")
+        methods += ("oracle",)
+        shown = [(m, table.rate(suite, m)) for m in methods]
         shown = [(m, i) for m, i in shown if i is not None]
         if not shown:
             continue
@@ -581,6 +656,8 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         "from the demonstration alone through its task encoder).",
         "",
         *_brackets(results),
+        "",
+        *_method_readings_section(results),
         "",
         "## Claims about our extension (not the paper's)",
         "",

@@ -40,6 +40,9 @@ EXPECTED = [
     "sensitivity.pdf",
     "budgets.csv",
     "budgets.md",
+    "encoder_info.png",
+    "encoder_info.pdf",
+    "encoder_info.csv",
     "claims.md",
     "index.md",
 ]
