@@ -348,8 +348,21 @@ class MRPLAdapter(Adapter):
             mu, var = agent.learner.posterior(self.context().to(agent.device))
         return (mu.cpu() + var.sqrt().cpu() * eps).float()
 
+    def posterior_mean(self) -> torch.Tensor:
+        """The mean of q(z | all context so far), or the prior's mean (0) while the context is empty:
+        the other reading of z at adaptation (``tools.latent_readings`` compares the two)."""
+        agent = self._agent
+        if not self._context:
+            return torch.zeros(agent.config.latent_size)
+        with torch.no_grad():
+            mu, _ = agent.learner.posterior(self.context().to(agent.device))
+        return mu.cpu().float()
+
     def policy(self) -> Policy:
-        z = self.latent()
+        return self.policy_for(self.latent())
+
+    def policy_for(self, z: torch.Tensor) -> Policy:
+        """The next trial's policy with the latent ``z`` (``policy`` passes the protocol's draw)."""
         return TCRPPolicy(
             self._agent,
             {self._task_id: z},

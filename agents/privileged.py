@@ -171,11 +171,7 @@ class PrivilegedAdapter(MRPLAdapter):
         agent = self._agent
         if agent.config.latent_at_adaptation == "sample":
             return super().latent()
-        if not self._context:
-            return torch.zeros(agent.config.latent_size)
-        with torch.no_grad():
-            mu, _ = agent.learner.posterior(self.context().to(agent.device))
-        return mu.cpu().float()
+        return self.posterior_mean()
 
 
 class PrivilegedAgent(MRPLAgent):

@@ -1,12 +1,16 @@
-"""Zero-trial success of a trained MRPL-Privileged model under both readings of z at adaptation.
+"""Zero-trial success of trained TEN models under both readings of z at adaptation.
 
-``python -m tools.latent_readings RESULTS_PROFILE_DIR [--suite sim] [--seeds 0 1 2] [--sessions 5]``
+``python -m tools.latent_readings RESULTS_PROFILE_DIR [--suite sim] [--methods mrpl-privileged mrpl]
+[--seeds 0 1 2] [--sessions 5]``
 
-``latent_at_adaptation`` chooses z for a trial: the TEN posterior's mean (the default) or a sample
-from it (Algorithm 2, line 7). This re-runs the zero-trial of every session of the
-``mrpl-privileged`` cells of ``--suite`` with the cells' own trained models, seeds and sessions,
-once per reading, and prints each success rate with its count. It needs the checkpoints, which
-``tox -e reproduce`` writes and the shipped ``results/reference`` does not hold.
+At adaptation z can be read as the TEN posterior's mean or as a sample from it (Algorithm 2,
+line 7). MRPL-Privileged reads the mean by default (its ``latent_at_adaptation``), the paper's MRPL
+family a sample. This re-runs the zero-trial of every session of the cells of each method on
+``--suite`` with the cells' own trained models, seeds and sessions, once per reading, and prints
+each success rate with its count: for the privileged methods through their config field, for the
+MRPL family (``mrpl``, ``mrpl-demo-aim``, ...) by handing the session's adapter the posterior mean
+(``MRPLAdapter.posterior_mean``) in place of its draw. It needs the trained models' checkpoints,
+which a run writes and the shipped ``results/reference`` does not hold.
 """
 
 from __future__ import annotations
@@ -19,32 +23,43 @@ from pathlib import Path
 import numpy as np
 import torch
 
-METHOD = "mrpl-privileged"
+METHODS = ("mrpl-privileged", "mrpl")
 READINGS = ("mean", "sample")
 
 
-def zero_trials(profile_dir: Path, suite_name: str, seed: int, sessions_n: int, reading: str) -> list[bool]:
+def zero_trials(
+    profile_dir: Path, suite_name: str, method: str, seed: int, sessions_n: int, reading: str
+) -> list[bool]:
     """The zero-trial outcomes of one cell's sessions with z read as ``reading``."""
+    from agents import registry
     from benchmark import sessions
     from benchmark.seeds import cell_seed
     from benchmark.store import CellId, load_trained_state
     from tasks import suites
 
-    folder = profile_dir / suite_name / METHOD / f"seed={seed}"
+    folder = profile_dir / suite_name / method / f"seed={seed}"
     config = json.loads((folder / "config.json").read_text())
-    method_config = {**config["method_config"], "latent_at_adaptation": reading}
+    privileged = registry.info(method).privileged
+    method_config = dict(config["method_config"])
+    if privileged:
+        method_config["latent_at_adaptation"] = reading
     iterations = int(config["run"]["iterations"])
     suite = suites.load(suite_name, "test", int(config["run"]["task_seed"]))
-    state = load_trained_state(profile_dir, CellId(suite_name, METHOD, seed), iterations, "latent_readings")
-    seed_of_cell = cell_seed(seed, suite_name, METHOD)
+    owner = CellId(suite_name, registry.recipe_of(method), seed)
+    state = load_trained_state(profile_dir, owner, iterations, "latent_readings")
+    seed_of_cell = cell_seed(seed, suite_name, method)
     wins = []
     for session in range(sessions_n):
-        agent = sessions.adaptation_agent(METHOD, seed_of_cell, session, "cpu", method_config, state, suite)
+        agent = sessions.adaptation_agent(method, seed_of_cell, session, "cpu", method_config, state, suite)
         for task in suite.task_ids:
             run = sessions.adaptation_session(
                 agent, suite, task, seed_of_cell, session, suite.demonstration(task)
             )
-            wins.append(bool(run.trial()[0].succeeded))
+            if reading == "mean" and not privileged:
+                policy = run.adapter.policy_for(run.adapter.posterior_mean())
+            else:
+                policy = run.policy()
+            wins.append(bool(run.sampler.rollouts([task], policy, 1)[0].succeeded))
     return wins
 
 
@@ -52,27 +67,40 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("profile_dir", type=Path, help="a results profile folder, e.g. results/default")
     parser.add_argument("--suite", default="sim")
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), help="methods with a TEN")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--sessions", type=int, default=5)
     args = parser.parse_args(argv)
-    missing = [s for s in args.seeds if not (args.profile_dir / args.suite / METHOD / f"seed={s}").is_dir()]
+    from agents import registry
+
+    unknown = [m for m in args.methods if m not in registry.names()]
+    if unknown:
+        print(f"error: unknown method(s) {', '.join(unknown)}", file=sys.stderr)
+        return 2
+    missing = [
+        f"{m} seed {s}"
+        for m in args.methods
+        for s in args.seeds
+        if not (args.profile_dir / args.suite / m / f"seed={s}").is_dir()
+    ]
     if missing:
         print(
-            f"error: no {METHOD} cell of {args.suite} for seeds {missing} under {args.profile_dir}",
+            f"error: no cell of {args.suite} for {', '.join(missing)} under {args.profile_dir}",
             file=sys.stderr,
         )
         return 2
     torch.set_num_threads(1)
-    for reading in READINGS:
-        wins = [
-            w
-            for s in args.seeds
-            for w in zero_trials(args.profile_dir, args.suite, s, args.sessions, reading)
-        ]
-        print(
-            f"{args.suite} {METHOD} z={reading}: zero-trial success {np.mean(wins):.3f} "
-            f"({len(wins)} zero-trials)"
-        )
+    for method in args.methods:
+        for reading in READINGS:
+            wins = [
+                w
+                for s in args.seeds
+                for w in zero_trials(args.profile_dir, args.suite, method, s, args.sessions, reading)
+            ]
+            print(
+                f"{args.suite} {method} z={reading}: zero-trial success {np.mean(wins):.3f} "
+                f"({len(wins)} zero-trials)"
+            )
     return 0
 
 

@@ -48,13 +48,16 @@ def test_grid_layout_and_shared_recipe(finished):
         "sim/mrpl-nodemo/seed=0",
         "sim/mrpl/seed=0",
     ]
-    # only the recipe owner trains; it evaluates both protocols of the recipe
+    # only the recipe owner trains; it evaluates every protocol of the recipe
     assert [n for n in files if n.endswith("train.csv")] == ["sim/mrpl/seed=0/train.csv"]
     train = files["sim/mrpl/seed=0/train.csv"].decode().splitlines()
     assert train[0] == "iteration,env_steps,method,task,metric,value"
     evaluated = {line.split(",")[2] for line in train[1:] if ",eval_return," in line}
-    assert evaluated == {"mrpl", "mrpl-nodemo"}
+    assert evaluated == {"mrpl", "mrpl-nodemo", "mrpl-demo-aim"}
     assert {line.split(",")[0] for line in train[1:] if ",eval_return," in line} == {"0", "1", "2"}
+    # and logs what its encoder knows at each evaluation (one summary row per measure, no task)
+    encoder = [line.split(",") for line in train[1:] if ",encoder_r2," in line]
+    assert [(r[0], r[2], r[3]) for r in encoder] == [("0", "mrpl", ""), ("1", "mrpl", ""), ("2", "mrpl", "")]
     assert sorted(p.name for p in (root / "smoke/sim/mrpl/seed=0/checkpoints").iterdir()) == [
         "iter_000001.pt",
         "iter_000002.pt",
