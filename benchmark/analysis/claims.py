@@ -536,7 +536,8 @@ def as_method_reading(results: Results, method: str) -> Results:
     )
 
 
-def _about_mrpl(claim: Claim) -> bool:
+def about_mrpl(claim: Claim) -> bool:
+    """Whether a claim of the paper is about MRPL (checked under both readings of the method)."""
     return claim.key != "pearl-0.6mm"
 
 
@@ -557,7 +558,7 @@ def _needs(text: Verdict, code: Verdict) -> str:
 
 def _method_readings_section(results: Results) -> list[str]:
     """claims.md's section: every claim about MRPL under both readings of the method (and of the noise)."""
-    claims = tuple(c for c in CLAIMS if _about_mrpl(c))
+    claims = tuple(c for c in CLAIMS if about_mrpl(c))
     by_method = {m: evaluate_readings(as_method_reading(results, m), claims) for m in METHOD_READINGS}
     noise = list(by_method["mrpl"])
     columns = [(m, r) for r in noise for m in METHOD_READINGS]

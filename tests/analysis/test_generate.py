@@ -189,8 +189,10 @@ def test_claims_need_the_methods_they_compare(generated):
     out, _, _ = generated
     text = (out / "claims.md").read_text()
     lines = [line for line in text.splitlines() if line.startswith("| ") and "verdict" not in line]
-    assert len(lines) == len(claims.CLAIMS) + len(claims.EXTENSION_CLAIMS)
+    about_mrpl = [c for c in claims.CLAIMS if claims.about_mrpl(c)]  # again under the code's reading
+    assert len(lines) == len(claims.CLAIMS) + len(claims.EXTENSION_CLAIMS) + len(about_mrpl)
     assert all("**not enough data**" in line for line in lines)  # no MRPL, PEARL or MAML in this store
+    assert "`mrpl-demo-aim` on `sim`" in text
     assert "no finished sim cells of MRPL" in text
 
 
