@@ -617,10 +617,11 @@ def about_mrpl(claim: Claim) -> bool:
 
 def _needs(text: Verdict, code: Verdict) -> str:
     """Which reading of the method a verdict needs, from the two readings' verdicts."""
-    if NO_DATA in (text.status, code.status):
-        return "not enough data under " + " and ".join(
-            name for name, v in (("the text's", text), ("the code's", code)) if v.status == NO_DATA
-        )
+    for missing in (NOT_RUN, NO_DATA):
+        if missing in (text.status, code.status):
+            return f"{missing} under " + " and ".join(
+                name for name, v in (("the text's", text), ("the code's", code)) if v.status == missing
+            )
     holds = (text.status == HOLDS, code.status == HOLDS)
     return {
         (True, True): "holds under either reading",
@@ -633,8 +634,12 @@ def _needs(text: Verdict, code: Verdict) -> str:
 def _method_readings_section(results: Results) -> list[str]:
     """claims.md's section: every claim about MRPL under both readings of the method (and of the noise)."""
     claims = tuple(c for c in CLAIMS if about_mrpl(c))
-    by_method = {m: evaluate_readings(as_method_reading(results, m), claims) for m in METHOD_READINGS}
-    noise = list(by_method["mrpl"])
+    # Per method reading, per claim (by position): the verdict on each reading of its suite.
+    by_method = {
+        m: [dict(verdicts) for _, verdicts in evaluate_readings(as_method_reading(results, m), claims)]
+        for m in METHOD_READINGS
+    }
+    noise = list(SIM_READINGS)
     columns = [(m, r) for r in noise for m in METHOD_READINGS]
     lines = [
         "## The paper's MRPL under both readings of the method",
@@ -652,12 +657,15 @@ def _method_readings_section(results: Results) -> list[str]:
     for index, claim in enumerate(claims):
         cells = []
         for method, reading in columns:
-            if reading != "sim" and not _uses_sim(claim):
-                cells.append("n/a (sim-trained models) | ")
+            if not _uses_sim(claim):
+                cells.append("n/a (a claim on the pegs: see above) | ")
                 continue
-            verdict = by_method[method][reading][index][1]
+            verdict = by_method[method][index][reading]
             cells.append(f"**{verdict.status}**: {verdict.statistic} | ")
-        needs = _needs(by_method["mrpl"]["sim"][index][1], by_method["mrpl-demo-aim"]["sim"][index][1])
+        if _uses_sim(claim):
+            needs = _needs(by_method["mrpl"][index]["sim"], by_method["mrpl-demo-aim"][index]["sim"])
+        else:
+            needs = "n/a (checked on the pegs above)"
         lines.append(f"| {claim.text} | {''.join(cells)}{needs} |")
     return lines
 
