@@ -230,7 +230,7 @@ def test_every_registered_method_trains_and_adapts_through_the_interface(train_s
         if agents.recipe_of(name).startswith("mrpl"):
             overrides = TINY
         privileged = agents.registry.info(name).privileged
-        if privileged:
+        if privileged and agents.registry.info(name).trains:  # true-aim: privileged, nothing to train
             overrides = {**TINY, "latent_size": 2, "demos_per_task": 2}
         agent = agents.make(name, seed=0, **overrides)
         if privileged:
