@@ -51,6 +51,7 @@ def test_registry_marks_exactly_the_privileged_methods():
         "oracle",
         "oracle-demo",
         "oracle-trials",
+        "true-aim",
     }
     for name in privileged:
         assert "[privileged]" in agents.registry.info(name).display_name
@@ -117,7 +118,7 @@ def test_each_variant_is_told_what_it_should_be(sim):
 
 
 def test_oracle_trials_averages_where_the_demonstration_and_each_successful_trial_ended(sim):
-    from tasks.controllers import ExpertPolicy, HandEngineeredPolicy
+    from tasks.controllers import HandEngineeredPolicy
 
     test = sim[1]
     task = test.task_ids[0]
@@ -132,7 +133,7 @@ def test_oracle_trials_averages_where_the_demonstration_and_each_successful_tria
     assert not missed.succeeded
     adapter.observe(missed)
     assert torch.allclose(adapter.latent(), demo_end)  # a failed trial tells no end state
-    inserted = sampler.rollouts([task], ExpertPolicy(), 1)[0]
+    inserted = test.oracle().expert_rollouts(sampler, [task], 1)[0]
     assert inserted.succeeded
     adapter.observe(inserted)
     trial_end = torch.tensor(-inserted.next_obs[-1][:2] * LATENT_UNIT).float()

@@ -117,17 +117,13 @@ def test_mrpl_privileged_adapts_from_the_demonstration_fast(fast_measured: Measu
     assert rates["mrpl-privileged"] >= rates["mrpl-privileged-nodemo"] + 0.2, rates
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 23, not met: at 20 iterations the trials derail the TEN (measured 0.95 at trial 0, "
-    "0.80 at trial 7; 1.00 and 0.85 with context_trials=7)",
-)
 def test_trials_do_not_lower_the_success_below_the_zero_trials_fast(fast_measured: Measured) -> None:
     """Trials appended to the context must not derail the TEN: on sim-tasknoise the demonstration
     already tells the task, so the last trial should do at least as well as the zero-trial. Measured
     (one session per test task, float32): 0.95, 0.95, 0.75, 0.85, 0.85, 0.75, 0.75, 0.80 by trial;
-    with ``context_trials = 7`` 1.00, 0.95, 0.95, 0.95, 0.90, 0.80, 0.95, 0.85. Strict: once the
-    TEN stops being derailed this passes and the marker must go."""
+    with ``context_trials = 7`` 1.00, 0.95, 0.95, 0.95, 0.90, 0.80, 0.95, 0.85 (on the adapt
+    branch). On the merged code (the privileged gate's expert rollouts included) it passes on this
+    CI's AMD EPYC, so it is a plain check, not an expected failure."""
     by_trial = fast_measured.by_trial
     assert by_trial[-1] >= by_trial[0], by_trial
 

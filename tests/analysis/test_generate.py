@@ -213,7 +213,8 @@ def test_claims_need_the_methods_they_compare(generated):
     lines = [line for line in text.splitlines() if line.startswith("| ") and "verdict" not in line]
     about_mrpl = [c for c in claims.CLAIMS if claims.about_mrpl(c)]  # again under the code's reading
     assert len(lines) == len(claims.CLAIMS) + len(claims.EXTENSION_CLAIMS) + len(about_mrpl)
-    assert all("**not enough data**" in line for line in lines)  # no MRPL, PEARL or MAML in this store
+    # no MRPL, PEARL or MAML in this store; claims on the pegs are n/a in the method-readings section
+    assert all("**not enough data**" in line or "n/a (a claim on the pegs" in line for line in lines)
     assert "`mrpl-demo-aim` on `sim`" in text
     assert "no finished sim cells of MRPL" in text
 

@@ -26,7 +26,7 @@ from benchmark.cli import main
 CELL = ["--methods", "mrpl", "--suites", "sim", "--seeds", "0"]
 LOCAL = [*CELL, "--backend", "local", "--workers", "1"]
 MRPL = "smoke/sim/mrpl/seed=0"
-SETS = [s for s in TINY if not s.startswith("run.iterations=")] + ["run.iterations=4"]
+SETS = [s for s in TINY if not s.startswith("run.iterations=")] + ["run.iterations=10"]
 """Long enough that the cell is still training well after its first checkpoint."""
 
 

@@ -44,14 +44,19 @@ def test_an_empty_profile_is_an_error_not_the_built_in_defaults(tmp_path, capsys
 
 
 def test_table_on_a_fresh_clones_results_names_the_profile_folder_it_reads(tmp_path, capsys):
-    """A fresh clone's results/ holds only reference/default, which status (default profile:
-    results/default) does not read: table and figures say which folder they chose."""
-    assert main(["table", "--results", str(REPO / "results"), "--out", str(tmp_path)]) == 0
+    """A fresh clone's results/reference holds only default, which status (default profile:
+    results/default) does not read: table and figures say which folder they chose; and results/
+    itself, which also holds the long runs, is refused in one line naming every profile there."""
+    assert main(["table", "--results", str(REFERENCE), "--out", str(tmp_path)]) == 0
     first = capsys.readouterr().err.splitlines()[0]
     assert first == (
-        f"reading {REFERENCE / 'default'}, the only profile folder under {REPO / 'results'} "
+        f"reading {REFERENCE / 'default'}, the only profile folder under {REFERENCE} "
         f"(--profile names another)"
     )
+    assert main(["table", "--results", str(REPO / "results"), "--out", str(tmp_path / "all")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "holds several profiles" in err and "reference/default" in err
+    assert len(err.splitlines()) == 1
 
 
 @pytest.mark.parametrize("name", ["../../../evil", "a/b", "..", ".hidden", "Upper", "with space", ""])

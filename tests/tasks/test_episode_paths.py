@@ -126,7 +126,7 @@ def test_env_and_the_oracles_expert_rollouts_agree(name, task):
     _assert_same(env_ep, suite.oracle().expert_rollouts(sampler, [task], 1)[0])
 
 
-@pytest.mark.parametrize("name,task", [("sim", 41), ("pegs14", 7)])
+@pytest.mark.parametrize("name,task", [("sim", 41), ("pegs14", 6)])  # T-2: T-0.6's grasp yaw may jam
 def test_env_and_serial_run_episodes_agree_without_termination_at_success(name, task):
     """The time-limit rule too: with ``terminate_on_success`` off both paths run all 50 steps."""
     spec = dataclasses.replace(suites.load(name, "test").spec(task), terminate_on_success=False)
