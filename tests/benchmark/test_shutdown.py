@@ -49,6 +49,10 @@ def _start(root: Path) -> subprocess.Popen:
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=stderr,
+            # A shell without job control starts background jobs with SIGINT ignored, and a child
+            # inherits that (then Python raises no KeyboardInterrupt): give the run the default, as
+            # a terminal's Ctrl-C finds it.
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         )
 
 
