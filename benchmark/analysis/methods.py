@@ -56,7 +56,8 @@ COLORS.update(
 """A fixed colour per method (colour-blind safe), the same in every figure."""
 
 _MARKER_SHAPES = "osD^vpP<>dX*hH8+x|_"
-assert len(_MARKER_SHAPES) >= len(METHODS), "add marker shapes for the new methods"
+if len(_MARKER_SHAPES) < len(METHODS):
+    raise RuntimeError(f"{len(METHODS)} built-in methods but {len(_MARKER_SHAPES)} marker shapes: add shapes")
 MARKERS: dict[str, str] = dict(zip(METHODS, _MARKER_SHAPES, strict=False))
 """A marker per method too, so curves stay apart in greyscale print."""
 
