@@ -40,6 +40,7 @@ from benchmark.sessions import (
     evaluation_agent_seed,
     evaluation_rollout_seed,
     make_agent,
+    run_together,
     trial_rows,
 )
 from benchmark.store import CHECKPOINT_KEYS
@@ -201,8 +202,8 @@ class CellRunner:
                 state,
                 (test_suite,),
             )
-            for task_id in tasks:
-                session = Session(
+            sessions = [
+                Session(
                     evaluator,
                     test_suite,
                     task_id,
@@ -210,7 +211,10 @@ class CellRunner:
                     test_suite.demonstration(task_id),
                     self.run.sim_threads,
                 )
-                last = session.run(self.run.eval_trials)[-1][0]
+                for task_id in tasks
+            ]
+            for task_id, trials in zip(tasks, run_together(sessions, self.run.eval_trials), strict=True):
+                last = trials[-1][0]
                 rows += [
                     (iteration, env_steps, method, task_id, "eval_return", float(last.episode_return)),
                     (iteration, env_steps, method, task_id, "eval_success", float(last.succeeded)),
@@ -252,16 +256,25 @@ class CellRunner:
             )
             for session in range(run.sessions)
         ]
+        sessions = [
+            adaptation_session(
+                agent, suite, task_id, spec.seed, session, suite.demonstration(task_id), run.sim_threads
+            )
+            for task_id in tasks
+            for session, agent in enumerate(agents)
+        ]
+        results = iter(
+            run_together(
+                sessions,
+                run.adapt_trials,
+                lambda k: self.progress(phase="adapt", trial=k + 1, trials=run.adapt_trials),
+            )
+        )
         rows = []
-        for index, task_id in enumerate(tasks):
-            self.progress(phase="adapt", task=index + 1, tasks=len(tasks))
-            demonstration = suite.demonstration(task_id)
+        for task_id in tasks:
             label = suite.label(task_id)
-            for session, agent in enumerate(agents):
-                trials = adaptation_session(
-                    agent, suite, task_id, spec.seed, session, demonstration, run.sim_threads
-                ).run(run.adapt_trials)
-                for trial, (trajectory, steps) in enumerate(trials):
+            for session in range(run.sessions):
+                for trial, (trajectory, steps) in enumerate(next(results)):
                     rows += trial_rows(task_id, label, session, trial, steps, trajectory)
         return rows
 

@@ -121,7 +121,7 @@ class Display:
                     f" it {info.get('iteration')}/{info.get('iterations')} env {info.get('env_steps', 0):,}"
                 )
             elif info.get("phase") == "adapt":
-                text += f" task {info.get('task')}/{info.get('tasks')}"
+                text += f" trial {info.get('trial')}/{info.get('trials')}"
             parts.append(text)
         if len(running) > 2:
             parts.append(f"+{len(running) - 2} running")

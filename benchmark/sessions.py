@@ -10,7 +10,7 @@ one place only.
 from __future__ import annotations
 
 import copy
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -106,6 +106,28 @@ class Session:
     def run(self, trials: int) -> list[tuple[Any, int]]:
         """The next ``trials`` trials, as :meth:`trial` returns them."""
         return [self.trial() for _ in range(trials)]
+
+
+def run_together(
+    sessions: Sequence[Session], trials: int, on_trial: Callable[[int], None] | None = None
+) -> list[list[tuple[Any, int]]]:
+    """``[s.run(trials) for s in sessions]``, with each trial of every session stepped as one rollout.
+
+    The sessions are independent (each has its own sampler, adapter and random streams), so
+    rolling their trial k out together (``tasks.rollout.rollouts_together``) gives every session
+    the trials it would get alone, bit for bit; a cell's 100 one-row sessions then pay the Python
+    of a step once instead of 100 times. ``on_trial(k)`` is told before trial k starts."""
+    from tasks.rollout import rollouts_together
+
+    results: list[list[tuple[Any, int]]] = [[] for _ in sessions]
+    for k in range(trials):
+        if on_trial is not None:
+            on_trial(k)
+        requests = [(s.sampler, [s.task_id], s.adapter.policy(), 1) for s in sessions]
+        for s, out, (trajectory,) in zip(sessions, results, rollouts_together(requests), strict=True):
+            s.adapter.observe(trajectory)
+            out.append((trajectory, int(s.sampler.env_steps)))
+    return results
 
 
 def adaptation_session(

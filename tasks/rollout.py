@@ -169,10 +169,66 @@ def run_episodes(
     threads: int = DEFAULT_RUNTIME.sim_threads,
 ) -> list[Trajectory]:
     """Roll ``policy`` out on one episode per row (task ``rows[i]``, reset ``inits[i]``)."""
+    return _run_groups(rows, specs_, inits, [(policy, 0, len(rows))], batched, threads)
+
+
+def rollouts_together(
+    requests: Sequence[tuple[RolloutSampler, Sequence[int], Policy, int]],
+) -> list[list[Trajectory]]:
+    """Several independent ``sampler.rollouts(task_ids, policy, episodes)`` calls, stepped as one.
+
+    Each request draws its resets from its own sampler and its policy sees exactly the rows, states
+    and steps it would see alone (it is called only while one of its rows still runs, as alone the
+    loop would stop), so each request gets the trajectories its own call would return, bit for bit.
+    What is shared is the physics: every row goes through one executor call per step, so the Python
+    between physics chunks is paid once per step instead of once per request (a cell's evaluation
+    and adaptation sessions are one row each). The samplers must agree on ``batched`` and
+    ``threads``; a policy object may appear in one request only (its ``reset`` holds its rows).
+    """
+    if not requests:
+        return []
+    first = requests[0][0]
+    settings = {(s.batched, s.threads) for s, _, _, _ in requests}
+    if len(settings) > 1:
+        raise ValueError(f"rollouts_together: the samplers differ in (batched, threads): {sorted(settings)}")
+    if len({id(policy) for _, _, policy, _ in requests}) < len(requests):
+        raise ValueError("rollouts_together: one policy object serves two requests; give each its own")
+    rows: list[int] = []
+    specs_: list[TaskSpec] = []
+    inits: list[EpisodeInit] = []
+    groups = []
+    for sampler, task_ids, policy, episodes in requests:
+        r, sp, it = sampler._draw(task_ids, episodes)
+        groups.append((policy, len(rows), len(rows) + len(r)))
+        rows += r
+        specs_ += sp
+        inits += it
+    trajs = _run_groups(rows, specs_, inits, groups, first.batched, first.threads)
+    out = []
+    for (sampler, _, _, _), (_, start, stop) in zip(requests, groups, strict=True):
+        mine = trajs[start:stop]
+        sampler.env_steps += sum(len(t) for t in mine)
+        out.append(mine)
+    return out
+
+
+def _run_groups(
+    rows: list[int],
+    specs_: list[TaskSpec],
+    inits: list[EpisodeInit],
+    groups: list[tuple[Policy, int, int]],
+    batched: bool,
+    threads: int,
+) -> list[Trajectory]:
+    """Episodes of several policies, each owning the rows ``start:stop``, stepped together.
+
+    A policy is reset on its own rows and called on them at every step while any of them runs,
+    which for a single policy is the plain rollout loop."""
     n = len(rows)
     sims = _Sims(specs_, inits, batched, threads)
     eps = Episodes(specs_, inits, sims.steppers, sims.tare)
-    policy.reset(rows)
+    for policy, start, stop in groups:
+        policy.reset(rows[start:stop])
 
     T_max = eps.max_steps
     obs = np.zeros((T_max + 1, n, 3))
@@ -183,10 +239,15 @@ def run_episodes(
     wrench = np.zeros((T_max, n, 6))
     peak = np.zeros((T_max, n))
     obs[0] = eps.state()
+    a = np.zeros((n, 3))
     for t in range(T_max):
-        a = np.asarray(policy.act(obs[t].copy(), t), dtype=float)
-        if a.shape != (n, 3):
-            raise ValueError(f"policy.act returned shape {a.shape}, expected {(n, 3)}")
+        for policy, start, stop in groups:
+            if not eps.alive[start:stop].any():
+                continue
+            part = np.asarray(policy.act(obs[t, start:stop].copy(), t), dtype=float)
+            if part.shape != (stop - start, 3):
+                raise ValueError(f"policy.act returned shape {part.shape}, expected {(stop - start, 3)}")
+            a[start:stop] = part
         out = eps.step(a)
         live = out.live
         obs[t + 1] = out.state

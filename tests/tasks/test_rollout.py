@@ -92,3 +92,51 @@ def test_bad_rollout_requests_are_refused():
 
     with pytest.raises(ValueError, match="shape"):
         sampler.rollouts([0], Bad())
+
+
+class _NoisyPolicy:
+    """pi_H plus a residual from its own generator: its draws depend on how often it is called,
+    so stepping it together with others must call it exactly as often as alone."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, task_ids):
+        self.n = len(task_ids)
+
+    def act(self, obs, step):
+        return controllers.pi_h(obs, step) + self.rng.uniform(-0.002, 0.002, size=(len(obs), 3))
+
+
+@pytest.mark.parametrize("name", ["sim", "pegs14"])
+def test_rollouts_together_give_each_request_its_own_rollouts_bit_for_bit(name):
+    from tasks.rollout import rollouts_together
+
+    s = suites.load(name, "test")
+    plans = [([s.task_ids[0]], 1), ([s.task_ids[3], s.task_ids[5]], 2), ([s.task_ids[7]], 1)]
+    alone = [s.sampler(10 + k).rollouts(ids, _NoisyPolicy(k), ep) for k, (ids, ep) in enumerate(plans)]
+    samplers = [s.sampler(10 + k) for k in range(len(plans))]
+    together = rollouts_together(
+        [(sm, ids, _NoisyPolicy(k), ep) for k, (sm, (ids, ep)) in enumerate(zip(samplers, plans, strict=True))]
+    )
+    for a, b, sm in zip(alone, together, samplers, strict=True):
+        assert _same(a, b)
+        assert sm.env_steps == sum(len(t) for t in a)
+    # the episodes really did end at different steps, so the stop rule was exercised
+    assert len({len(t) for group in together for t in group}) > 1
+
+
+def test_rollouts_together_refuses_a_shared_policy_and_mixed_samplers():
+    from tasks.rollout import rollouts_together
+
+    s = suites.load("sim", "test")
+    policy = controllers.HandEngineeredPolicy()
+    with pytest.raises(ValueError, match="one policy object serves two requests"):
+        rollouts_together([(s.sampler(0), [0], policy, 1), (s.sampler(1), [1], policy, 1)])
+    with pytest.raises(ValueError, match="differ in"):
+        rollouts_together(
+            [
+                (s.sampler(0, batched=False), [0], controllers.HandEngineeredPolicy(), 1),
+                (s.sampler(1), [1], controllers.HandEngineeredPolicy(), 1),
+            ]
+        )
