@@ -116,9 +116,8 @@ def test_rollouts_together_give_each_request_its_own_rollouts_bit_for_bit(name):
     plans = [([s.task_ids[0]], 1), ([s.task_ids[3], s.task_ids[5]], 2), ([s.task_ids[7]], 1)]
     alone = [s.sampler(10 + k).rollouts(ids, _NoisyPolicy(k), ep) for k, (ids, ep) in enumerate(plans)]
     samplers = [s.sampler(10 + k) for k in range(len(plans))]
-    together = rollouts_together(
-        [(sm, ids, _NoisyPolicy(k), ep) for k, (sm, (ids, ep)) in enumerate(zip(samplers, plans, strict=True))]
-    )
+    requests = [(samplers[k], ids, _NoisyPolicy(k), ep) for k, (ids, ep) in enumerate(plans)]
+    together = rollouts_together(requests)
     for a, b, sm in zip(alone, together, samplers, strict=True):
         assert _same(a, b)
         assert sm.env_steps == sum(len(t) for t in a)
