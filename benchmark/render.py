@@ -3,15 +3,20 @@
 The policy is the one the method would use at a given adaptation trial: the trained model of the
 run (loaded by ``benchmark.store.load_trained_state`` from its recipe owner's final checkpoint, as
 the cell loads it; baselines need none), adapted on the chosen test task for ``trial`` trials by
-the agent and session of the cell's first session (``benchmark.sessions``), then rolled out once
-more in a dm_env of that task and rendered by ``tasks.render``. A PNG shows the episode's start,
+the agent and session of the cell's first session (``benchmark.sessions``). Trial ``trial`` is then
+rolled out in a dm_env of that task whose reset is drawn from the session's own sampler stream
+(a copy of its generator as the trial would draw it), with the session's policy and its random
+streams as the cell used them: the rendered episode is the trial the cell logged in ``adapt.csv``
+(session 0), step for step, which ``EpisodeRecord`` lets a caller check. A PNG shows the episode's start,
 its end (the default), or a strip of frames spread evenly over the episode, start and end
 included, so that one picture tells how the insertion went.
 """
 
 from __future__ import annotations
 
+import copy
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +32,37 @@ FRAMES = ("start", "end", "strip")
 """What a PNG shows: the first state, the last one, or ``strip_count`` frames side by side."""
 SEPARATOR = 4
 """White pixels between the frames of a strip."""
+
+
+@dataclass
+class EpisodeRecord:
+    """What a rendered episode did: the states it saw, the actions it executed, its rewards."""
+
+    states: list[np.ndarray] = field(default_factory=list)
+    actions: list[np.ndarray] = field(default_factory=list)
+    rewards: list[float] = field(default_factory=list)
+
+
+class _RecordingEnv:
+    """The dm_env with its resets and steps written to an ``EpisodeRecord`` (rendering reads through)."""
+
+    def __init__(self, env, record: EpisodeRecord) -> None:
+        self._env, self._record = env, record
+
+    def __getattr__(self, name: str):
+        return getattr(self._env, name)
+
+    def reset(self):
+        timestep = self._env.reset()
+        self._record.states.append(np.array(timestep.observation["state"], copy=True))
+        return timestep
+
+    def step(self, action):
+        timestep = self._env.step(action)
+        self._record.actions.append(np.array(self._env.last_info["action"], copy=True))
+        self._record.rewards.append(float(timestep.reward))
+        self._record.states.append(np.array(timestep.observation["state"], copy=True))
+        return timestep
 
 
 def _trained_state(profile_dir: Path, suite_name: str, method: str, seed: int) -> tuple[dict | None, dict]:
@@ -98,11 +134,13 @@ def render_policy(
     device: str = DEFAULT_RUNTIME.device,
     frames: str | None = None,
     strip_count: int = 6,
+    record: EpisodeRecord | None = None,
 ) -> Path:
     """Render ``method``'s policy of trial ``trial`` on ``task`` (an id or a label) to ``out``.
 
     A ``.png`` shows ``frames``: ``start``, ``end`` (the default) or ``strip`` (``strip_count``
-    frames spread over the episode); a ``.mp4`` or ``.gif`` shows every step.
+    frames spread over the episode); a ``.mp4`` or ``.gif`` shows every step. ``record``, when
+    given, receives the episode's states, executed actions and rewards (the logged trial's).
     """
     out = Path(out)
     frames = check_request(out, trial, frames, strip_count)
@@ -132,7 +170,11 @@ def render_policy(
     session.run(trial)
     policy = session.policy()
     policy.reset([task_id])
-    env = suite.env(task_id, seed=session.seed)
+    # The next reset the session's sampler would draw is trial ``trial``'s: draw it from a copy.
+    env = suite.env(task_id)
+    env.reseed(copy.deepcopy(session.sampler.rng))
+    if record is not None:
+        env = _RecordingEnv(env, record)
 
     def act(state_vector, step):
         return policy.act(state_vector[None, :], step)[0]

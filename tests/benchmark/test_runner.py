@@ -269,6 +269,42 @@ def test_render_snapshot_of_a_trained_policy_after_one_trial(finished, tmp_path)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.parametrize("method, trial", [("mrpl", 1), ("he-ng", 0)])
+def test_the_rendered_episode_is_the_trial_the_cell_logged(finished, tmp_path, method, trial):
+    """Render replays session 0's trial of the cell: the same states and actions, step for step,
+    as that session's trial rolled out through its sampler (as the cell ran it), and the return,
+    success and insertion step the cell wrote to adapt.csv, to the bit."""
+    import numpy as np
+    import pandas as pd
+
+    from benchmark.render import EpisodeRecord, _trained_state, render_policy
+    from benchmark.seeds import cell_seed
+    from benchmark.sessions import adaptation_agent, adaptation_session
+    from tasks import suites
+
+    root, _ = finished
+    record = EpisodeRecord()
+    render_policy(root, "smoke", "sim", method, 0, None, trial, tmp_path / "x.png", record=record)
+
+    state, config = _trained_state(root / "smoke", "sim", method, 0)
+    suite = suites.load("sim", "test", config["run"]["task_seed"])
+    task_id = suite.task_ids[0]
+    own = cell_seed(0, "sim", method)
+    agent = adaptation_agent(method, own, 0, "cpu", config["method_config"], state, suite)
+    session = adaptation_session(agent, suite, task_id, own, 0, suite.demonstration(task_id), 1)
+    logged = session.run(trial + 1)[-1][0]
+    assert np.array_equal(np.array(record.states[:-1]), logged.obs)
+    assert np.array_equal(np.array(record.states[1:]), logged.next_obs)
+    assert np.array_equal(np.array(record.actions), logged.actions)
+    assert np.array_equal(np.array(record.rewards), logged.rewards)
+
+    rows = pd.read_csv(store.cell_dir(root / "smoke", store.CellId("sim", method, 0)) / "adapt.csv")
+    mine = rows[(rows.task == task_id) & (rows.session == 0) & (rows.trial == trial)].set_index("metric")
+    assert float(mine.loc["return", "value"]) == float(np.sum(np.array(record.rewards)))
+    assert float(mine.loc["success", "value"]) == float(logged.succeeded)
+    assert len(record.actions) == len(logged)
+
+
 def test_render_of_an_unfinished_cell_is_an_error(finished, capsys, tmp_path):
     root, _ = finished
     assert (
