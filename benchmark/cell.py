@@ -32,13 +32,10 @@ from typing import Any
 from benchmark import encoder_info, store
 from benchmark.cellspec import CellSpec
 from benchmark.manifest import manifest
-from benchmark.seeds import derive_seed, training_seed
 from benchmark.sessions import (
     Session,
     adaptation_agent,
     adaptation_session,
-    evaluation_agent_seed,
-    evaluation_rollout_seed,
     make_agent,
     run_together,
     trial_rows,
@@ -127,13 +124,14 @@ class CellRunner:
     def train(self, suites) -> tuple[list[tuple], dict[str, Any]]:
         """Algorithm 1 for ``iterations`` iterations, resuming from the newest good checkpoint."""
         spec, run = self.spec, self.run
-        seed = training_seed(spec.cell.seed, spec.recipe)
+        seeds = spec.seeds
+        seed = seeds.training
         train_suite = suites.load(spec.cell.suite, "train", run.task_seed)
         test_suite = suites.load(spec.cell.suite, "test", run.task_seed)
         agent = make_agent(
             spec.cell.method, seed, run.device, spec.method_config, None, (train_suite, test_suite)
         )
-        sampler = train_suite.sampler(derive_seed(seed, "train-sampler"), threads=run.sim_threads)
+        sampler = train_suite.sampler(seeds.training_sampler(), threads=run.sim_threads)
         if run.train_tasks > len(sampler.task_ids):
             raise ValueError(
                 f"run.train_tasks={run.train_tasks}, but {spec.cell.suite} has only "
@@ -154,7 +152,7 @@ class CellRunner:
                 )
         else:
             start = 0
-            rows = self.evaluate(agent, test_suite, 0, int(sampler.env_steps), seed)
+            rows = self.evaluate(agent, test_suite, 0, int(sampler.env_steps))
             rows += self.encoder_information(agent, train_suite, sampler.task_ids, test_suite, 0, 0)
         for iteration in range(start + 1, run.iterations + 1):
             self.progress(
@@ -168,7 +166,7 @@ class CellRunner:
             for name in sorted(diagnostics):
                 rows.append((iteration, env_steps, spec.recipe, None, name, float(diagnostics[name])))
             if iteration % run.eval_every == 0 or iteration == run.iterations:
-                rows += self.evaluate(agent, test_suite, iteration, env_steps, seed)
+                rows += self.evaluate(agent, test_suite, iteration, env_steps)
                 rows += self.encoder_information(
                     agent, train_suite, sampler.task_ids, test_suite, iteration, env_steps
                 )
@@ -186,7 +184,7 @@ class CellRunner:
                 )
         return rows, agent.state_dict()
 
-    def evaluate(self, agent, test_suite, iteration: int, env_steps: int, seed: int) -> list[tuple]:
+    def evaluate(self, agent, test_suite, iteration: int, env_steps: int) -> list[tuple]:
         """Periodic evaluation: every protocol of the recipe, a short adaptation per test task,
         the last trial's return and success (train.csv rows)."""
         self.progress(phase="evaluate", iteration=iteration, env_steps=env_steps)
@@ -196,7 +194,7 @@ class CellRunner:
         for method in sorted(self.spec.protocols):
             evaluator = make_agent(
                 method,
-                evaluation_agent_seed(seed, method),
+                self.spec.seeds.evaluation_agent(method),
                 self.run.device,
                 self.spec.protocols[method],
                 state,
@@ -207,7 +205,7 @@ class CellRunner:
                     evaluator,
                     test_suite,
                     task_id,
-                    evaluation_rollout_seed(seed, method, iteration, task_id),
+                    self.spec.seeds.evaluation_rollout(method, iteration, task_id),
                     test_suite.demonstration(task_id),
                     self.run.sim_threads,
                 )
@@ -252,13 +250,13 @@ class CellRunner:
         tasks = list(suite.task_ids)[: run.test_tasks]
         agents = [
             adaptation_agent(
-                spec.cell.method, spec.seed, session, run.device, spec.method_config, trained_state, suite
+                spec.cell.method, spec.seeds, session, run.device, spec.method_config, trained_state, suite
             )
             for session in range(run.sessions)
         ]
         sessions = [
             adaptation_session(
-                agent, suite, task_id, spec.seed, session, suite.demonstration(task_id), run.sim_threads
+                agent, suite, task_id, spec.seeds, session, suite.demonstration(task_id), run.sim_threads
             )
             for task_id in tasks
             for session, agent in enumerate(agents)

@@ -15,7 +15,7 @@ from typing import Any
 
 from benchmark import store
 from benchmark.config import RunConfig
-from benchmark.seeds import cell_seed, training_seed
+from benchmark.seeds import CellSeeds
 from benchmark.store import CellId
 
 TRAINING_FIELDS = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "task_seed")
@@ -44,6 +44,13 @@ class CellSpec:
     """The content of config.json: what the results depend on."""
     code: dict[str, Any] = field(default_factory=dict)
     """Git commit and dirty flag of the code, taken once by the driver (for the manifest)."""
+    seeds: CellSeeds | None = None
+    """Every seed the cell hands out, computed once by the grid (``CellSeeds.of``)."""
+
+    def __post_init__(self) -> None:
+        if self.seeds is None:
+            seeds = CellSeeds.of(self.cell.seed, self.cell.suite, self.cell.method, self.recipe)
+            object.__setattr__(self, "seeds", seeds)
 
     @property
     def folder(self) -> Path:
@@ -55,7 +62,8 @@ class CellSpec:
 
     @property
     def seed(self) -> int:
-        return cell_seed(self.cell.seed, self.cell.suite, self.cell.method)
+        """The cell's own seed (``seeds.cell``)."""
+        return self.seeds.cell
 
 
 def cell_config(
@@ -68,6 +76,7 @@ def cell_config(
     """The content of config.json: the cell's identity, the run settings its results depend on,
     its method config and, for a method that loads a trained model, the config that trained it."""
     settings = asdict(run)
+    seeds = CellSeeds.of(cell.seed, cell.suite, cell.method, recipe)
     fields = list(ADAPTATION_FIELDS)
     if recipe is not None:
         fields += [f for f in TRAINING_FIELDS if f not in fields]
@@ -75,13 +84,13 @@ def cell_config(
         "suite": cell.suite,
         "method": cell.method,
         "seed": cell.seed,
-        "cell_seed": cell_seed(cell.seed, cell.suite, cell.method),
+        "cell_seed": seeds.cell,
         "run": {name: settings[name] for name in sorted(fields)},
         "method_config": method_config,
         "recipe": recipe,
     }
     if recipe is not None:
-        config["training_seed"] = training_seed(cell.seed, recipe)
+        config["training_seed"] = seeds.training
         config["recipe_config"] = recipe_config
     from tasks import suites as task_suites  # the task suites import MuJoCo: only when a cell is built
 

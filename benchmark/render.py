@@ -23,7 +23,7 @@ import numpy as np
 
 from benchmark import store
 from benchmark.config import ConfigError, RunConfig, build_dataclass
-from benchmark.seeds import cell_seed
+from benchmark.seeds import CellSeeds
 from benchmark.sessions import adaptation_agent, adaptation_session
 from benchmark.store import CellId
 from tasks.runtime import DEFAULT_RUNTIME
@@ -162,10 +162,10 @@ def render_policy(
         raise ConfigError(f"suite {suite_name} has no test task {task_id} (ids: {suite.task_ids})")
 
     # the agent and the sampler of session 0 of the cell, and the trials before the one shown
-    own_seed = cell_seed(seed, suite_name, method)
-    agent = adaptation_agent(method, own_seed, 0, device, config["method_config"], state, suite)
+    seeds = CellSeeds.of(seed, suite_name, method, config.get("recipe"))
+    agent = adaptation_agent(method, seeds, 0, device, config["method_config"], state, suite)
     session = adaptation_session(
-        agent, suite, task_id, own_seed, 0, suite.demonstration(task_id), run.sim_threads
+        agent, suite, task_id, seeds, 0, suite.demonstration(task_id), run.sim_threads
     )
     session.run(trial)
     policy = session.policy()

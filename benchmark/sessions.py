@@ -1,4 +1,4 @@
-"""Adaptation sessions: Algorithm 2's protocol through the Adapter, and the seeds every session uses.
+"""Adaptation sessions: Algorithm 2's protocol through the Adapter, seeded from the cell's ``CellSeeds``.
 
 A session is one agent adapting to one task over a number of trials, each rolled out through the
 session's own freshly seeded sampler, so no session depends on what ran before it. The cell's
@@ -15,30 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from benchmark.seeds import derive_seed, session_seed
+from benchmark.seeds import CellSeeds
 from tasks.runtime import DEFAULT_RUNTIME
-
-
-def adaptation_agent_seed(cell_seed: int, session: int) -> int:
-    """The seed of session ``session``'s agent in a cell. One agent per session serves every task:
-    an adapter's own draws (z, exploration) depend on its agent's seed and the task, so sessions
-    are independent and the order of the tasks does not matter."""
-    return derive_seed(cell_seed, "agent", session)
-
-
-def adaptation_rollout_seed(cell_seed: int, task_id: int, session: int) -> int:
-    """The seed of the sampler of session ``session`` on ``task_id`` in a cell."""
-    return session_seed(cell_seed, task_id, session)
-
-
-def evaluation_agent_seed(training_seed: int, method: str) -> int:
-    """The seed of the agent that evaluates protocol ``method`` during training."""
-    return derive_seed(training_seed, "eval", method)
-
-
-def evaluation_rollout_seed(training_seed: int, method: str, iteration: int, task_id: int) -> int:
-    """The seed of the sampler of the evaluation of ``method`` on ``task_id`` at ``iteration``."""
-    return derive_seed(training_seed, "eval", method, iteration, task_id)
 
 
 def make_agent(
@@ -66,15 +44,15 @@ def make_agent(
 
 def adaptation_agent(
     method: str,
-    cell_seed: int,
+    seeds: CellSeeds,
     session: int,
     device: str,
     config: dict[str, Any],
     state: dict[str, Any] | None,
     suite,
 ):
-    """The agent of session ``session`` of the cell with seed ``cell_seed`` on ``suite``."""
-    return make_agent(method, adaptation_agent_seed(cell_seed, session), device, config, state, (suite,))
+    """The agent of session ``session`` of the cell whose seeds are ``seeds``, on ``suite``."""
+    return make_agent(method, seeds.adaptation_agent(session), device, config, state, (suite,))
 
 
 class Session:
@@ -134,15 +112,13 @@ def adaptation_session(
     agent,
     suite,
     task_id: int,
-    cell_seed: int,
+    seeds: CellSeeds,
     session: int,
     demonstration,
     threads: int = DEFAULT_RUNTIME.sim_threads,
 ) -> Session:
-    """Session ``session`` of the cell with seed ``cell_seed`` on ``task_id``."""
-    return Session(
-        agent, suite, task_id, adaptation_rollout_seed(cell_seed, task_id, session), demonstration, threads
-    )
+    """Session ``session`` of the cell whose seeds are ``seeds``, on ``task_id``."""
+    return Session(agent, suite, task_id, seeds.adaptation_rollout(task_id, session), demonstration, threads)
 
 
 def trial_rows(task_id: int, label: str, session: int, trial: int, env_steps: int, trajectory) -> list[tuple]:

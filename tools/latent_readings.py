@@ -35,7 +35,7 @@ def zero_trials(
     """The zero-trial outcomes of one cell's sessions with z read as ``reading``."""
     from agents import registry
     from benchmark import sessions
-    from benchmark.seeds import cell_seed
+    from benchmark.seeds import CellSeeds
     from benchmark.store import CellId, load_trained_state
     from tasks import suites
 
@@ -49,16 +49,16 @@ def zero_trials(
     suite = suites.load(suite_name, "test", int(config["run"]["task_seed"]))
     owner = CellId(suite_name, registry.recipe_of(method), seed)
     state = load_trained_state(profile_dir, owner, iterations, "latent_readings")
-    seed_of_cell = cell_seed(seed, suite_name, method)
+    seeds = CellSeeds.of(seed, suite_name, method, config.get("recipe"))
     wins = []
     for session in range(sessions_n):
         agent = sessions.adaptation_agent(
-            method, seed_of_cell, session, DEFAULT_RUNTIME.device, method_config, state, suite
+            method, seeds, session, DEFAULT_RUNTIME.device, method_config, state, suite
         )
         for task in suite.task_ids:
             demonstration = suite.demonstration(task)
             run = sessions.adaptation_session(
-                agent, suite, task, seed_of_cell, session, demonstration, DEFAULT_RUNTIME.sim_threads
+                agent, suite, task, seeds, session, demonstration, DEFAULT_RUNTIME.sim_threads
             )
             if reading == "mean" and not privileged:
                 policy = run.adapter.policy_for(run.adapter.posterior_mean())

@@ -278,7 +278,7 @@ def test_the_rendered_episode_is_the_trial_the_cell_logged(finished, tmp_path, m
     import pandas as pd
 
     from benchmark.render import EpisodeRecord, _trained_state, render_policy
-    from benchmark.seeds import cell_seed
+    from benchmark.seeds import CellSeeds
     from benchmark.sessions import adaptation_agent, adaptation_session
     from tasks import suites
 
@@ -289,7 +289,7 @@ def test_the_rendered_episode_is_the_trial_the_cell_logged(finished, tmp_path, m
     state, config = _trained_state(root / "smoke", "sim", method, 0)
     suite = suites.load("sim", "test", config["run"]["task_seed"])
     task_id = suite.task_ids[0]
-    own = cell_seed(0, "sim", method)
+    own = CellSeeds.of(0, "sim", method, config.get("recipe"))
     agent = adaptation_agent(method, own, 0, "cpu", config["method_config"], state, suite)
     session = adaptation_session(agent, suite, task_id, own, 0, suite.demonstration(task_id), 1)
     logged = session.run(trial + 1)[-1][0]

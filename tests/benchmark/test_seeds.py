@@ -41,3 +41,33 @@ def test_seeds_are_the_same_in_another_process_with_another_hash_salt():
 def test_bad_seed():
     with pytest.raises(ValueError, match="non-negative integer"):
         derive_seed(-1, "x")
+
+
+def test_cell_seeds_are_the_tree_below_the_cell_and_training_seeds():
+    from benchmark.seeds import CellSeeds
+
+    seeds = CellSeeds.of(2, "sim-tasknoise", "mrpl-nodemo", "mrpl")
+    assert seeds.cell == cell_seed(2, "sim-tasknoise", "mrpl-nodemo")
+    assert seeds.training == training_seed(2, "mrpl") == cell_seed(2, "sim", "mrpl")
+    assert seeds.training_sampler() == derive_seed(seeds.training, "train-sampler")
+    assert seeds.adaptation_rollout(41, 3) == session_seed(seeds.cell, 41, 3)
+    assert seeds.adaptation_agent(3) == derive_seed(seeds.cell, "agent", 3)
+    assert seeds.evaluation_rollout("mrpl", 5, 41) == derive_seed(seeds.training, "eval", "mrpl", 5, 41)
+    draws = {seeds.adaptation_agent(s) for s in range(5)}
+    draws |= {seeds.evaluation_agent(m) for m in ("mrpl", "pearl")}
+    assert len(draws) == 7
+    baseline = CellSeeds.of(0, "sim", "he-dg", None)
+    assert baseline.training is None
+    with pytest.raises(ValueError, match="trains nothing"):
+        baseline.training_sampler()
+
+
+def test_the_grid_puts_each_cells_seeds_on_its_spec(tmp_path):
+    from benchmark.config import load_profile
+    from benchmark.grid import plan
+    from benchmark.seeds import CellSeeds
+
+    for spec in plan(load_profile("smoke"), tmp_path):
+        assert spec.seeds == CellSeeds.of(spec.cell.seed, spec.cell.suite, spec.cell.method, spec.recipe)
+        assert spec.config["cell_seed"] == spec.seeds.cell
+        assert spec.config.get("training_seed") == spec.seeds.training
