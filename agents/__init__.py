@@ -5,7 +5,8 @@
     agents.names()          # ['he-dg', 'he-ng', 'maml', 'mrpl', ..., 'random-search']
     agents.recipe_of("mrpl-nodemo")   # 'mrpl': shares the trained model of 'mrpl'
 
-Registering your own method (from your own code, without editing this package)::
+Registering your own method (from your own code, without editing this package): one module, one
+``register`` call that declares everything the runner and the figures need::
 
     from dataclasses import dataclass
 
@@ -41,14 +42,11 @@ Registering your own method (from your own code, without editing this package)::
             return NudgePolicy(self.goal)
 
         def observe(self, trial):
-            if not trial.succeeded:          # learn a little from every failed trial
+            if not trial.succeeded:  # learn a little from every failed trial
                 self.goal = self.goal + 0.5 * (trial.next_obs[-1] - self.goal) * [1, 1, 0]
 
 
     class NudgeAgent(Agent):
-        trains = False                       # nothing to meta-train
-        uses_demonstration = True
-
         def __init__(self, config, *, seed=0, device="cpu"):
             self.config = config
 
@@ -65,12 +63,22 @@ Registering your own method (from your own code, without editing this package)::
             pass
 
 
-    agents.register("nudge", NudgeAgent, NudgeConfig)   # recipe defaults to the name
+    agents.register(
+        "nudge",
+        NudgeAgent,
+        NudgeConfig,  # recipe defaults to the name
+        trains=False,  # nothing to meta-train
+        uses_demonstration=True,  # the adapter reads the demonstration
+        display_name="Nudge",
+        color="#8c564b",
+        marker="X",
+    )
     agent = agents.make("nudge", seed=0, gain=0.8)
 
 ``docs/adding_a_method.md`` walks through the same example and what the runner does with it.
 Modules: ``interface`` (the seams), ``registry``, ``mrpl`` (+ ``mrpl_learner``, ``networks``,
-``replay``), ``baselines``, ``maml``.
+``replay``), ``privileged``, ``baselines``, ``maml``; each method module registers its methods
+next to their classes, and the registry imports the method modules once.
 """
 
 from agents.interface import Adapter, Agent, Sampler

@@ -1,8 +1,8 @@
 """The methods of §V-A that learn nothing: HE-NG, HE-DG and random search.
 
 They sit behind the same interface as the learners so that the runner, the figures and the tables
-treat every method alike: ``train_iteration`` does nothing, ``trains`` is False, and the adapter
-hands out the same controller for every trial.
+treat every method alike: ``train_iteration`` does nothing, each is registered (at the end of this
+module) with ``trains=False``, and the adapter hands out the same controller for every trial.
 
 * ``he-ng``: the hand-engineered P controller pi_H aimed at the noisy assumed goal (the origin of
   the state frame): ``tasks.controllers.HandEngineeredPolicy()``.
@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from agents import registry
 from agents.interface import Adapter, Agent, Sampler
 from tasks.controllers import ACTION_LIMIT, HandEngineeredPolicy, demonstration_goal
 from tasks.policy import Policy
@@ -80,14 +81,12 @@ class _FixedPolicyAdapter(Adapter):
 class _NonLearningAgent(Agent):
     """Common part of the baselines: no training, no state beyond the config."""
 
-    trains = False
     config_cls: type = HandEngineeredConfig
 
     def __init__(self, config: Any = None, *, seed: int = 0, device: str = DEFAULT_RUNTIME.device) -> None:
         self.config = config if config is not None else self.config_cls()
         self.seed = int(seed)
         self.device = device
-        self.recipe = self.name
 
     def train_iteration(self, sampler: Sampler) -> dict[str, float]:
         return {}
@@ -103,18 +102,12 @@ class _NonLearningAgent(Agent):
 class HENGAgent(_NonLearningAgent):
     """HE-NG: pi_H on the noisy assumed goal."""
 
-    name = "he-ng"
-    uses_demonstration = False
-
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
         return _FixedPolicyAdapter(HandEngineeredPolicy())
 
 
 class HEDGAgent(_NonLearningAgent):
     """HE-DG: pi_H aimed at where the demonstration ended (the demo's final next_obs)."""
-
-    name = "he-dg"
-    uses_demonstration = True
 
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
         if demonstration is None or len(demonstration) == 0:
@@ -130,10 +123,6 @@ class TrueAimAgent(_NonLearningAgent):
     The true fully inserted position lies at ``-goal_offset`` in the state frame, up to the reset's
     grasp error and per-reset noise, which no demonstration can reveal and which it is not told.
     """
-
-    name = "true-aim"
-    uses_demonstration = False
-    privileged = True
 
     def __init__(self, config: Any = None, *, seed: int = 0, device: str = "cpu") -> None:
         super().__init__(config, seed=seed, device=device)
@@ -208,11 +197,55 @@ class RandomSearchPolicy:
 class RandomSearchAgent(_NonLearningAgent):
     """Random search: seeded by the agent's seed and the task id."""
 
-    name = "random-search"
-    uses_demonstration = False
     config_cls = RandomSearchConfig
 
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(task_id)]))
         # One policy for the whole session: its generator moves on from trial to trial.
         return _FixedPolicyAdapter(RandomSearchPolicy(self.config, rng))
+
+
+# The baselines, each declared once (colours: seaborn's colour-blind palette, except random search,
+# whose palette tan is too close to HE-DG's orange; true-aim among the privileged purples).
+registry.register(
+    "random-search",
+    RandomSearchAgent,
+    RandomSearchConfig,
+    trains=False,
+    display_name="Random search",
+    color=(0.15, 0.15, 0.15),
+    marker="h",
+    order=130,
+)
+registry.register(
+    "he-ng",
+    HENGAgent,
+    HandEngineeredConfig,
+    trains=False,
+    display_name="HE-NG",
+    color="#949494",
+    marker="H",
+    order=140,
+)
+registry.register(
+    "he-dg",
+    HEDGAgent,
+    HandEngineeredConfig,
+    trains=False,
+    uses_demonstration=True,
+    display_name="HE-DG",
+    color="#de8f05",
+    marker="8",
+    order=150,
+)
+registry.register(
+    "true-aim",
+    TrueAimAgent,
+    HandEngineeredConfig,
+    trains=False,
+    privileged=True,
+    display_name="True-hole aim",
+    color=(0.27, 0.12, 0.38),
+    marker="+",
+    order=160,
+)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from tasks.policy import Policy
 from tasks.trajectory import Trajectory
@@ -52,17 +52,20 @@ class Adapter(ABC):
 class Agent(ABC):
     """A training recipe plus an adaptation protocol.
 
-    ``recipe`` names the trained model; methods with the same recipe share one trained model (the
-    runner trains it once and loads its ``state_dict`` into each of them). ``trains`` is False for
-    methods with nothing to learn, whose ``train_iteration`` returns an empty dict.
-    ``uses_demonstration`` says whether the adapter reads the demonstration (Fig. 3b shifts the
-    curve by one trial when it does).
+    What the method is -- its ``name``, ``recipe`` (methods of one recipe share one trained model:
+    the runner trains it once and loads its ``state_dict`` into each of them), ``trains`` (False
+    for methods with nothing to learn, whose ``train_iteration`` returns an empty dict),
+    ``uses_demonstration`` (whether the adapter reads the demonstration; Fig. 3b shifts the curve
+    by one trial when it does) and ``privileged`` -- is declared once, by its registration
+    (``agents.registry.register``), and ``agents.make`` sets it on the agent; a class declares none
+    of it.
     """
 
-    name: ClassVar[str]
+    name: str
     recipe: str
-    trains: bool = True
-    uses_demonstration: bool = False
+    trains: bool
+    uses_demonstration: bool
+    privileged: bool
 
     @abstractmethod
     def train_iteration(self, sampler: Sampler) -> dict[str, float]:

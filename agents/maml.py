@@ -17,8 +17,8 @@ every trial the adapter takes one inner step (``fast_lr``) on the trial's trajec
 (``adapt_on="latest"``, on-policy, the default) or on all trials so far, importance-weighted
 by the policies that collected them (``adapt_on="all"``). MAML reads no demonstration. Trials
 are sampled from the stochastic policy (the step needs on-policy samples). One trial is a
-single episode, where meta-training steps on ``rollouts_per_task`` of them: the protocol of the
-paper's comparison (one trial per adaptation step), not MAML's own test protocol.
+single episode, where meta-training steps on ``rollouts_per_task`` of them: the adaptation protocol
+of the paper's comparison (one trial per adaptation step), not MAML's own test protocol.
 
 Choices the paper leaves open, and what this follows: the linear feature baseline, GAE with
 the end of an episode (insertion or the 50-step limit) treated as terminal, advantages
@@ -37,11 +37,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import numpy as np
 import torch
 
+from agents import registry
 from agents.interface import Adapter, Agent, Sampler
 from agents.maml_objective import inner_step, log_probs, outer_task, outer_terms
 from agents.maml_policy import GaussianMLP, Params, SampledGaussianPolicy, detached_params
@@ -149,11 +150,6 @@ def theta_req(theta: Params) -> Params:
 
 class MAMLAgent(Agent):
     """MAML-TRPO behind the project's agent interface (see the module docstring)."""
-
-    name: ClassVar[str] = "maml"
-    recipe = "maml"
-    trains = True
-    uses_demonstration = False
 
     def __init__(
         self,
@@ -403,3 +399,16 @@ class MAMLAdapter(Adapter):
             leaf = theta_req(self.params)
             new = inner_step(agent.module, leaf, batch, agent.config.fast_lr, False, weights)
         self.params = {n: p.detach() for n, p in new.items()}
+
+
+# MAML, declared once: trains, reads no demonstration (colour: seaborn's colour-blind palette).
+registry.register(
+    "maml",
+    MAMLAgent,
+    MAMLConfig,
+    recipe="maml",
+    display_name="MAML",
+    color="#cc78bc",
+    marker="*",
+    order=120,
+)

@@ -1,9 +1,11 @@
 """MRPL (Algorithms 1 and 2 of the paper) and, through three flags, its ablations and PEARL.
 
-One implementation serves five registered methods; the flags are fixed by the method's name:
+One implementation serves six registered methods; each is registered at the end of this module
+with its variant (``MRPLVariant``: residual, adaptation protocol, aim) beside its recipe, its use of
+the demonstration and how figures show it:
 
 ============================  ========  ==================  ==========  ============
-name                          residual  use_demonstration   protocol    recipe
+name                          residual  uses_demonstration  protocol    recipe
 ============================  ========  ==================  ==========  ============
 ``mrpl``                      yes       yes                 mrpl        mrpl
 ``mrpl-nodemo``               yes       no                  mrpl        mrpl
@@ -23,9 +25,9 @@ assumed goal), so the demonstration and the trials reach it exactly as for ``mrp
 code stores the policy's own output instead, which differs from it by pi_H's change of aim.
 
 Training (Algorithm 1) depends only on ``residual``, so methods of one recipe share one trained
-model and load each other's ``state_dict``. The flags are not config fields because changing them
-changes *which* method runs, not how it is tuned; the config holds the hyper-parameters shared by
-all five.
+model and load each other's ``state_dict`` (``MRPLAgent`` refuses a variant whose recipe's other
+methods differ in it). The flags are not config fields because changing them changes *which* method
+runs, not how it is tuned; the config holds the hyper-parameters shared by all six.
 
 TCRP: u' = pi_H(s, t) + pi_phi(u | s, z) (eq. 2), pi_phi a tanh-Gaussian MLP scaled to
 +-ACTION_LIMIT. Residual agents store the residual u = u' - pi_H(s, t) (the executed u' from the
@@ -67,6 +69,7 @@ from typing import Any, Literal
 import numpy as np
 import torch
 
+from agents import registry
 from agents.interface import Adapter, Agent, Sampler
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
 from agents.precision import resolve_amp
@@ -75,7 +78,8 @@ from tasks.controllers import ACTION_LIMIT, demonstration_goal, pi_h
 from tasks.policy import Policy
 from tasks.trajectory import Trajectory
 
-Protocol = Literal["mrpl", "pearl"]
+AdaptationProtocol = Literal["mrpl", "pearl"]
+"""How z is drawn at adaptation: Algorithm 2 (``mrpl``) or PEARL's evaluation (``pearl``)."""
 
 
 @dataclass(frozen=True)
@@ -190,31 +194,15 @@ class MRPLConfig:
 
 @dataclass(frozen=True)
 class MRPLVariant:
-    """The flags that make the five methods out of one implementation (fixed by the method name)."""
+    """The flags that make the MRPL-family methods out of one implementation (fixed by the method's
+    registration; whether it reads the demonstration is the registration's ``uses_demonstration``)."""
 
     residual: bool
-    use_demonstration: bool
-    protocol: Protocol
+    """Whether the learned policy is a residual on pi_H (TCRP, eq. 2) or acts alone."""
+    protocol: AdaptationProtocol = "mrpl"
+    """The adaptation protocol: how z is drawn for each trial."""
     aim_at_demonstration: bool = False
     """During adaptation, aim pi_H at the demonstration's last state (HE-DG's aim), not the origin."""
-
-
-VARIANTS: dict[str, MRPLVariant] = {
-    "mrpl": MRPLVariant(residual=True, use_demonstration=True, protocol="mrpl"),
-    "mrpl-nodemo": MRPLVariant(residual=True, use_demonstration=False, protocol="mrpl"),
-    "mrpl-noresi": MRPLVariant(residual=False, use_demonstration=True, protocol="mrpl"),
-    "mrpl-noresi-nodemo": MRPLVariant(residual=False, use_demonstration=False, protocol="mrpl"),
-    "pearl": MRPLVariant(residual=False, use_demonstration=False, protocol="pearl"),
-    "mrpl-demo-aim": MRPLVariant(
-        residual=True, use_demonstration=True, protocol="mrpl", aim_at_demonstration=True
-    ),
-}
-"""The registered MRPL-family methods."""
-
-
-def recipe_for(variant: MRPLVariant) -> str:
-    """Training depends only on the residual flag: two recipes cover the five methods."""
-    return "mrpl" if variant.residual else "mrpl-noresi"
 
 
 def base_actions(trajectory: Trajectory) -> np.ndarray:
@@ -320,7 +308,7 @@ class MRPLAdapter(Adapter):
         self._trials = 0
         self.aim: np.ndarray | None = None
         """Where pi_H aims during this session (None: the assumed goal, the origin)."""
-        if agent.variant.use_demonstration:
+        if agent.uses_demonstration:
             if demonstration is None:
                 raise ValueError(f"method '{agent.name}' adapts from a demonstration, but none was given")
             self._append(demonstration)
@@ -379,26 +367,46 @@ class MRPLAdapter(Adapter):
 
 
 class MRPLAgent(Agent):
-    """MRPL-family agent: Algorithm 1 in ``train_iteration``, Algorithm 2 in ``adapter``."""
+    """MRPL-family agent: Algorithm 1 in ``train_iteration``, Algorithm 2 in ``adapter``.
+
+    ``variant`` is the name of a method registered with this class; its registration gives the
+    variant's flags, recipe and use of the demonstration (as ``agents.make`` does for every method).
+    """
+
+    variant_type: type = MRPLVariant
+    """The kind of ``variant`` a registration of this class carries."""
+
+    @classmethod
+    def declared_variant(cls, name: str) -> registry.MethodInfo:
+        """The registration of the method ``name``, checked to be one of this class's variants whose
+        recipe trains one kind of model (the same ``residual`` for all the recipe's methods)."""
+        declared = registry.info(name)
+        if type(declared.variant) is not cls.variant_type:
+            raise KeyError(f"method '{name}' is not registered as a variant of {cls.__name__}")
+        for other in registry.names():
+            theirs = registry.info(other)
+            if theirs.recipe == declared.recipe and isinstance(theirs.variant, MRPLVariant):
+                if theirs.variant.residual != declared.variant.residual:
+                    raise ValueError(
+                        f"methods '{name}' and '{other}' share recipe '{declared.recipe}' but not "
+                        f"the residual flag, so they cannot share one trained model"
+                    )
+        return declared
 
     def __init__(
         self,
         config: MRPLConfig | None = None,
         *,
-        variant: str | MRPLVariant = "mrpl",
+        variant: str = "mrpl",
         seed: int = 0,
         device: str | torch.device = "cpu",
     ) -> None:
-        if isinstance(variant, str):
-            if variant not in VARIANTS:
-                raise KeyError(f"unknown MRPL variant '{variant}' (known: {', '.join(VARIANTS)})")
-            self.name, variant = variant, VARIANTS[variant]
-        else:
-            self.name = next((n for n, v in VARIANTS.items() if v == variant), "mrpl-custom")
-        self.variant = variant
+        declared = self.declared_variant(variant)
+        self.name = variant
+        self.variant = declared.variant
         self.config = config or MRPLConfig()
-        self.recipe = recipe_for(variant)
-        self.uses_demonstration = variant.use_demonstration
+        self.recipe = declared.recipe
+        self.uses_demonstration = declared.uses_demonstration
         self.seed = int(seed)
         self.device = torch.device(device)
         cfg = self.config
@@ -542,7 +550,7 @@ class MRPLAgent(Agent):
     # --- Algorithm 2 -----------------------------------------------------------------------------
 
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
-        return MRPLAdapter(self, task_id, demonstration if self.variant.use_demonstration else None)
+        return MRPLAdapter(self, task_id, demonstration if self.uses_demonstration else None)
 
     # --- state -----------------------------------------------------------------------------------
 
@@ -585,4 +593,86 @@ class MRPLAgent(Agent):
         self._initialized = bool(state["initialized"])
 
 
-__all__ = ["LOSS_NAMES", "MRPLAdapter", "MRPLAgent", "MRPLConfig", "MRPLVariant", "TCRPPolicy", "VARIANTS"]
+# The MRPL-family methods, each declared once (colours: seaborn's colour-blind palette).
+registry.register(
+    "mrpl",
+    MRPLAgent,
+    MRPLConfig,
+    recipe="mrpl",
+    uses_demonstration=True,
+    variant=MRPLVariant(residual=True),
+    display_name="MRPL",
+    color="#0173b2",
+    marker="o",
+    order=10,
+)
+registry.register(
+    "mrpl-noresi",
+    MRPLAgent,
+    MRPLConfig,
+    recipe="mrpl-noresi",
+    uses_demonstration=True,
+    variant=MRPLVariant(residual=False),
+    display_name="MRPL-NoResi",
+    color="#029e73",
+    marker="s",
+    order=20,
+)
+registry.register(
+    "mrpl-nodemo",
+    MRPLAgent,
+    MRPLConfig,
+    recipe="mrpl",
+    uses_demonstration=False,
+    variant=MRPLVariant(residual=True),
+    display_name="MRPL-NoDemo",
+    color="#56b4e9",
+    marker="D",
+    order=30,
+)
+registry.register(
+    "mrpl-demo-aim",
+    MRPLAgent,
+    MRPLConfig,
+    recipe="mrpl",
+    uses_demonstration=True,
+    variant=MRPLVariant(residual=True, aim_at_demonstration=True),
+    display_name="MRPL-DemoAim",
+    color="#ca9161",
+    marker="^",
+    order=40,
+)
+registry.register(
+    "mrpl-noresi-nodemo",
+    MRPLAgent,
+    MRPLConfig,
+    recipe="mrpl-noresi",
+    uses_demonstration=False,
+    variant=MRPLVariant(residual=False),
+    display_name="MRPL-NoResi-NoDemo",
+    color="#fbafe4",
+    marker="v",
+    order=50,
+)
+registry.register(
+    "pearl",
+    MRPLAgent,
+    MRPLConfig,
+    recipe="mrpl-noresi",
+    uses_demonstration=False,
+    variant=MRPLVariant(residual=False, protocol="pearl"),
+    display_name="PEARL",
+    color="#d55e00",
+    marker="p",
+    order=60,
+)
+
+__all__ = [
+    "LOSS_NAMES",
+    "AdaptationProtocol",
+    "MRPLAdapter",
+    "MRPLAgent",
+    "MRPLConfig",
+    "MRPLVariant",
+    "TCRPPolicy",
+]

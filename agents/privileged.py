@@ -34,7 +34,8 @@ the training tasks); no human takes part, and at test time the method gets exact
 gets: one demonstration. Every method here is registered as privileged, and figures and tables
 mark it so.
 
-Methods (one class, the variant fixed by the registered name):
+Methods (one class, the variant fixed by the registered name; each is registered at the end of
+this module, privileged, with its recipe and how figures show it):
 
 ==========================  ================  ==================  ===================================
 name                        recipe            z in training       z at adaptation
@@ -56,6 +57,7 @@ from typing import Any, Literal
 import numpy as np
 import torch
 
+from agents import registry
 from agents.interface import Adapter, Sampler
 from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, TCRPPolicy, transition_rows
 from agents.mrpl_learner import ToldLatents
@@ -129,22 +131,15 @@ class PrivilegedConfig(MRPLConfig):
 
 
 @dataclass(frozen=True)
-class PrivilegedVariant:
-    """What distinguishes the four methods: how z is told in training and where it comes from later."""
+class PrivilegedVariant(MRPLVariant):
+    """What distinguishes the privileged methods: how z is told in training and where it comes from
+    later (the residual SAC of MRPL underneath; recipe and demonstration use are the registration's)."""
 
-    recipe: str
-    blurred: bool
-    use_demonstration: bool
-    adaptation: Adaptation
-
-
-VARIANTS: dict[str, PrivilegedVariant] = {
-    "mrpl-privileged": PrivilegedVariant("mrpl-privileged", True, True, "encoder"),
-    "mrpl-privileged-nodemo": PrivilegedVariant("mrpl-privileged", True, False, "encoder"),
-    "oracle-demo": PrivilegedVariant("mrpl-privileged", True, True, "demo-estimate"),
-    "oracle-trials": PrivilegedVariant("mrpl-privileged", True, True, "trials-estimate"),
-    "oracle": PrivilegedVariant("oracle", False, False, "truth"),
-}
+    residual: bool = True
+    blurred: bool = True
+    """Whether the z told in training is blurred (recipe ``mrpl-privileged``) or exact (``oracle``)."""
+    adaptation: Adaptation = "encoder"
+    """Where z comes from at adaptation (see the module docstring's table)."""
 
 
 _HORIZONTAL_GAIN = KP_INSERT[:2]
@@ -234,7 +229,7 @@ class PrivilegedAgent(MRPLAgent):
     training); without one, training and the ``truth`` adaptation fail with a one-line error.
     """
 
-    privileged = True
+    variant_type = PrivilegedVariant
 
     def __init__(
         self,
@@ -244,18 +239,8 @@ class PrivilegedAgent(MRPLAgent):
         seed: int = 0,
         device: str | torch.device = "cpu",
     ) -> None:
-        if variant not in VARIANTS:
-            raise KeyError(f"unknown privileged variant '{variant}' (known: {', '.join(VARIANTS)})")
-        chosen = VARIANTS[variant]
-        super().__init__(
-            config or PrivilegedConfig(),
-            seed=seed,
-            device=device,
-            variant=MRPLVariant(residual=True, use_demonstration=chosen.use_demonstration, protocol="mrpl"),
-        )
-        self.name = variant
-        self.privileged_variant = chosen
-        self.recipe = chosen.recipe
+        super().__init__(config or PrivilegedConfig(), seed=seed, device=device, variant=variant)
+        self.privileged_variant: PrivilegedVariant = self.variant
         self.demo_buffer = TaskReplay(self.config.replay_capacity)
         self._demo_lengths: dict[int, list[int]] = {}
         self._trial_sequences: dict[int, list[TrialSequence]] = {}
@@ -438,11 +423,80 @@ class PrivilegedAgent(MRPLAgent):
         }
 
 
+# Our extension and the oracle brackets, each declared once: all privileged, so their display names
+# carry the privileged mark and their curves are dashed (purples and greys, apart from the palette
+# of the paper's methods).
+registry.register(
+    "mrpl-privileged",
+    PrivilegedAgent,
+    PrivilegedConfig,
+    recipe="mrpl-privileged",
+    uses_demonstration=True,
+    privileged=True,
+    variant=PrivilegedVariant(blurred=True, adaptation="encoder"),
+    display_name="MRPL-Privileged",
+    color=(0.46, 0.17, 0.60),
+    marker="P",
+    order=70,
+)
+registry.register(
+    "mrpl-privileged-nodemo",
+    PrivilegedAgent,
+    PrivilegedConfig,
+    recipe="mrpl-privileged",
+    uses_demonstration=False,
+    privileged=True,
+    variant=PrivilegedVariant(blurred=True, adaptation="encoder"),
+    display_name="MRPL-Privileged-NoDemo",
+    color=(0.72, 0.56, 0.82),
+    marker="<",
+    order=80,
+)
+registry.register(
+    "oracle",
+    PrivilegedAgent,
+    PrivilegedConfig,
+    recipe="oracle",
+    uses_demonstration=False,
+    privileged=True,
+    variant=PrivilegedVariant(blurred=False, adaptation="truth"),
+    display_name="Oracle",
+    color=(0.35, 0.35, 0.35),
+    marker=">",
+    order=90,
+)
+registry.register(
+    "oracle-demo",
+    PrivilegedAgent,
+    PrivilegedConfig,
+    recipe="mrpl-privileged",
+    uses_demonstration=True,
+    privileged=True,
+    variant=PrivilegedVariant(blurred=True, adaptation="demo-estimate"),
+    display_name="Oracle-Demo",
+    color=(0.62, 0.62, 0.62),
+    marker="d",
+    order=100,
+)
+registry.register(
+    "oracle-trials",
+    PrivilegedAgent,
+    PrivilegedConfig,
+    recipe="mrpl-privileged",
+    uses_demonstration=True,
+    privileged=True,
+    variant=PrivilegedVariant(blurred=True, adaptation="trials-estimate"),
+    display_name="Oracle-Trials",
+    color=(0.50, 0.50, 0.50),
+    marker="X",
+    order=110,
+)
+
 __all__ = [
     "LATENT_UNIT",
     "PrivilegedAdapter",
     "PrivilegedAgent",
     "PrivilegedConfig",
-    "VARIANTS",
+    "PrivilegedVariant",
     "shift_rows",
 ]

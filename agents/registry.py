@@ -1,16 +1,19 @@
-"""The method registry: one name -> (factory, config class, recipe), for built-ins and users alike.
+"""The method registry: one registration per method, for built-ins and users alike.
+
+A method is declared once, by one ``register(...)`` call in the module that defines its class: its
+factory, config class, recipe, flags (trains, uses_demonstration, privileged) and how figures and
+tables show it (display name, colour, marker, line style, listing order). That registration
+(:class:`MethodInfo`) is the one source the runner, the analysis and the figures read, without
+building an agent. The built-in modules (``BUILTIN_MODULES``) are imported once, at the end of this
+module, and register themselves; a user's module registers its methods the same way, imported with
+``--import`` (see ``docs/adding_a_method.md``). A factory or config class may also be given as a
+``"module:attribute"`` string, imported on first use, so that a user method whose dependencies fail
+to import breaks only itself.
 
 ``make(name, seed=0, device="cpu", **config)`` validates the config overrides against the method's
 frozen config dataclass (unknown fields and values of the wrong type fail with a one-line error
-naming the field), builds the config and calls the factory. Built-in methods are registered by
-module path and imported on first use, so a method whose dependencies fail to import (e.g. MAML)
-breaks only itself. ``register`` is the same call a user makes from their own code; see
-``docs/adding_a_method.md``.
-
-A registration is the one source of what the runner and the analysis need to know about a method
-without building it (:class:`MethodInfo`): its recipe, whether it trains, whether its adapter reads
-the demonstration, whether it uses privileged simulator knowledge, and its display name.
-``make`` checks that the agent it builds agrees with its registration.
+naming the field), builds the config, calls the factory and sets the registration's name, recipe
+and flags on the agent it returns.
 """
 
 from __future__ import annotations
@@ -27,12 +30,19 @@ from agents.typecheck import build
 from tasks.runtime import DEFAULT_RUNTIME
 
 Factory = Callable[..., Agent]
-"""``factory(config, *, seed: int, device: str) -> Agent``."""
+"""``factory(config, *, seed: int, device: str) -> Agent`` (plus ``variant=name`` for a method
+registered with a ``variant``)."""
+Color = str | tuple[float, float, float]
+"""A matplotlib colour: a hex string or an RGB triple in [0, 1]."""
+
+FLAGS = ("trains", "uses_demonstration", "privileged")
+"""The flags a registration declares and ``make`` sets on every agent it builds."""
 
 
 @dataclass(frozen=True)
 class MethodInfo:
-    """What a method's registration declares (readable without building an agent or importing torch)."""
+    """What a method's registration declares: everything the runner and the analysis need to know
+    about it without building an agent."""
 
     name: str
     recipe: str
@@ -44,7 +54,21 @@ class MethodInfo:
     privileged: bool
     """Whether the method is handed simulator knowledge a real robot lacks (a ``tasks.suites.TaskOracle``)."""
     display_name: str
-    """The name figures and tables show; privileged methods carry a marker in it."""
+    """The name figures and tables show; privileged methods carry ``PRIVILEGED_MARK`` in it."""
+    color: Color | None
+    """Its colour in every figure (None: the analysis picks one from the name)."""
+    marker: str | None
+    """Its matplotlib marker in every figure (None: the analysis's default)."""
+    line_style: str
+    """Its matplotlib line style: dashed for privileged methods unless given."""
+    order: int | None
+    """Where legends and tables list it (lowest first); None: after the ordered ones, by name."""
+    variant: Any
+    """Class-specific settings that make this method out of a class serving several (e.g.
+    ``agents.mrpl.MRPLVariant``); None for a class that is one method. The factory of a method with
+    a variant is called with ``variant=name`` and reads it back with :func:`info`."""
+    builtin: bool
+    """Registered by one of ``BUILTIN_MODULES`` (the paper's methods and ours), not by a user."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +84,9 @@ NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]*")
 ``..``, no upper case (two names that differ only in case would share a folder on some disks)."""
 PRIVILEGED_MARK = " [privileged]"
 """Appended to the display name of every privileged method, so no figure or table hides it."""
+BUILTIN_MODULES = ("agents.mrpl", "agents.privileged", "agents.maml", "agents.baselines")
+"""The modules whose import registers the built-in methods (each next to its class)."""
+_loading_builtins = False
 
 
 def _resolve(ref: Any, name: str, what: str) -> Any:
@@ -74,36 +101,33 @@ def _resolve(ref: Any, name: str, what: str) -> Any:
         ) from err
 
 
-def _declared(factory: Factory | str, flag: str, given: bool | None, default: bool) -> bool:
-    """A flag as given, else the factory's class attribute when the factory is a class, else ``default``."""
-    if given is not None:
-        return bool(given)
-    if isinstance(factory, type):
-        return bool(getattr(factory, flag, default))
-    return default
-
-
 def register(
     name: str,
     factory: Factory | str,
     config_cls: type | str,
     recipe: str | None = None,
     *,
-    trains: bool | None = None,
-    uses_demonstration: bool | None = None,
-    privileged: bool | None = None,
+    trains: bool = True,
+    uses_demonstration: bool = False,
+    privileged: bool = False,
     display_name: str | None = None,
+    color: Color | None = None,
+    marker: str | None = None,
+    line_style: str | None = None,
+    order: int | None = None,
+    variant: Any = None,
     overwrite: bool = False,
 ) -> None:
-    """Register a method under ``name``.
+    """Register a method under ``name``: the one place it is declared.
 
-    ``factory(config, seed=..., device=...)`` returns an ``agents.interface.Agent``; ``config_cls``
-    is a frozen dataclass whose every field has a default (``make`` builds it from overrides);
-    ``recipe`` names the trained model the method uses (default: ``name``); methods with the same
-    recipe must accept each other's ``state_dict``. Either may be a ``"module:attribute"`` string,
-    imported on first use. ``trains``, ``uses_demonstration`` and ``privileged`` default to the
-    factory's class attributes when it is a class (else True, False, False); ``display_name``
-    defaults to ``name``. Re-registering a name needs ``overwrite=True``.
+    ``factory(config, seed=..., device=...)`` returns an ``agents.interface.Agent`` (with a
+    ``variant``, it is also passed ``variant=name``); ``config_cls`` is a frozen dataclass whose
+    every field has a default (``make`` builds it from overrides); ``recipe`` names the trained
+    model the method uses (default: ``name``); methods with the same recipe must accept each
+    other's ``state_dict``. Either may be a ``"module:attribute"`` string, imported on first use.
+    ``display_name`` defaults to ``name`` and gets ``PRIVILEGED_MARK`` when ``privileged``;
+    ``line_style`` defaults to dashed for privileged methods, solid otherwise. Re-registering a
+    name needs ``overwrite=True``.
     """
     if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
         raise ValueError(
@@ -116,17 +140,22 @@ def register(
         raise TypeError(f"method '{name}': factory must be callable or 'module:attribute', got {factory!r}")
     if not isinstance(config_cls, str) and not dataclasses.is_dataclass(config_cls):
         raise TypeError(f"method '{name}': config_cls must be a dataclass, got {config_cls!r}")
-    is_privileged = _declared(factory, "privileged", privileged, False)
     shown = display_name or name
-    if is_privileged and not shown.endswith(PRIVILEGED_MARK):
+    if privileged and not shown.endswith(PRIVILEGED_MARK):
         shown += PRIVILEGED_MARK
     info = MethodInfo(
         name=name,
         recipe=recipe or name,
-        trains=_declared(factory, "trains", trains, True),
-        uses_demonstration=_declared(factory, "uses_demonstration", uses_demonstration, False),
-        privileged=is_privileged,
+        trains=bool(trains),
+        uses_demonstration=bool(uses_demonstration),
+        privileged=bool(privileged),
         display_name=shown,
+        color=color,
+        marker=marker,
+        line_style=line_style or ("--" if privileged else "-"),
+        order=order,
+        variant=variant,
+        builtin=_loading_builtins,
     )
     _REGISTRY[name] = _Entry(factory, config_cls, info)
 
@@ -176,92 +205,58 @@ def build_config(name: str, **overrides: Any) -> Any:
 
 
 def make(name: str, seed: int = 0, device: str = DEFAULT_RUNTIME.device, **config: Any) -> Agent:
-    """A fresh agent of method ``name`` with config overrides ``config``."""
+    """A fresh agent of method ``name`` with config overrides ``config``.
+
+    The agent gets the registration's ``name``, ``recipe`` and flags as attributes: the runner
+    reads them there, and the class declares none of its own (one that does, and disagrees, is
+    refused, since the registration is the method's one declaration).
+    """
     entry = _entry(name)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"make('{name}'): seed must be a non-negative integer, got {seed!r}")
     cfg = build_config(name, **config)
     factory = _resolve(entry.factory, name, "factory")
-    agent = factory(cfg, seed=seed, device=device)
+    declared = entry.info
+    variant = {} if declared.variant is None else {"variant": name}
+    agent = factory(cfg, seed=seed, device=device, **variant)
     if not isinstance(agent, Agent):
         raise TypeError(f"method '{name}': factory returned {type(agent).__name__}, not an agents.Agent")
-    declared = entry.info
-    if getattr(agent, "recipe", declared.recipe) != declared.recipe:
-        raise ValueError(
-            f"method '{name}': agent says recipe '{agent.recipe}', registry says '{declared.recipe}'"
-        )
-    for flag in ("trains", "uses_demonstration", "privileged"):
-        if bool(getattr(agent, flag, False)) != getattr(declared, flag):
+    for flag in FLAGS:
+        own = getattr(type(agent), flag, None)
+        if own is not None and bool(own) != getattr(declared, flag):
             raise ValueError(
-                f"method '{name}': agent says {flag}={bool(getattr(agent, flag, False))}, "
-                f"its registration says {getattr(declared, flag)} (pass {flag}= to register)"
+                f"method '{name}': its class says {flag}={bool(own)}, its registration says "
+                f"{getattr(declared, flag)} (declare {flag}= in register only)"
             )
+        setattr(agent, flag, getattr(declared, flag))
     agent.name = name
     agent.recipe = declared.recipe
     return agent
 
 
-def _variant_factory(module: str, cls: str, variant: str) -> Factory:
-    """A factory for one variant of a multi-method agent class, imported only when called."""
-
-    def factory(config: Any, *, seed: int, device: str) -> Agent:
-        agent_cls = getattr(importlib.import_module(module), cls)
-        return agent_cls(config, variant=variant, seed=seed, device=device)
-
-    return factory
+def builtin_names() -> list[str]:
+    """The built-in methods in the order legends and tables list them."""
+    return listing_order(n for n in names() if info(n).builtin)
 
 
-BUILTINS: tuple[tuple[str, str, bool, bool, bool, str], ...] = (
-    # name, recipe, trains, uses_demonstration, privileged, display name
-    ("mrpl", "mrpl", True, True, False, "MRPL"),
-    ("mrpl-noresi", "mrpl-noresi", True, True, False, "MRPL-NoResi"),
-    ("mrpl-nodemo", "mrpl", True, False, False, "MRPL-NoDemo"),
-    ("mrpl-demo-aim", "mrpl", True, True, False, "MRPL-DemoAim"),
-    ("mrpl-noresi-nodemo", "mrpl-noresi", True, False, False, "MRPL-NoResi-NoDemo"),
-    ("pearl", "mrpl-noresi", True, False, False, "PEARL"),
-    ("mrpl-privileged", "mrpl-privileged", True, True, True, "MRPL-Privileged"),
-    ("mrpl-privileged-nodemo", "mrpl-privileged", True, False, True, "MRPL-Privileged-NoDemo"),
-    ("oracle", "oracle", True, False, True, "Oracle"),
-    ("oracle-demo", "mrpl-privileged", True, True, True, "Oracle-Demo"),
-    ("oracle-trials", "mrpl-privileged", True, True, True, "Oracle-Trials"),
-    ("maml", "maml", True, False, False, "MAML"),
-    ("random-search", "random-search", False, False, False, "Random search"),
-    ("he-ng", "he-ng", False, False, False, "HE-NG"),
-    ("he-dg", "he-dg", False, True, False, "HE-DG"),
-    ("true-aim", "true-aim", False, False, True, "True-hole aim"),
-)
-"""The built-in methods in the order legends and tables list them, with what each declares."""
-
-_BUILTIN_CLASSES: dict[str, tuple[str, str]] = {
-    "mrpl": ("agents.mrpl:MRPLAgent", "agents.mrpl:MRPLConfig"),
-    "mrpl-noresi": ("agents.mrpl:MRPLAgent", "agents.mrpl:MRPLConfig"),
-    "mrpl-privileged": ("agents.privileged:PrivilegedAgent", "agents.privileged:PrivilegedConfig"),
-    "oracle": ("agents.privileged:PrivilegedAgent", "agents.privileged:PrivilegedConfig"),
-    "maml": ("agents.maml:MAMLAgent", "agents.maml:MAMLConfig"),
-    "random-search": ("agents.baselines:RandomSearchAgent", "agents.baselines:RandomSearchConfig"),
-    "he-ng": ("agents.baselines:HENGAgent", "agents.baselines:HandEngineeredConfig"),
-    "he-dg": ("agents.baselines:HEDGAgent", "agents.baselines:HandEngineeredConfig"),
-    "true-aim": ("agents.baselines:TrueAimAgent", "agents.baselines:HandEngineeredConfig"),
-}
-"""Per recipe: the agent class and its config class (variants of one class share one recipe's class)."""
+def listing_order(methods: Any) -> list[str]:
+    """``methods`` in listing order: registered ones by their ``order``, then the rest by name."""
+    unique = set(methods)
+    ordered = sorted(
+        (m for m in unique if m in _REGISTRY and info(m).order is not None), key=lambda m: (info(m).order, m)
+    )
+    return ordered + sorted(unique - set(ordered))
 
 
-def _register_builtins() -> None:
-    for name, recipe, trains, demo, privileged, shown in BUILTINS:
-        agent_ref, config_ref = _BUILTIN_CLASSES[recipe]
-        module, _, cls = agent_ref.partition(":")
-        variants = cls in ("MRPLAgent", "PrivilegedAgent")
-        factory = _variant_factory(module, cls, name) if variants else agent_ref
-        register(
-            name,
-            factory,
-            config_ref,
-            recipe=recipe,
-            trains=trains,
-            uses_demonstration=demo,
-            privileged=privileged,
-            display_name=shown,
-        )
+def _load_builtins() -> None:
+    """Import the built-in modules once; each registers the methods of the classes it defines."""
+    global _loading_builtins
+    _loading_builtins = True
+    try:
+        for module in BUILTIN_MODULES:
+            importlib.import_module(module)
+    finally:
+        _loading_builtins = False
 
 
-_register_builtins()
+_load_builtins()

@@ -8,7 +8,7 @@ which process ran the cell, on what ran before it, or on whether it was interrup
 
 Recipe owners (``mrpl``, ``mrpl-noresi``, ``maml``, ...) train on the training tasks of a suite that
 trains (``sim``, ``sim-tasknoise``) for ``iterations`` iterations of Algorithm 1, evaluate every
-protocol that shares the recipe every ``eval_every`` iterations, and checkpoint every
+method that shares the recipe every ``eval_every`` iterations, and checkpoint every
 ``checkpoint_every``; a killed run restarts from the newest good checkpoint, whose training rows
 travel inside it. Every other method loads the final checkpoint of its owner's cell on the suite
 that trains its models, and ``pegs14`` cells load the ``sim`` model without further training (as
@@ -186,18 +186,18 @@ class CellRunner:
         return rows, agent.state_dict()
 
     def evaluate(self, agent, test_suite, iteration: int, env_steps: int, seed: int) -> list[tuple]:
-        """Periodic evaluation: every protocol of the recipe, a short adaptation per test task,
+        """Periodic evaluation: every evaluated method of the recipe, a short adaptation per test task,
         the last trial's return and success (train.csv rows)."""
         self.progress(phase="evaluate", iteration=iteration, env_steps=env_steps)
         state = agent.state_dict()
         rows = []
         tasks = list(test_suite.task_ids)[: self.run.eval_tasks]
-        for method in sorted(self.spec.protocols):
+        for method in sorted(self.spec.evaluated):
             evaluator = make_agent(
                 method,
                 evaluation_agent_seed(seed, method),
                 self.run.device,
-                self.spec.protocols[method],
+                self.spec.evaluated[method],
                 state,
                 (test_suite,),
             )

@@ -36,8 +36,9 @@ class CellSpec:
     """The recipe whose trained model this cell uses; None for methods that learn nothing."""
     trains: bool
     """True in the ``sim`` cell of a recipe's owner: the one cell that meta-trains the recipe."""
-    protocols: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """Owner cells: every method sharing the recipe, with its config, for periodic evaluation."""
+    evaluated: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Owner cells: the evaluated methods of the recipe (every method sharing it), each with its
+    config, for periodic evaluation during training."""
     owner: CellId | None = None
     """The cell whose final checkpoint this cell loads (None for owners and baselines)."""
     config: dict[str, Any] = field(default_factory=dict)

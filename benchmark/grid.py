@@ -25,8 +25,9 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
 @dataclass(frozen=True)
-class MethodInfo:
-    """What the grid needs to know about a method: its resolved config and the recipe it uses."""
+class PlannedMethod:
+    """A method as one profile runs it: its resolved config and the trained model it uses (what
+    the method *is* comes from its registration, ``agents.registry.MethodInfo``)."""
 
     name: str
     config: dict[str, Any]
@@ -34,7 +35,7 @@ class MethodInfo:
     """None for methods that train nothing (their cells need no trained model)."""
 
 
-def method_info(profile: Profile, method: str) -> MethodInfo:
+def planned_method(profile: Profile, method: str) -> PlannedMethod:
     """The method's resolved config and, if its registration says it trains, its recipe."""
     from agents import registry
 
@@ -45,7 +46,7 @@ def method_info(profile: Profile, method: str) -> MethodInfo:
         from agents.precision import resolve_amp
 
         config["amp_bf16"] = resolve_amp(None, profile.run.device)
-    return MethodInfo(method, config, declared.recipe if declared.trains else None)
+    return PlannedMethod(method, config, declared.recipe if declared.trains else None)
 
 
 def code_version() -> dict[str, Any]:
@@ -87,11 +88,11 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         raise ConfigError(str(err)) from None
     suites, methods = check_names(profile)
     run = profile.run
-    infos: dict[str, MethodInfo] = {}
+    infos: dict[str, PlannedMethod] = {}
 
-    def info(method: str) -> MethodInfo:
+    def info(method: str) -> PlannedMethod:
         if method not in infos:
-            infos[method] = method_info(profile, method)
+            infos[method] = planned_method(profile, method)
         return infos[method]
 
     from agents import registry
@@ -131,9 +132,9 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         trains = recipe is not None and trained_on == cell.suite and cell.method == recipe
         if recipe is not None and not trains and info(recipe).recipe != recipe:
             raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which no method trains")
-        protocols = {}
-        if trains:
-            protocols = {m: info(m).config for m in registry.names() if info(m).recipe == recipe}
+        evaluated = {}
+        if trains:  # every method of the recipe, evaluated periodically while it trains
+            evaluated = {m: info(m).config for m in registry.names() if info(m).recipe == recipe}
         config = cell_config(cell, run, method.config, recipe, info(recipe).config if recipe else None)
         specs.append(
             CellSpec(
@@ -143,7 +144,7 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
                 method_config=method.config,
                 recipe=recipe,
                 trains=trains,
-                protocols=protocols,
+                evaluated=evaluated,
                 config=config,
                 code=code,
                 owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed),

@@ -208,7 +208,7 @@ _SEPARATE: dict[type, bool] = {}
 
 
 def _separate_sims(stepper: Stepper) -> bool:
-    """``isinstance(stepper, SeparateSims)``, cached per class (the protocol check costs ~10 us a step)."""
+    """``isinstance(stepper, SeparateSims)``, cached per class (that isinstance check costs ~10 us a step)."""
     cls = type(stepper)
     known = _SEPARATE.get(cls)
     if known is None:

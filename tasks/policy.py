@@ -1,8 +1,8 @@
 """What the tasks need to know of a policy: a batched, step-aware map from states to displacements.
 
 Everything that acts on a task -- the hand-engineered controller, the expert, random search, MRPL's
-residual policy, MAML's Gaussian policy -- implements this protocol, so one rollout loop serves
-them all and can step many episodes at once.
+residual policy, MAML's Gaussian policy -- implements this interface (a ``typing.Protocol``), so
+one rollout loop serves them all and can step many episodes at once.
 """
 
 from __future__ import annotations

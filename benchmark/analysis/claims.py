@@ -593,7 +593,7 @@ METHOD_READINGS: dict[str, str] = {
 
 
 def as_method_reading(results: Results, method: str) -> Results:
-    """``results`` with the rows of ``method`` standing in for MRPL's (train.csv protocol rows and
+    """``results`` with the rows of ``method`` standing in for MRPL's (train.csv evaluation rows and
     adaptation rows), so that every claim about MRPL can be checked under the authors' evaluation path."""
     if method == "mrpl":
         return results

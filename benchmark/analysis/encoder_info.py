@@ -5,7 +5,7 @@ The runner logs, at every periodic evaluation of a recipe with a TEN, the measur
 of a linear read-out of the posterior mean after the demonstration, the error of what the
 demonstration itself reveals, the mean KL and the posterior's mean std. This figure draws them
 against meta-training env steps, one curve per recipe and seed, one row of panels per training
-suite, and a last panel with the zero-trial success of the recipe's protocols at the same
+suite, and a last panel with the zero-trial success of the recipe's evaluated methods at the same
 evaluations (train.csv ``eval_success``: the last of ``eval_trials`` trials, the zero-trial when a
 profile evaluates one trial, as ``long`` does). The CSV holds every point drawn.
 """
@@ -63,10 +63,10 @@ def figure(results: Results, out_dir: Path) -> list[Path]:
         "the posterior mean after the demonstration (fitted on the training tasks, scored on the test "
         "tasks) predicting the true goal offset, the error of what the demonstration's last state reveals "
         "(HE-DG's aim; grey), the mean KL to the prior and the posterior's mean std; last panel: eval "
-        "success of the recipe's protocols on the test tasks (the zero-trial when eval_trials = 1). One "
-        "line per recipe (or protocol) and seed (line style). Iteration 0 is the untrained encoder: the "
-        "read-out of random features of the demonstration. The encoder of recipe MRPL-NoResi is the one "
-        "PEARL and MRPL-NoResi adapt with."
+        "success of the recipe's evaluated methods on the test tasks (the zero-trial when eval_trials = 1). "
+        "One line per recipe (or evaluated method) and seed (line style). Iteration 0 is the untrained "
+        "encoder: the read-out of random features of the demonstration. The encoder of recipe MRPL-NoResi "
+        "is the one PEARL and MRPL-NoResi adapt with."
     )
     with _style():
         fig = Figure(figsize=(17, 3.4 * len(suites) + 0.6), layout="constrained")

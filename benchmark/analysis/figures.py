@@ -28,7 +28,7 @@ from benchmark.analysis.methods import (
     PEGS14,
     color,
     display_name,
-    is_privileged,
+    line_style,
     marker,
     sort_methods,
 )
@@ -99,7 +99,7 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: b
             ax=ax,
             color=color(method),
             label=display_name(method),
-            linestyle="--" if is_privileged(method) else "-",
+            linestyle=line_style(method),
             marker=marker(method) if few else None,
             markersize=4,
             markeredgewidth=0,

@@ -1,8 +1,10 @@
 """What the analysis needs to know about each method and suite: display names, colours, demonstrations.
 
-Names, display names, demonstration use and the privileged flag come from the method registry
-(``agents.registry``, which builds no agent and imports no torch), suite names and peg labels from
-``tasks``: this module only adds what is the analysis's own (colours, markers, orders of groups).
+Everything about a method -- its display name (marked when privileged), colour, marker, line style,
+listing order, demonstration use and privileged flag -- comes from its one registration
+(``agents.registry``, filled by the modules that define the methods); suite names and peg labels
+come from ``tasks``. This module only adds what is the analysis's own: the fallbacks for a method
+that declares no colour or marker, and the peg groups.
 """
 
 from __future__ import annotations
@@ -10,12 +12,13 @@ from __future__ import annotations
 import warnings
 
 import seaborn as sns
+from matplotlib.colors import to_rgb
 
 from agents import registry
 from tasks import pegs
 from tasks import suites as task_suites
 
-METHODS: tuple[str, ...] = tuple(entry[0] for entry in registry.BUILTINS)
+METHODS: tuple[str, ...] = tuple(registry.builtin_names())
 """Every built-in method, in the order legends and tables list them."""
 
 PRIVILEGED: tuple[str, ...] = tuple(m for m in METHODS if registry.info(m).privileged)
@@ -35,52 +38,44 @@ PEG_READINGS: dict[str, str] = {
 PEGS_2MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-2"))
 PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
 
-_PALETTE = sns.color_palette("colorblind", 10)
-_PALETTE_INDEX = {
-    "mrpl": 0, "mrpl-noresi": 2, "mrpl-nodemo": 9, "mrpl-demo-aim": 5, "mrpl-noresi-nodemo": 6,
-    "pearl": 3, "maml": 4, "random-search": 8, "he-ng": 7, "he-dg": 1,
-}  # fmt: skip
-COLORS: dict[str, tuple[float, float, float]] = {m: _PALETTE[i] for m, i in _PALETTE_INDEX.items()}
-COLORS["random-search"] = (0.15, 0.15, 0.15)  # the palette's tan is too close to HE-DG's orange
-# Privileged reference rows: shades of purple and grey, apart from the palette above.
-COLORS.update(
-    {
-        "mrpl-privileged": (0.46, 0.17, 0.60),
-        "mrpl-privileged-nodemo": (0.72, 0.56, 0.82),
-        "oracle": (0.35, 0.35, 0.35),
-        "oracle-demo": (0.62, 0.62, 0.62),
-        "oracle-trials": (0.50, 0.50, 0.50),
-        "true-aim": (0.27, 0.12, 0.38),
-    }
-)
-"""A fixed colour per method (colour-blind safe), the same in every figure."""
+_DEFAULT_MARKER = "o"
 
-_MARKER_SHAPES = "osD^vpP<>dX*hH8+x|_"
-if len(_MARKER_SHAPES) < len(METHODS):
-    raise RuntimeError(f"{len(METHODS)} built-in methods but {len(_MARKER_SHAPES)} marker shapes: add shapes")
-MARKERS: dict[str, str] = dict(zip(METHODS, _MARKER_SHAPES, strict=False))
-"""A marker per method too, so curves stay apart in greyscale print."""
+
+def _declared(method: str) -> registry.MethodInfo | None:
+    return registry.info(method) if method in registry.names() else None
 
 
 def display_name(method: str) -> str:
     """The name figures and tables show (the paper's, marked when privileged); unregistered: the name."""
-    return registry.info(method).display_name if method in registry.names() else method
+    declared = _declared(method)
+    return declared.display_name if declared else method
 
 
 def is_privileged(method: str) -> bool:
-    return method in registry.names() and registry.info(method).privileged
+    declared = _declared(method)
+    return bool(declared and declared.privileged)
 
 
 def color(method: str) -> tuple[float, float, float]:
-    """A fixed colour per method, so a method looks the same in every figure."""
-    if method in COLORS:
-        return COLORS[method]
+    """The method's registered colour, so a method looks the same in every figure; a method that
+    declares none gets one of seaborn's dark palette, fixed by its name."""
+    declared = _declared(method)
+    if declared is not None and declared.color is not None:
+        return to_rgb(declared.color)
     extra = sns.color_palette("dark", 10)
     return extra[sum(method.encode()) % len(extra)]
 
 
 def marker(method: str) -> str:
-    return MARKERS.get(method, "o")
+    """The method's registered marker (curves stay apart in greyscale print), else a circle."""
+    declared = _declared(method)
+    return declared.marker if declared is not None and declared.marker is not None else _DEFAULT_MARKER
+
+
+def line_style(method: str) -> str:
+    """The method's registered line style (dashed for privileged methods); solid when unregistered."""
+    declared = _declared(method)
+    return declared.line_style if declared is not None else "-"
 
 
 def demonstrations_used(method: str) -> int:
@@ -96,6 +91,6 @@ def demonstrations_used(method: str) -> int:
 
 
 def sort_methods(methods) -> list[str]:
-    """Methods in the paper's order, unknown ones after them alphabetically."""
-    known = [m for m in METHODS if m in set(methods)]
-    return known + sorted(set(methods) - set(METHODS))
+    """Methods in their registered listing order (the paper's for the built-ins), the others after
+    them alphabetically."""
+    return registry.listing_order(methods)

@@ -1,4 +1,5 @@
-"""The method registry: names, recipes, config validation, user registration, the docs example."""
+"""The method registry: names, recipes, config validation, user registration, the docs example, and
+each built-in method declared in exactly one place (its registration, next to its class)."""
 
 from __future__ import annotations
 
@@ -176,5 +177,143 @@ def test_the_documented_registration_example_runs_end_to_end() -> None:
 def test_docs_page_has_the_same_example() -> None:
     page = Path(__file__).resolve().parents[2] / "docs" / "adding_a_method.md"
     text = page.read_text()
-    assert 'agents.register("nudge", NudgeAgent, NudgeConfig)' in text
+    assert _example_code().strip().replace('\\"', '"') in text
     assert re.search(r"recipe", text)
+
+
+def test_a_registration_declares_the_flags_and_how_figures_show_it() -> None:
+    name = "flags-test-method"
+    agents.register(name, "agents.baselines:HENGAgent", "agents.baselines:HandEngineeredConfig")
+    agents.register(
+        "flags-test-privileged",
+        "agents.baselines:HENGAgent",
+        "agents.baselines:HandEngineeredConfig",
+        recipe="he-ng",
+        trains=False,
+        uses_demonstration=True,
+        privileged=True,
+        display_name="Shown",
+        color="#123456",
+        marker="x",
+        order=5,
+    )
+    try:
+        plain, marked = registry.info(name), registry.info("flags-test-privileged")
+        assert (plain.recipe, plain.trains, plain.uses_demonstration, plain.privileged) == (
+            name,
+            True,
+            False,
+            False,
+        )
+        assert plain.display_name == name and plain.line_style == "-" and plain.color is None
+        assert not plain.builtin and plain.order is None
+        assert marked.display_name == "Shown" + registry.PRIVILEGED_MARK and marked.line_style == "--"
+        assert (marked.color, marked.marker, marked.order) == ("#123456", "x", 5)
+        agent = agents.make("flags-test-privileged")
+        assert (agent.name, agent.recipe, agent.trains, agent.uses_demonstration, agent.privileged) == (
+            "flags-test-privileged",
+            "he-ng",
+            False,
+            True,
+            True,
+        )
+        # listing order: ordered methods first (order 5 before mrpl's), the rest by name
+        assert registry.listing_order([name, "mrpl", "flags-test-privileged", "zz"]) == [
+            "flags-test-privileged",
+            "mrpl",
+            name,
+            "zz",
+        ]
+        assert name not in registry.builtin_names()
+    finally:
+        registry._REGISTRY.pop(name, None)
+        registry._REGISTRY.pop("flags-test-privileged", None)
+
+
+def test_a_class_that_declares_a_flag_against_its_registration_is_refused() -> None:
+    from agents.baselines import HENGAgent
+
+    class Claims(HENGAgent):
+        uses_demonstration = True
+
+    agents.register("claims-test", Claims, dataclasses.make_dataclass("E", [], frozen=True))
+    try:
+        with pytest.raises(ValueError, match="uses_demonstration.*declare uses_demonstration= in register"):
+            agents.make("claims-test")
+    finally:
+        registry._REGISTRY.pop("claims-test", None)
+
+
+def test_a_variant_name_of_another_class_is_refused() -> None:
+    from agents.mrpl import MRPLAgent
+    from agents.privileged import PrivilegedAgent
+
+    with pytest.raises(KeyError, match="not registered as a variant of MRPLAgent"):
+        MRPLAgent(variant="oracle")
+    with pytest.raises(KeyError, match="not registered as a variant of PrivilegedAgent"):
+        PrivilegedAgent(variant="pearl")
+    with pytest.raises(KeyError, match="unknown method"):
+        MRPLAgent(variant="nope")
+
+
+# --- each built-in method declared once --------------------------------------------------------------
+
+REPO = Path(__file__).resolve().parents[2]
+FLAG_ATTRIBUTES = ("recipe", "trains", "uses_demonstration", "privileged", "display_name", "color")
+
+
+def _sources() -> list[Path]:
+    """The package code where a method could be declared: agents/ and benchmark/ (not profiles, tests)."""
+    return sorted(p for d in ("agents", "benchmark") for p in (REPO / d).rglob("*.py"))
+
+
+def _register_calls(tree: ast.AST) -> list[ast.Call]:
+    def is_register(func: ast.expr) -> bool:
+        return (isinstance(func, ast.Name) and func.id == "register") or (
+            isinstance(func, ast.Attribute) and func.attr == "register"
+        )
+
+    return [n for n in ast.walk(tree) if isinstance(n, ast.Call) and is_register(n.func)]
+
+
+def test_each_builtin_method_is_declared_in_exactly_one_registration_next_to_its_class() -> None:
+    builtins = registry.builtin_names()
+    assert len(builtins) == 16 and set(BUILTINS) <= set(builtins)
+    where: dict[str, list[str]] = {}
+    for path in _sources():
+        tree = ast.parse(path.read_text())
+        classes = {n.name for n in ast.walk(tree) if isinstance(n, ast.ClassDef)}
+        for call in _register_calls(tree):
+            first = call.args[0] if call.args else None
+            if isinstance(first, ast.Constant) and first.value in builtins:
+                where.setdefault(first.value, []).append(str(path.relative_to(REPO)))
+                factory = call.args[1]
+                assert isinstance(factory, ast.Name) and factory.id in classes, (
+                    f"{first.value}: registered in {path.name}, which does not define its class"
+                )
+    for name in builtins:
+        assert len(where.get(name, [])) == 1, f"{name} is registered in {where.get(name)}"
+        module = where[name][0].removesuffix(".py").replace("/", ".")
+        assert module in registry.BUILTIN_MODULES
+        assert registry._entry(name).factory.__module__ == module
+
+
+def test_no_class_or_table_declares_a_methods_flags_outside_its_registration() -> None:
+    builtins = set(registry.builtin_names())
+    for path in _sources():
+        tree = ast.parse(path.read_text())
+        for cls in (n for n in ast.walk(tree) if isinstance(n, ast.ClassDef)):
+            for node in cls.body:
+                if not isinstance(node, ast.Assign | ast.AnnAssign) or node.value is None:
+                    continue
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                named = {t.id for t in targets if isinstance(t, ast.Name)}
+                assert not named & set(FLAG_ATTRIBUTES), (
+                    f"{path.name}: class {cls.name} declares {named & set(FLAG_ATTRIBUTES)}; "
+                    f"a method's flags belong in its registration"
+                )
+        # A per-method table (names, colours, flags) covers many methods; a few named methods with
+        # something of a figure's or a claim's own (the two readings of MRPL) are not declarations.
+        for table in (n for n in ast.walk(tree) if isinstance(n, ast.Dict)):
+            keyed = {k.value for k in table.keys if isinstance(k, ast.Constant) and k.value in builtins}
+            assert len(keyed) < 4, f"{path.name}: a table keyed by method names {sorted(keyed)}"

@@ -71,8 +71,10 @@ def test_demonstration_counts_match_the_agents():
 
 
 def test_display_names_and_colours_cover_every_method():
-    assert len(set(methods.COLORS.values())) == len(methods.COLORS) == len(methods.METHODS)
-    assert len(set(methods.MARKERS.values())) == len(methods.METHODS)
+    assert len({methods.color(m) for m in methods.METHODS}) == len(methods.METHODS)
+    assert len({methods.marker(m) for m in methods.METHODS}) == len(methods.METHODS)
+    for name in methods.METHODS:
+        assert methods.line_style(name) == ("--" if methods.is_privileged(name) else "-"), name
     for name in methods.PRIVILEGED:
         assert "privileged" in methods.display_name(name).lower(), name
     assert {"oracle", "oracle-demo", "mrpl-privileged", "mrpl-privileged-nodemo"} <= set(methods.PRIVILEGED)

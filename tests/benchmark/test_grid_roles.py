@@ -22,7 +22,7 @@ def test_each_suite_trains_its_own_models_and_pegs14_loads_sims(tmp_path):
     assert cells["pegs14/mrpl-privileged/seed=0"].owner == CellId("sim", "mrpl-privileged", 0)
     assert not cells["pegs14/mrpl/seed=0"].trains and cells["sim/mrpl/seed=0"].trains
     assert "sim-tasknoise/maml/seed=0" not in cells  # the smoke profile's skip list
-    assert set(cells["sim/mrpl-privileged/seed=0"].protocols) == {
+    assert set(cells["sim/mrpl-privileged/seed=0"].evaluated) == {
         "mrpl-privileged",
         "mrpl-privileged-nodemo",
         "oracle-demo",

@@ -48,7 +48,7 @@ def test_grid_layout_and_shared_recipe(finished):
         "sim/mrpl-nodemo/seed=0",
         "sim/mrpl/seed=0",
     ]
-    # only the recipe owner trains; it evaluates every protocol of the recipe
+    # only the recipe owner trains; it evaluates every method of the recipe
     assert [n for n in files if n.endswith("train.csv")] == ["sim/mrpl/seed=0/train.csv"]
     train = files["sim/mrpl/seed=0/train.csv"].decode().splitlines()
     assert train[0] == "iteration,env_steps,method,task,metric,value"

@@ -140,7 +140,7 @@ def test_env_and_serial_run_episodes_agree_without_termination_at_success(name, 
 
 
 def test_a_recording_stepper_sees_every_substep_of_the_env():
-    """The executor reaches physics only through the Stepper protocol: a subclass that counts
+    """The executor reaches physics only through the Stepper interface: a subclass that counts
     ``step`` calls sees all the substeps Algorithm 3 reports."""
 
     class Counting(executor.SerialStepper):

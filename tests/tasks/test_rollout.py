@@ -1,4 +1,4 @@
-"""RolloutSampler: the Sampler protocol, batched == serial bit for bit, resumable RNG."""
+"""RolloutSampler: the Sampler interface, batched == serial bit for bit, resumable RNG."""
 
 import numpy as np
 import pytest
@@ -35,7 +35,7 @@ def test_batched_rollouts_group_pegs_whose_models_differ_only_in_bvh_size():
     assert _same(serial, batched)
 
 
-def test_sampler_protocol_task_major_order_and_env_steps():
+def test_sampler_interface_task_major_order_and_env_steps():
     s = suites.load("sim", "train")
     sampler = s.sampler(0)
     assert isinstance(sampler, Sampler)
