@@ -52,7 +52,7 @@ def cell_seed(seed: int, suite: str, method: str) -> int:
 
 
 def training_seed(seed: int, recipe: str) -> int:
-    """The seed that trains ``recipe``: that of its owner's ``sim`` cell, so all its protocols share it."""
+    """The seed that trains ``recipe``: that of its owner's ``sim`` cell, so all its methods share it."""
     return cell_seed(seed, "sim", recipe)
 
 

@@ -69,7 +69,7 @@ class RolloutSampler:
         self.threads = threads
         self.env_steps = 0
 
-    # --- Sampler protocol ------------------------------------------------------------------
+    # --- Sampler interface ------------------------------------------------------------------
     def rollouts(self, task_ids: Sequence[int], policy: Policy, episodes: int = 1) -> list[Trajectory]:
         return self._run(*self._draw(task_ids, episodes), policy)
 
