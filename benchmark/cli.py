@@ -10,7 +10,8 @@ folder: ``--profile`` names it; without it, the only one under ``--results``, el
 into ``--results``. They write beside what they read, into ``<results>/<profile>/figures/``, so
 that no command overwrites committed files unless asked: ``--out paper_figures`` regenerates the
 committed figures. ``status`` and ``render`` default to the profile last run into ``--results``
-too (else ``default``), like ``run``'s own default.
+too (else ``default``), like ``run``'s own default. These rules are the store's
+(``benchmark.store.profiles``), which the analysis and the tools resolve through too.
 """
 
 from __future__ import annotations
@@ -249,11 +250,8 @@ def parse_seeds(values: Sequence[str] | None) -> tuple[int, ...] | None:
 
 
 def _profile_source(args: argparse.Namespace) -> str:
-    """The profile a command reads: ``--profile``, else the one last run into ``--results``."""
-    if args.profile is not None:
-        return args.profile
-    last = store.last_run(args.results)
-    return last["source"] if last else DEFAULT_PROFILE
+    """The profile a command loads: ``--profile``, else the one last run into ``--results``."""
+    return store.profile_or_last_run(args.results, args.profile, DEFAULT_PROFILE)
 
 
 def _profile(args: argparse.Namespace) -> Profile:
@@ -428,10 +426,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     seed = parse_seeds([args.seed])[0]
     if args.suite not in suites.names():
         raise ConfigError(f"unknown suite {args.suite!r} (known: {', '.join(suites.names())})")
-    profile = args.profile
-    if profile is None:
-        last = store.last_run(args.results)
-        profile = last["profile"] if last else DEFAULT_PROFILE
+    profile = store.profile_or_last_run(args.results, args.profile, DEFAULT_PROFILE, "profile")
     path = render_policy(
         args.results,
         profile,
@@ -451,61 +446,6 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------------------
 # figures, table
-
-
-def profile_to_read(results: Path, profile: str | None) -> Path:
-    """The profile folder ``figures`` and ``table`` read (see the module docstring for the rule).
-
-    Without ``--profile``, a folder that is not the one last run into ``results`` (a fresh
-    clone's ``results/`` holds only ``reference/default``) is named on stderr, so that nobody
-    mistakes the figures of one profile for those of another.
-    """
-    from benchmark.analysis.frames import find_profile_dir
-
-    results = Path(results)
-    if not results.is_dir():
-        raise ConfigError(f"no results folder {results}")
-    try:
-        if profile is not None:
-            return find_profile_dir(results, profile)
-        last = store.last_run(results)
-        try:
-            chosen = find_profile_dir(results, None)
-        except ValueError as err:
-            if last is None or "several profiles" not in str(err):
-                raise
-            print(
-                f"reading {results / last['profile']}, the profile last run into {results} "
-                f"(--profile names another)",
-                file=sys.stderr,
-            )
-            return find_profile_dir(results, last["profile"])
-    except ValueError as err:  # the folder holds no (or no such) profile: the user's input
-        raise ConfigError(str(err)) from None
-    if chosen != results and (last is None or chosen != results / last["profile"]):
-        print(
-            f"reading {chosen}, the only profile folder under {results} (--profile names another)",
-            file=sys.stderr,
-        )
-    return chosen
-
-
-def check_logs(profile_dir: Path) -> None:
-    """Refuse to draw from results whose finished cells fail the checksums their markers record.
-
-    A CSV cut at a line boundary, or a config.json overwritten with garbage, still parses; only
-    the marker's hashes tell, and a damaged cell drawn into Table I would be silently wrong.
-    """
-    damaged = []
-    for folder in store.finished_cell_folders(profile_dir):
-        state = store.inspect_logs(folder)
-        if state.state != "done":
-            damaged.append(f"{folder.relative_to(profile_dir).as_posix()} ({state.reason})")
-    if damaged:
-        raise store.StoreError(
-            f"damaged results in {profile_dir}, nothing drawn: {'; '.join(damaged)}; "
-            f"rerun python -m benchmark run with the same options to recompute them"
-        )
 
 
 def check_methods_known(profile_dir: Path) -> None:
@@ -534,10 +474,10 @@ def _generate(results: Path, profile: str | None, out: Path | None, only_table: 
         raise ConfigError(f"the analysis (benchmark.analysis) is not available: {err}") from None
     from benchmark import outputs
 
-    profile_dir = profile_to_read(results, profile)
+    profile_dir = store.profile_to_read(results, profile, _report)
     out = Path(out) if out is not None else profile_dir / FIGURES_FOLDER
     store.check_writable(out, "figures")
-    check_logs(profile_dir)
+    store.verify_logs(profile_dir)
     check_methods_known(profile_dir)
     if out.is_dir() and any(not p.name.startswith(outputs.STAGING) for p in out.iterdir()):
         problem = outputs.check_set(out)

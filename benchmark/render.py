@@ -11,7 +11,6 @@ included, so that one picture tells how the insertion went.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +39,7 @@ def _trained_state(profile_dir: Path, suite_name: str, method: str, seed: int) -
     if state.state != "done":
         detail = f" ({state.reason})" if state.reason else ""
         raise ConfigError(f"no finished cell {folder}{detail}: run it first")
-    config = json.loads((folder / "config.json").read_text())
+    config = store.read_config(folder)
     recipe = config.get("recipe")
     if recipe is None:
         return None, config

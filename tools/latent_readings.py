@@ -16,7 +16,6 @@ which a run writes and the shipped ``results/reference`` does not hold.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -36,11 +35,10 @@ def zero_trials(
     from agents import registry
     from benchmark import sessions
     from benchmark.seeds import cell_seed
-    from benchmark.store import CellId, load_trained_state
+    from benchmark.store import CellId, cell_dir, load_trained_state, read_config
     from tasks import suites
 
-    folder = profile_dir / suite_name / method / f"seed={seed}"
-    config = json.loads((folder / "config.json").read_text())
+    config = read_config(cell_dir(profile_dir, CellId(suite_name, method, seed)))
     privileged = registry.info(method).privileged
     method_config = dict(config["method_config"])
     if privileged:
@@ -70,14 +68,24 @@ def zero_trials(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("profile_dir", type=Path, help="a results profile folder, e.g. results/default")
+    parser.add_argument(
+        "profile_dir",
+        type=Path,
+        help="a results profile folder, e.g. results/default, or a folder holding one (as figures reads)",
+    )
     parser.add_argument("--suite", default="sim")
     parser.add_argument("--methods", nargs="+", default=list(METHODS), help="methods with a TEN")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--sessions", type=int, default=5)
     args = parser.parse_args(argv)
     from agents import registry
+    from benchmark.store import CellId, StoreError, cell_dir, find_profile_dir
 
+    try:
+        profile_dir = find_profile_dir(args.profile_dir)
+    except StoreError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     unknown = [m for m in args.methods if m not in registry.names()]
     if unknown:
         print(f"error: unknown method(s) {', '.join(unknown)}", file=sys.stderr)
@@ -86,11 +94,11 @@ def main(argv: list[str] | None = None) -> int:
         f"{m} seed {s}"
         for m in args.methods
         for s in args.seeds
-        if not (args.profile_dir / args.suite / m / f"seed={s}").is_dir()
+        if not cell_dir(profile_dir, CellId(args.suite, m, s)).is_dir()
     ]
     if missing:
         print(
-            f"error: no cell of {args.suite} for {', '.join(missing)} under {args.profile_dir}",
+            f"error: no cell of {args.suite} for {', '.join(missing)} under {profile_dir}",
             file=sys.stderr,
         )
         return 2
@@ -100,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             wins = [
                 w
                 for s in args.seeds
-                for w in zero_trials(args.profile_dir, args.suite, method, s, args.sessions, reading)
+                for w in zero_trials(profile_dir, args.suite, method, s, args.sessions, reading)
             ]
             print(
                 f"{args.suite} {method} z={reading}: zero-trial success {np.mean(wins):.3f} "

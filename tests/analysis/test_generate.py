@@ -285,24 +285,3 @@ def test_a_corrupt_csv_is_one_error_naming_the_file(smoke_store, tmp_path, damag
     with pytest.raises(ValueError, match=r"corrupt results file .*pegs14/he-dg/seed=0/adapt.csv") as error:
         load_results(copy)
     assert "\n" not in str(error.value)
-
-
-def test_results_folder_layouts(smoke_store, tmp_path):
-    assert frames.find_profile_dir(smoke_store) == smoke_store / "smoke"
-    assert frames.find_profile_dir(smoke_store / "smoke") == smoke_store / "smoke"
-    shutil.copytree(smoke_store / "smoke" / "sim", tmp_path / "reference" / "smoke" / "sim")
-    assert frames.find_profile_dir(tmp_path) == tmp_path / "reference" / "smoke"  # two levels down
-    shutil.copytree(smoke_store / "smoke", tmp_path / "smoke")
-    with pytest.raises(ValueError, match=r"several profiles \(reference/smoke, smoke\)"):
-        frames.find_profile_dir(tmp_path)
-    assert frames.find_profile_dir(tmp_path, "reference/smoke") == tmp_path / "reference" / "smoke"
-    assert frames.find_profile_dir(tmp_path, "smoke/") == tmp_path / "smoke"  # the exact path first
-    shutil.move(tmp_path / "smoke", tmp_path / "mine" / "smoke")
-    with pytest.raises(ValueError, match="ambiguous"):
-        frames.find_profile_dir(tmp_path, "smoke")
-    with pytest.raises(ValueError, match="no profile folder 'paper'"):
-        frames.find_profile_dir(tmp_path, "paper")
-    with pytest.raises(ValueError, match="no results"):
-        frames.find_profile_dir(tmp_path / "mine" / "smoke" / "sim")
-    with pytest.raises(ValueError, match="does not exist"):
-        frames.find_profile_dir(tmp_path / "nowhere")

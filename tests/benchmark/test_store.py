@@ -1,4 +1,7 @@
-"""The results store: atomic files, exact CSV, completion markers that catch damage, safe checkpoints."""
+"""The results store: atomic files and exact CSV (``store.files``), completion markers that catch
+damage (``store.cells``), safe checkpoints (``store.checkpoints``), progress files and the last-run
+record (``store.progress``, ``store.runs``). The layout, the validator and the profile resolver,
+which the analysis, the CLI and the tools share, are tested in test_results_contract.py."""
 
 from __future__ import annotations
 
