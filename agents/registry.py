@@ -204,8 +204,11 @@ def build_config(name: str, **overrides: Any) -> Any:
     return build(cls, overrides, cls.__name__, TypeError, unknown=unknown, wrap=False)
 
 
-def make(name: str, seed: int = 0, device: str = DEFAULT_RUNTIME.device, **config: Any) -> Agent:
-    """A fresh agent of method ``name`` with config overrides ``config``.
+def make(
+    name: str, seed: int = 0, device: str = DEFAULT_RUNTIME.device, *, settings: Any = None, **config: Any
+) -> Agent:
+    """A fresh agent of method ``name`` with config overrides ``config``, or with ``settings``, a
+    config object already built (the runner builds each method's once and passes it down).
 
     The agent gets the registration's ``name``, ``recipe`` and flags as attributes: the runner
     reads them there, and the class declares none of its own (one that does, and disagrees, is
@@ -214,7 +217,16 @@ def make(name: str, seed: int = 0, device: str = DEFAULT_RUNTIME.device, **confi
     entry = _entry(name)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"make('{name}'): seed must be a non-negative integer, got {seed!r}")
-    cfg = build_config(name, **config)
+    if settings is None:
+        cfg = build_config(name, **config)
+    elif config:
+        raise TypeError(f"make('{name}'): give settings or config fields, not both")
+    elif not isinstance(settings, config_class(name)):
+        raise TypeError(
+            f"make('{name}'): settings is a {type(settings).__name__}, not a {config_class(name).__name__}"
+        )
+    else:
+        cfg = settings
     factory = _resolve(entry.factory, name, "factory")
     declared = entry.info
     variant = {} if declared.variant is None else {"variant": name}

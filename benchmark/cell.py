@@ -128,9 +128,7 @@ class CellRunner:
         seed = seeds.training
         train_suite = suites.load(spec.cell.suite, "train", run.task_seed)
         test_suite = suites.load(spec.cell.suite, "test", run.task_seed)
-        agent = make_agent(
-            spec.cell.method, seed, run.device, spec.method_config, None, (train_suite, test_suite)
-        )
+        agent = make_agent(spec.cell.method, seed, run.device, spec.settings, None, (train_suite, test_suite))
         sampler = train_suite.sampler(seeds.training_sampler(), threads=run.sim_threads)
         if run.train_tasks > len(sampler.task_ids):
             raise ValueError(
@@ -250,7 +248,7 @@ class CellRunner:
         tasks = list(suite.task_ids)[: run.test_tasks]
         agents = [
             adaptation_agent(
-                spec.cell.method, spec.seeds, session, run.device, spec.method_config, trained_state, suite
+                spec.cell.method, spec.seeds, session, run.device, spec.settings, trained_state, suite
             )
             for session in range(run.sessions)
         ]

@@ -31,12 +31,13 @@ class CellSpec:
     cell: CellId
     profile_dir: str
     run: RunConfig
-    method_config: dict[str, Any]
+    settings: Any | None
+    """The method's config object, built once by the grid (None for a method without settings)."""
     recipe: str | None
     """The recipe whose trained model this cell uses; None for methods that learn nothing."""
     trains: bool
     """True in the ``sim`` cell of a recipe's owner: the one cell that meta-trains the recipe."""
-    evaluated: dict[str, dict[str, Any]] = field(default_factory=dict)
+    evaluated: dict[str, Any] = field(default_factory=dict)
     """Owner cells: the evaluated methods of the recipe (every method sharing it), each with its
     config, for periodic evaluation during training."""
     owner: CellId | None = None

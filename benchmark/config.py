@@ -240,13 +240,13 @@ def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any)
     )
 
 
-def method_config(profile: Profile, method: str) -> dict[str, Any]:
-    """The resolved config of ``method``: the registry's defaults, then the overrides of its recipe's
-    owner (so that every method of a recipe builds the same networks), then its own.
+def method_settings(profile: Profile, method: str) -> Any | None:
+    """The resolved config object of ``method`` (None for a method without settings): the
+    registry's defaults, then the overrides of its recipe's owner (so that every method of a
+    recipe builds the same networks), then its own, checked by building the config class.
 
-    Returned as a plain dict (JSON-able, tuples as lists) of every field, checked by building the
-    method's config class.
-    """
+    Built once per method by the grid and passed down as this object to the agent; the plain
+    dict of config.json is derived from it (:func:`settings_dict`)."""
     from agents import registry
 
     cls = registry.config_class(method)
@@ -258,9 +258,20 @@ def method_config(profile: Profile, method: str) -> dict[str, Any]:
     if cls is None:
         if merged:
             raise ConfigError(f"method {method} has no settings, but methods.{method} sets {sorted(merged)}")
+        return None
+    return build_dataclass(cls, merged, f"methods.{method}")
+
+
+def settings_dict(settings: Any | None) -> dict[str, Any]:
+    """A config object as config.json records it: every field, JSON-able (tuples as lists)."""
+    if settings is None:
         return {}
-    instance = build_dataclass(cls, merged, f"methods.{method}")
-    return json.loads(json.dumps(dataclasses.asdict(instance)))
+    return json.loads(json.dumps(dataclasses.asdict(settings)))
+
+
+def method_config(profile: Profile, method: str) -> dict[str, Any]:
+    """``method_settings`` as a plain dict (what config.json records; tests and tools merge it)."""
+    return settings_dict(method_settings(profile, method))
 
 
 def check_names(profile: Profile) -> tuple[list[str], list[str]]:

@@ -10,6 +10,7 @@ naming it, before any work starts.
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +19,7 @@ from typing import Any
 from benchmark import store
 from benchmark.cell import import_modules
 from benchmark.cellspec import CellSpec, cell_config
-from benchmark.config import ConfigError, Profile, check_names, method_config
+from benchmark.config import ConfigError, Profile, check_names, method_settings, settings_dict
 from benchmark.seeds import CellSeeds
 from benchmark.store import CellId
 
@@ -27,13 +28,19 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 
 @dataclass(frozen=True)
 class PlannedMethod:
-    """A method as one profile runs it: its resolved config and the trained model it uses (what
-    the method *is* comes from its registration, ``agents.registry.MethodInfo``)."""
+    """A method as one profile runs it: its resolved config object and the trained model it uses
+    (what the method *is* comes from its registration, ``agents.registry.MethodInfo``)."""
 
     name: str
-    config: dict[str, Any]
+    settings: Any | None
+    """The method's config object (None for a method without settings), built once."""
     recipe: str | None
     """None for methods that train nothing (their cells need no trained model)."""
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The settings as config.json records them."""
+        return settings_dict(self.settings)
 
 
 def planned_method(profile: Profile, method: str) -> PlannedMethod:
@@ -41,13 +48,13 @@ def planned_method(profile: Profile, method: str) -> PlannedMethod:
     from agents import registry
 
     declared = registry.info(method)
-    config = method_config(profile, method)
-    if "amp_bf16" in config and config["amp_bf16"] is None:
+    settings = method_settings(profile, method)
+    if getattr(settings, "amp_bf16", False) is None:
         # Resolved here, so config.json records the precision the cell runs in (agents.precision).
         from agents.precision import resolve_amp
 
-        config["amp_bf16"] = resolve_amp(None, profile.run.device)
-    return PlannedMethod(method, config, declared.recipe if declared.trains else None)
+        settings = dataclasses.replace(settings, amp_bf16=resolve_amp(None, profile.run.device))
+    return PlannedMethod(method, settings, declared.recipe if declared.trains else None)
 
 
 def code_version() -> dict[str, Any]:
@@ -135,14 +142,14 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
             raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which no method trains")
         evaluated = {}
         if trains:  # every method of the recipe, evaluated periodically while it trains
-            evaluated = {m: info(m).config for m in registry.names() if info(m).recipe == recipe}
+            evaluated = {m: info(m).settings for m in registry.names() if info(m).recipe == recipe}
         config = cell_config(cell, run, method.config, recipe, info(recipe).config if recipe else None)
         specs.append(
             CellSpec(
                 cell=cell,
                 profile_dir=str(profile_dir),
                 run=run,
-                method_config=method.config,
+                settings=method.settings,
                 recipe=recipe,
                 trains=trains,
                 evaluated=evaluated,

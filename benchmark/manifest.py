@@ -40,7 +40,7 @@ def manifest(spec: CellSpec, started: float, resumed_from: int | None) -> dict[s
         "platform": platform.platform(),
         "torch_threads": torch.get_num_threads(),
         "device": spec.run.device,
-        "precision": "bfloat16" if spec.method_config.get("amp_bf16") else "float32",
+        "precision": "bfloat16" if getattr(spec.settings, "amp_bf16", False) else "float32",
         "start": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
         "wall_s": round(time.time() - started, 3),
         "resumed_from_iteration": resumed_from,

@@ -23,17 +23,21 @@ def make_agent(
     method: str,
     seed: int,
     device: str,
-    config: dict[str, Any],
+    config: Any,
     state: dict[str, Any] | None,
     task_suites: Sequence[Any] = (),
 ):
     """A fresh agent of ``method``, with a trained model's state loaded into it when given.
 
-    A method registered as privileged is handed the task oracle of ``task_suites`` (the suites whose
-    tasks it meets); any other method never sees it."""
+    ``config`` is the method's config object as the grid built it (or None), or a dict of fields,
+    as read back from a cell's config.json. A method registered as privileged is handed the task
+    oracle of ``task_suites`` (the suites whose tasks it meets); any other method never sees it."""
     from agents import registry
 
-    agent = registry.make(method, seed=seed, device=device, **config)
+    if isinstance(config, dict):
+        agent = registry.make(method, seed=seed, device=device, **config)
+    else:
+        agent = registry.make(method, seed=seed, device=device, settings=config)
     if registry.info(method).privileged:
         oracles = [suite.oracle() for suite in task_suites]
         agent.attach_oracle(oracles[0].merged(*oracles[1:]))
@@ -47,7 +51,7 @@ def adaptation_agent(
     seeds: CellSeeds,
     session: int,
     device: str,
-    config: dict[str, Any],
+    config: Any,
     state: dict[str, Any] | None,
     suite,
 ):

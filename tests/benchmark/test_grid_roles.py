@@ -46,3 +46,33 @@ def test_privileged_methods_need_a_suite_that_knows_its_tasks(tmp_path, monkeypa
     with pytest.raises(ConfigError, match="privileged.*cannot supply"):
         _plan(tmp_path)
     assert _plan(tmp_path, "run.skip=[]", methods=("mrpl", "he-dg"))  # ordinary methods still run there
+
+
+def test_the_plan_carries_each_methods_config_object_built_once(tmp_path):
+    """Settings go down typed: the spec holds the method's config object (the agent gets that very
+    object), and config.json's dict is derived from it."""
+    import dataclasses
+
+    import pytest
+
+    from agents import registry
+    from benchmark.config import load_profile, settings_dict
+    from benchmark.grid import plan
+    from benchmark.sessions import make_agent
+
+    for spec in plan(load_profile("smoke"), tmp_path):
+        cls = registry.config_class(spec.cell.method)
+        if cls is None:
+            assert spec.settings is None
+            continue
+        assert isinstance(spec.settings, cls)
+        assert settings_dict(spec.settings) == spec.config["method_config"]
+        for method, settings in spec.evaluated.items():
+            assert isinstance(settings, registry.config_class(method))
+    mrpl = next(s for s in plan(load_profile("smoke"), tmp_path) if s.cell.method == "mrpl")
+    assert make_agent("mrpl", 0, "cpu", mrpl.settings, None).config is mrpl.settings
+    wrong = dataclasses.replace(mrpl.settings)
+    with pytest.raises(TypeError, match="not both"):
+        registry.make("mrpl", settings=wrong, lr=1e-3)
+    with pytest.raises(TypeError, match="not a"):
+        registry.make("maml", settings=wrong)

@@ -17,7 +17,7 @@ def _spec(tmp_path, method: str, trains: bool) -> CellSpec:
         cell=CellId("sim", method, 0),
         profile_dir=str(tmp_path),
         run=RunConfig(),
-        method_config={},
+        settings=None,
         recipe=method if trains else None,
         trains=trains,
     )
