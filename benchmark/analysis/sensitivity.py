@@ -8,7 +8,10 @@ both suites, each model trained on its own suite: the paper's MRPL and its no-de
 privileged variant and its twin, the two oracle brackets and the two hand-engineered controllers.
 
 Outputs ``sensitivity.csv`` (one row per suite and method: rate, 95 % CI, seeds, sessions, tasks,
-trials), ``sensitivity.md`` and ``sensitivity.png``/``.pdf``. Intervals are the stratified bootstrap
+trials), ``sensitivity.md`` and ``sensitivity.png``/``.pdf``; and, since a zero-trial is only the
+start of adaptation, the success of the same methods (and of the per-trial bracket Oracle-Trials)
+at every adaptation trial on both suites: ``sensitivity_by_trial.csv`` and a table per suite in
+``sensitivity.md``. Intervals are the stratified bootstrap
 of ``benchmark.analysis.stats`` over seeds (trained models, each the mean of its sessions) within
 tasks.
 """
@@ -24,7 +27,7 @@ import seaborn as sns
 from matplotlib.figure import Figure
 
 from benchmark.analysis import stats
-from benchmark.analysis.aggregate import score_matrix
+from benchmark.analysis.aggregate import adaptation_curves, score_matrix
 from benchmark.analysis.figures import _caption, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
@@ -34,6 +37,8 @@ SENSITIVITY_METHODS: tuple[str, ...] = (
     "oracle", "oracle-demo", "he-dg", "he-ng",
 )  # fmt: skip
 """The methods of the study, in the order it lists them."""
+BY_TRIAL_METHODS: tuple[str, ...] = (*SENSITIVITY_METHODS[:5], "oracle-trials", *SENSITIVITY_METHODS[5:])
+"""The methods of the per-trial tables: the study's, with the bracket of what the trials reveal."""
 READINGS: dict[str, str] = {
     "sim": "noise drawn at every reset (the paper's text)",
     "sim-tasknoise": "noise fixed per task (the authors' code)",
@@ -57,6 +62,8 @@ COLUMNS = (
 class Sensitivity:
     rows: pd.DataFrame
     """One row per (suite, method) with data, columns ``COLUMNS``."""
+    by_trial: pd.DataFrame
+    """Success per (suite, method, trial): ``adaptation_curves``' mean rows with a ``suite`` column."""
 
     def rate(self, suite: str, method: str) -> stats.Interval | None:
         """The zero-trial success interval of ``method`` on ``suite`` (None when it has no data)."""
@@ -98,7 +105,55 @@ def compute(results: Results) -> Sensitivity:
                     "n_trials": len(rows),
                 }
             )
-    return Sensitivity(pd.DataFrame.from_records(records, columns=list(COLUMNS)))
+    curves = []
+    for suite in READINGS:
+        curve = adaptation_curves(trials, suite, list(BY_TRIAL_METHODS), "success", False, ("mean",))
+        if not curve.empty:
+            curves.append(curve.assign(suite=suite))
+    by_trial = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()
+    return Sensitivity(pd.DataFrame.from_records(records, columns=list(COLUMNS)), by_trial)
+
+
+def by_trial_markdown(result: Sensitivity) -> list[str]:
+    """One table per suite: success (%) at each adaptation trial, mean [95 % CI] over seeds."""
+    frame = result.by_trial
+    if frame.empty:
+        return []
+    lines = [
+        "",
+        "## Success by adaptation trial",
+        "",
+        "Success (%) at each adaptation trial (trial 0 is the zero-trial), mean and 95 % "
+        "stratified-bootstrap CI over seeds, each seed the mean of its sessions, on the same "
+        "tasks. Oracle-Trials [privileged] is told the goal that the demonstration and the earlier "
+        "successful trials reveal (the mean of where they ended): what the context of each trial "
+        "holds.",
+    ]
+    for suite in READINGS:
+        own = frame[frame["suite"] == suite]
+        if own.empty:
+            continue
+        trials = sorted(own["trial"].unique())
+        lines += [
+            "",
+            f"`{suite}` ({READINGS[suite]}):",
+            "",
+            "| method | " + " | ".join(f"trial {t}" for t in trials) + " |",
+            "|---|" + "---|" * len(trials),
+        ]
+        for method in BY_TRIAL_METHODS:
+            mine = own[own["method"] == method].set_index("trial")
+            if mine.empty:
+                continue
+            cells = []
+            for t in trials:
+                if t not in mine.index:
+                    cells.append("-")
+                    continue
+                row = mine.loc[t]
+                cells.append(f"{_percent(row.point)} [{_percent(row.low)}, {_percent(row.high)}]")
+            lines.append(f"| {display_name(method)} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _percent(value: float) -> str:
@@ -134,6 +189,7 @@ def markdown(result: Sensitivity, profile: str) -> str:
                 )
         if any(c != "no data" for c in cells):
             lines.append(f"| {display_name(method)} | " + " | ".join(cells) + " |")
+    lines += by_trial_markdown(result)
     return "\n".join(lines) + "\n"
 
 
@@ -185,6 +241,8 @@ def write(results: Results, out_dir: Path) -> tuple[Sensitivity, list[Path]]:
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = out_dir / "sensitivity.csv"
     result.rows.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
+    by_trial = out_dir / "sensitivity_by_trial.csv"
+    result.by_trial.to_csv(by_trial, index=False, float_format="%.6g", lineterminator="\n")
     md = out_dir / "sensitivity.md"
     md.write_text(markdown(result, results.profile), encoding="utf-8")
-    return result, [csv, md, *figure(result, out_dir, results.profile)]
+    return result, [csv, by_trial, md, *figure(result, out_dir, results.profile)]

@@ -40,6 +40,7 @@ EXPECTED = [
     "table1_extended.md",
     "table1_extended.tex",
     "sensitivity.csv",
+    "sensitivity_by_trial.csv",
     "sensitivity.md",
     "sensitivity.png",
     "sensitivity.pdf",
@@ -129,6 +130,30 @@ def test_curve_points_are_the_bootstrap_of_the_logged_trials(smoke_store, genera
     row = fig3[(fig3["method"] == "he-ng") & (fig3["trial"] == 0) & (fig3["statistic"] == "mean")].iloc[0]
     assert row["point"] == pytest.approx(zero["value"].mean(), rel=1e-5)
     assert (row["low"], row["high"]) == pytest.approx((expected.low, expected.high), rel=1e-5)
+
+
+def test_success_by_trial_is_the_seed_bootstrap_of_each_trial(smoke_store, generated):
+    """The sensitivity report's per-trial success: at each trial, sessions averaged per seed, the
+    seeds resampled within tasks (recomputed here from adapt.csv with plain pandas)."""
+    out, _, _ = generated
+    raw = pd.concat(
+        [
+            pd.read_csv(p).assign(seed=int(p.parent.name.split("=")[1]))
+            for p in sorted((smoke_store / "smoke" / "sim" / "he-dg").glob("seed=*/adapt.csv"))
+        ]
+    )
+    success = raw[raw["metric"] == "success"]
+    by_trial = pd.read_csv(out / "sensitivity_by_trial.csv")
+    mine = by_trial[(by_trial["suite"] == "sim") & (by_trial["method"] == "he-dg")]
+    assert sorted(mine["trial"]) == sorted(success["trial"].unique())
+    for trial, at in success.groupby("trial"):
+        matrix = at.groupby(["seed", "task"])["value"].mean().unstack("task").to_numpy()
+        expected = stats.bootstrap_interval(stats.mean, matrix)
+        row = mine[mine["trial"] == trial].iloc[0]
+        assert (row["point"], row["low"], row["high"]) == pytest.approx(
+            (expected.point, expected.low, expected.high), rel=1e-5
+        )
+    assert "## Success by adaptation trial" in (out / "sensitivity.md").read_text()
 
 
 def test_training_curve_is_the_logged_evaluation(smoke_store, generated):
