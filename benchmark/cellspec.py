@@ -46,13 +46,6 @@ class CellSpec:
     """The content of config.json: what the results depend on."""
     code: dict[str, Any] = field(default_factory=dict)
     """Git commit and dirty flag of the code, taken once by the driver (for the manifest)."""
-    seeds: CellSeeds | None = None
-    """Every seed the cell hands out, computed once by the grid (``CellSeeds.of``)."""
-
-    def __post_init__(self) -> None:
-        if self.seeds is None:
-            seeds = CellSeeds.of(self.cell.seed, self.cell.suite, self.cell.method, self.recipe)
-            object.__setattr__(self, "seeds", seeds)
 
     @property
     def folder(self) -> Path:
@@ -61,6 +54,12 @@ class CellSpec:
     @property
     def deps(self) -> tuple[CellId, ...]:
         return (self.owner,) if self.owner is not None else ()
+
+    @property
+    def seeds(self) -> CellSeeds:
+        """Every seed the cell hands out: derived from its identity and recipe (``CellSeeds.of``),
+        so no stored copy can disagree with them."""
+        return CellSeeds.of(self.cell.seed, self.cell.suite, self.cell.method, self.recipe)
 
     @property
     def seed(self) -> int:

@@ -20,7 +20,6 @@ from benchmark import store
 from benchmark.cell import import_modules
 from benchmark.cellspec import CellSpec, cell_config
 from benchmark.config import ConfigError, Profile, check_names, method_settings, settings_dict
-from benchmark.seeds import CellSeeds
 from benchmark.store import CellId
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -156,7 +155,6 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
                 config=config,
                 code=code,
                 owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed),
-                seeds=CellSeeds.of(cell.seed, cell.suite, cell.method, recipe),
             )
         )
     suite_order = {s: i for i, s in enumerate(task_suites.names())}

@@ -8,10 +8,10 @@ Names are hashed with CRC-32, because Python's ``hash()`` of a string is salted 
 The tree: a published seed and a cell's identity give its cell seed (:func:`cell_seed`) and, for a
 method that uses a trained model, the seed that trained it (:func:`training_seed`); every other
 seed a cell hands out (its training sampler, the agents and samplers of its periodic evaluation
-and of its adaptation sessions) hangs below those two in :class:`CellSeeds`, which the grid
-computes once per cell and carries on the cell spec, and which the cell, ``render`` and the tools
-read. Below an agent's seed the agent derives its own streams (``agents``); below a sampler's seed
-the suite derives its resets (``tasks.suites``).
+and of its adaptation sessions) hangs below those two in :class:`CellSeeds`, which a cell spec
+derives from its identity (``CellSpec.seeds``) and the cell, ``render`` and the tools read. Below
+an agent's seed the agent derives its own streams (``agents``); below a sampler's seed the suite
+derives its resets (``tasks.suites``).
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def session_seed(cell: int, task_id: int, session: int) -> int:
 
 @dataclass(frozen=True)
 class CellSeeds:
-    """Every seed one cell hands out, from its identity: computed once, by the grid (``of``)."""
+    """Every seed one cell hands out, from its identity (``of``): the one derivation of them."""
 
     cell: int
     """The cell's own seed: its adaptation sessions' agents and samplers."""

@@ -62,7 +62,7 @@ def test_cell_seeds_are_the_tree_below_the_cell_and_training_seeds():
         baseline.training_sampler()
 
 
-def test_the_grid_puts_each_cells_seeds_on_its_spec(tmp_path):
+def test_each_planned_cell_hands_out_the_seeds_of_its_identity(tmp_path):
     from benchmark.config import load_profile
     from benchmark.grid import plan
     from benchmark.seeds import CellSeeds
