@@ -36,6 +36,7 @@ from benchmark.sessions import (
     Session,
     adaptation_agent,
     adaptation_session,
+    adaptation_tasks,
     make_agent,
     run_together,
     trial_rows,
@@ -245,7 +246,7 @@ class CellRunner:
         """Adaptation on the cell's suite's test tasks, ``run.sessions`` independent sessions each."""
         spec, run = self.spec, self.run
         suite = suites.load(spec.cell.suite, "test", run.task_seed)
-        tasks = list(suite.task_ids)[: run.test_tasks]
+        tasks = adaptation_tasks(suite, run.test_tasks)
         agents = [
             adaptation_agent(
                 spec.cell.method, spec.seeds, session, run.device, spec.settings, trained_state, suite

@@ -112,6 +112,12 @@ def run_together(
     return results
 
 
+def adaptation_tasks(suite, test_tasks: int) -> list[int]:
+    """The test tasks a cell adapts on: the first ``test_tasks`` of its suite's test split (the cell
+    and the tools that re-run its sessions read them here)."""
+    return list(suite.task_ids)[: int(test_tasks)]
+
+
 def adaptation_session(
     agent,
     suite,

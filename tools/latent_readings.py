@@ -53,7 +53,7 @@ def zero_trials(
         agent = sessions.adaptation_agent(
             method, seeds, session, DEFAULT_RUNTIME.device, method_config, state, suite
         )
-        for task in suite.task_ids:
+        for task in sessions.adaptation_tasks(suite, config["run"]["test_tasks"]):
             demonstration = suite.demonstration(task)
             run = sessions.adaptation_session(
                 agent, suite, task, seeds, session, demonstration, DEFAULT_RUNTIME.sim_threads
