@@ -1,7 +1,7 @@
 """The outside check of issue 22: the project's PEARL learner on oyster's point robot.
 
 ``python -m tools.point_robot_check [--out results/point_robot] [--iterations N] [--updates U]
-[--batch B] [--eval-every E] [--seed S]``
+[--batch B] [--eval-every E] [--seed S] [--told-goal]``
 
 It trains ``agents.mrpl.MRPLAgent`` (variant ``pearl``: no residual, no demonstration) on the 80
 training goals of ``tasks.point_robot`` with oyster's settings (``configs/point-robot.json``),
@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents.mrpl import MRPLAgent, MRPLConfig
+from agents.mrpl import MRPLAgent, MRPLConfig, TCRPPolicy
+from agents.mrpl_learner import ToldLatents
 from tasks import point_robot as pr
 
 OYSTER_REWARD_SCALE = 100.0
@@ -61,6 +62,9 @@ class CheckConfig:
     """Iterations between evaluations (one also before training)."""
     seed: int = 0
     """Seed of the agent (networks, sampling) and of the training and evaluation starts."""
+    told_goal: bool = False
+    """The control: the same learner told each task's goal as z (``ToldGoalAgent``), so that a
+    failure of the check can be laid on the encoder path or on the RL at this budget."""
 
     def __post_init__(self) -> None:
         for name in ("iterations", "updates", "batch", "eval_every"):
@@ -69,9 +73,10 @@ class CheckConfig:
 
 
 def agent_config(check: CheckConfig) -> MRPLConfig:
-    """oyster's point-robot settings in the project's units (``tasks.point_robot.UNIT`` m per unit)."""
+    """oyster's point-robot settings in the project's units (``tasks.point_robot.UNIT`` m per unit);
+    the told-goal control's z is the 2-D goal itself."""
     return MRPLConfig(
-        latent_size=5,
+        latent_size=2 if check.told_goal else 5,
         policy_hidden=(300, 300, 300),
         critic_hidden=(300, 300, 300),
         encoder_hidden=(200, 200, 200),
@@ -95,6 +100,37 @@ def agent_config(check: CheckConfig) -> MRPLConfig:
         deterministic_adaptation=True,
         num_exploration_trials=1,
     )
+
+
+class ToldGoalAgent(MRPLAgent):
+    """The control of the check: PEARL's learner with every z told, the task's goal (oyster units).
+
+    Collection and every update use the goal as z (``ToldLatents``: the actor and critics see it,
+    and the encoder, cut from the critic, regresses it from the context instead), so what is left
+    to learn is goal-conditioned SAC at the check's budget. Its evaluation tells z too.
+    """
+
+    def __init__(self, config: MRPLConfig, goals: np.ndarray, seed: int) -> None:
+        super().__init__(config, variant="pearl", seed=seed)
+        self.goals = torch.as_tensor(np.asarray(goals), dtype=torch.float32)
+
+    def _collect(self, sampler, task_ids, num_steps, posterior, to_context) -> None:
+        super()._collect(sampler, task_ids, num_steps, True, to_context)
+
+    def _posterior_latents(self, task_ids) -> dict[int, torch.Tensor]:
+        return {int(t): self.goals[int(t)] for t in task_ids}
+
+    def _update(self, batch_tasks: list[int]) -> dict[str, torch.Tensor]:
+        cfg = self.config
+        rl = torch.from_numpy(self.rl_buffer.sample(batch_tasks, cfg.batch_size, self._rng))
+        ctx = torch.from_numpy(self.context_buffer.sample(batch_tasks, cfg.context_batch_size, self._rng))
+        z = self.goals[batch_tasks]
+        told = ToldLatents(latents=z, targets=z, mask=torch.ones(ctx.shape[:2]))
+        return self.learner.update(rl, ctx, self._generator, told)
+
+    def told_policy(self, task: int) -> TCRPPolicy:
+        """Deterministic actions with z the task's goal (the control's evaluation)."""
+        return TCRPPolicy(self, {int(task): self.goals[int(task)]}, torch.Generator(), deterministic=True)
 
 
 def readout_r2(
@@ -121,9 +157,14 @@ def evaluate(agent: MRPLAgent, goals: np.ndarray, seed: int) -> dict[str, float]
         goals, range(len(goals)), np.random.default_rng(np.random.SeedSequence([seed, _EVAL_STREAM]))
     )
 
+    told = isinstance(agent, ToldGoalAgent)
+
+    def next_policy(adapter, task: int):
+        return agent.told_policy(task) if told else adapter.policy()
+
     def first_posterior_mean(task: int):
         adapter = agent.adapter(task, None)
-        trial = sampler.rollouts([task], adapter.policy())[0]
+        trial = sampler.rollouts([task], next_policy(adapter, task))[0]
         adapter.observe(trial)
         with torch.no_grad():
             mu, _ = agent.learner.posterior(adapter.context().to(agent.device))
@@ -134,7 +175,7 @@ def evaluate(agent: MRPLAgent, goals: np.ndarray, seed: int) -> dict[str, float]
         adapter, trial, mu = first_posterior_mean(task)
         trials = [trial]
         for _ in range(TRIALS - 1):
-            trials.append(sampler.rollouts([task], adapter.policy())[0])
+            trials.append(sampler.rollouts([task], next_policy(adapter, task))[0])
             adapter.observe(trials[-1])
         returns.append([pr.oyster_return(t) for t in trials])
         starts.append(pr.oyster_states(trials[-1])[0])
@@ -182,7 +223,11 @@ def train_and_evaluate(check: CheckConfig, log=print, on_row=None) -> list[dict[
     ``on_row(rows)`` is called after each evaluation with the rows so far (to write them as they
     come: a run stopped early leaves the same rows as a shorter run would)."""
     goals = pr.draw_goals()
-    agent = MRPLAgent(agent_config(check), variant="pearl", seed=check.seed)
+    config = agent_config(check)
+    if check.told_goal:
+        agent: MRPLAgent = ToldGoalAgent(config, goals, check.seed)
+    else:
+        agent = MRPLAgent(config, variant="pearl", seed=check.seed)
     train_rng = np.random.default_rng(np.random.SeedSequence([check.seed, _TRAIN_STREAM]))
     sampler = pr.PointRobotSampler(goals, pr.TRAIN_IDS, train_rng)
     rows: list[dict[str, float]] = []
@@ -294,9 +339,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch", type=int, default=defaults.batch)
     parser.add_argument("--eval-every", type=int, default=defaults.eval_every)
     parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument(
+        "--told-goal", action="store_true", help="the control: z told, the goal itself (ToldGoalAgent)"
+    )
     args = parser.parse_args(argv)
     try:
-        check = CheckConfig(args.iterations, args.updates, args.batch, args.eval_every, args.seed)
+        check = CheckConfig(
+            args.iterations, args.updates, args.batch, args.eval_every, args.seed, args.told_goal
+        )
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

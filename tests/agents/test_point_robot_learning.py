@@ -15,6 +15,7 @@ import torch
 
 from tools.point_robot_check import (
     CheckConfig,
+    ToldGoalAgent,
     agent_config,
     evaluate,
     passes,
@@ -73,3 +74,21 @@ def test_the_check_is_deterministic_and_evaluation_leaves_training_alone() -> No
     }
     assert [r["iteration"] for r in often] == [0, 1, 2] and [r["iteration"] for r in once] == [0, 2]
     assert often[0]["r2"] != often[-1]["r2"]  # training moved the encoder
+
+
+def test_the_told_goal_control_acts_and_learns_with_z_the_goal() -> None:
+    """The control's z is each task's goal in collection, updates and evaluation, and its encoder
+    is trained to regress that goal (so its read-out moves)."""
+    from tasks.point_robot import draw_goals
+
+    torch.set_num_threads(1)
+    check = CheckConfig(iterations=1, updates=2, batch=8, eval_every=1, told_goal=True)
+    goals = draw_goals()
+    agent = ToldGoalAgent(agent_config(check), goals, seed=0)
+    latents = agent._posterior_latents([3, 81])
+    assert torch.equal(latents[3], torch.tensor(goals[3], dtype=torch.float32))
+    assert torch.equal(latents[81], torch.tensor(goals[81], dtype=torch.float32))
+    assert agent.told_policy(81)._z_by_task[81].tolist() == pytest.approx(goals[81].tolist())
+    rows = train_and_evaluate(check)
+    assert [r["iteration"] for r in rows] == [0, 1] and rows[0]["r2"] != rows[1]["r2"]
+    assert all(np.isfinite(r["last_return"]) for r in rows)
