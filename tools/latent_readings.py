@@ -79,28 +79,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sessions", type=int, default=5)
     args = parser.parse_args(argv)
     from agents import registry
-    from benchmark.store import CellId, StoreError, cell_dir, find_profile_dir
+    from tools.run_cells import CellsMissing, profile_with_cells
 
-    try:
-        profile_dir = find_profile_dir(args.profile_dir)
-    except StoreError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
     unknown = [m for m in args.methods if m not in registry.names()]
     if unknown:
         print(f"error: unknown method(s) {', '.join(unknown)}", file=sys.stderr)
         return 2
-    missing = [
-        f"{m} seed {s}"
-        for m in args.methods
-        for s in args.seeds
-        if not cell_dir(profile_dir, CellId(args.suite, m, s)).is_dir()
-    ]
-    if missing:
-        print(
-            f"error: no cell of {args.suite} for {', '.join(missing)} under {profile_dir}",
-            file=sys.stderr,
-        )
+    try:
+        profile_dir = profile_with_cells(args.profile_dir, args.suite, args.methods, args.seeds)
+    except CellsMissing as err:
+        print(f"error: {err}", file=sys.stderr)
         return 2
     torch.set_num_threads(DEFAULT_RUNTIME.torch_threads)
     for method in args.methods:

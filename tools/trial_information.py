@@ -137,24 +137,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--out", type=Path, default=None, help="write the per-trial rows here (CSV)")
     args = parser.parse_args(argv)
-    from benchmark.store import CellId, StoreError, cell_dir, find_profile_dir
+    from tools.run_cells import CellsMissing, profile_with_cells
 
-    try:
-        profile_dir = find_profile_dir(args.profile_dir)
-    except StoreError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
     if args.sessions < 1 or args.trials < 1:
         print("error: --sessions and --trials must be at least 1", file=sys.stderr)
         return 2
-    missing = [
-        f"{m} seed {s}"
-        for m in (BRACKET, TEN)
-        for s in args.seeds
-        if not cell_dir(profile_dir, CellId(args.suite, m, s)).is_dir()
-    ]
-    if missing:
-        print(f"error: no cell of {args.suite} for {', '.join(missing)} under {profile_dir}", file=sys.stderr)
+    try:
+        profile_dir = profile_with_cells(args.profile_dir, args.suite, (BRACKET, TEN), args.seeds)
+    except CellsMissing as err:
+        print(f"error: {err}", file=sys.stderr)
         return 2
     if args.out is not None and not args.out.parent.is_dir():
         print(f"error: the folder of --out {args.out} does not exist", file=sys.stderr)
