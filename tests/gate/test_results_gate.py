@@ -7,7 +7,7 @@ same command wrote.
 
 Exactness: CI runs on a machine of the same kind as the one that wrote the file, where the runner
 is bit-deterministic (one torch thread per cell, seeded everything), so the comparison is exact.
-On another platform (a different CPU model or library versions, recorded in
+On another platform (a different CPU model or kernel set, or other library versions, recorded in
 ``tests/expected/smoke_platform.json``) floating-point kernels may differ; then the physics-only
 methods (he-ng, he-dg, random-search) must still agree within 1e-9 and the learners, whose
 training amplifies any last-bit difference, are reported but not compared.
@@ -31,26 +31,40 @@ import pandas as pd
 import pytest
 import torch
 
+from agents.precision import cpu_has_native_bf16
+
 REPO = Path(__file__).resolve().parents[2]
 EXPECTED = REPO / "tests" / "expected" / "smoke_metrics.csv"
 PLATFORM = REPO / "tests" / "expected" / "smoke_platform.json"
 PHYSICS_ONLY = {"he-ng", "he-dg", "random-search"}
 
 
-def _cpu_model() -> str:
+def _cpuinfo() -> dict[str, str]:
+    """The first processor's fields of /proc/cpuinfo (empty where there is none)."""
+    fields: dict[str, str] = {}
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+        text = Path("/proc/cpuinfo").read_text()
     except OSError:
-        pass
-    return platform.processor()
+        return fields
+    for line in text.split("\n\n", 1)[0].splitlines():
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    return fields
 
 
 def platform_fingerprint() -> dict[str, str]:
-    """What decides whether two machines give bit-identical floating point here."""
+    """What decides whether two machines give bit-identical floating point here.
+
+    The model name alone does not: "AMD EPYC" names Zen 2 (AVX2) and Zen 4 (AVX-512) alike, and
+    torch and oneDNN pick different kernels on them. So the CPU's family and model numbers and the
+    kernel set torch dispatches to are part of it, and whether the CPU computes bf16 natively
+    (the smoke profile's precision follows it, ``agents.precision``)."""
+    cpu = _cpuinfo()
     return {
-        "cpu": _cpu_model(),
+        "cpu": cpu.get("model name", platform.processor()),
+        "cpu_family_model": f"{cpu.get('cpu family', '?')}/{cpu.get('model', '?')}",
+        "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "native_bf16": str(cpu_has_native_bf16()),
         "machine": platform.machine(),
         "torch": torch.__version__,
         "mujoco": mujoco.__version__,
