@@ -32,24 +32,12 @@ import pytest
 import torch
 
 from agents.precision import cpu_has_native_bf16
+from benchmark.manifest import cpu_fields, cpu_model
 
 REPO = Path(__file__).resolve().parents[2]
 EXPECTED = REPO / "tests" / "expected" / "smoke_metrics.csv"
 PLATFORM = REPO / "tests" / "expected" / "smoke_platform.json"
 PHYSICS_ONLY = {"he-ng", "he-dg", "random-search"}
-
-
-def _cpuinfo() -> dict[str, str]:
-    """The first processor's fields of /proc/cpuinfo (empty where there is none)."""
-    fields: dict[str, str] = {}
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return fields
-    for line in text.split("\n\n", 1)[0].splitlines():
-        key, _, value = line.partition(":")
-        fields.setdefault(key.strip(), value.strip())
-    return fields
 
 
 def platform_fingerprint() -> dict[str, str]:
@@ -59,9 +47,9 @@ def platform_fingerprint() -> dict[str, str]:
     torch and oneDNN pick different kernels on them. So the CPU's family and model numbers and the
     kernel set torch dispatches to are part of it, and whether the CPU computes bf16 natively
     (the smoke profile's precision follows it, ``agents.precision``)."""
-    cpu = _cpuinfo()
+    cpu = cpu_fields()
     return {
-        "cpu": cpu.get("model name", platform.processor()),
+        "cpu": cpu_model(),
         "cpu_family_model": f"{cpu.get('cpu family', '?')}/{cpu.get('model', '?')}",
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "native_bf16": str(cpu_has_native_bf16()),
