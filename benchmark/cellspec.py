@@ -95,7 +95,9 @@ def cell_config(
         config["recipe_config"] = recipe_config
     from tasks import suites as task_suites  # the task suites import MuJoCo: only when a cell is built
 
-    grasp = task_suites.info(cell.suite).grasp
+    suite = task_suites.info(cell.suite)
+    config["reward"] = suite.reward  # the reward reading: a cell made under another one is stale
+    grasp = suite.grasp
     if grasp is not None:  # a pegs cell records which grasp error it ran (the analysis reads it)
         config["grasp"] = grasp
     return config

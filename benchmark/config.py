@@ -211,19 +211,49 @@ def apply_override(tables: dict[str, Any], assignment: str) -> None:
         raise ConfigError(f"malformed override key {key!r}: expected run.<field> or methods.<method>.<field>")
 
 
-def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any) -> Profile:
-    """Profile ``name`` with ``--set`` overrides and then command-line options (suites, seeds, ...)
-    applied; the run settings are checked here, the method tables by :func:`method_config`."""
-    path = profile_path(name)
+def _profile_tables(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The raw tables of the profile at ``path``, with those of the profile it ``extends`` beneath.
+
+    A profile that says ``extends = "default"`` takes that profile's [run] fields and [methods.*]
+    tables, then its own on top (a run field replaces the base's; a method table's fields replace
+    the base's fields one by one), so that a study run "at the default budgets" states only how it
+    differs and cannot drift from the default.
+    """
     try:
         tables = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"profile {path} is not valid TOML: {err}") from None
     if not tables:  # an empty file would silently run every built-in default (the whole grid)
         raise ConfigError(f"profile {path} is empty: give it a [run] table (see benchmark/profiles/)")
-    unknown = set(tables) - {"run", "methods"}
+    unknown = set(tables) - {"run", "methods", "extends"}
     if unknown:
-        raise ConfigError(f"profile {path.name} has unknown table(s) {sorted(unknown)} (known: run, methods)")
+        raise ConfigError(
+            f"profile {path.name} has unknown table(s) {sorted(unknown)} (known: extends, run, methods)"
+        )
+    base_name = tables.pop("extends", None)
+    if base_name is None:
+        return tables
+    if not isinstance(base_name, str):
+        raise ConfigError(f"profile {path.name}: extends must name a profile, got {base_name!r}")
+    base_path = profile_path(base_name)
+    if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
+        raise ConfigError(f"profile {path.name} extends {base_name!r}, which extends it back")
+    merged = _profile_tables(base_path, (*chain, path))
+    merged.setdefault("run", {}).update(tables.get("run", {}))
+    methods = merged.setdefault("methods", {})
+    for method, table in tables.get("methods", {}).items():
+        if isinstance(table, dict) and isinstance(methods.get(method), dict):
+            methods[method] = {**methods[method], **table}
+        else:
+            methods[method] = table
+    return merged
+
+
+def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any) -> Profile:
+    """Profile ``name`` with ``--set`` overrides and then command-line options (suites, seeds, ...)
+    applied; the run settings are checked here, the method tables by :func:`method_config`."""
+    path = profile_path(name)
+    tables = _profile_tables(path)
     for assignment in overrides:
         apply_override(tables, assignment)
     run_table = dict(tables.get("run", {}))

@@ -31,6 +31,7 @@ def manifest(spec: CellSpec, started: float, resumed_from: int | None) -> dict[s
         "cell": str(spec.cell),
         "seed": spec.cell.seed,
         "cell_seed": spec.seed,
+        "reward": spec.config.get("reward"),
         "packages": package_versions(),
         "code": spec.code,
         "host": socket.gethostname(),

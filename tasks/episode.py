@@ -11,7 +11,12 @@ through :class:`Episodes`, so they cannot disagree on what a step does. The rule
   fully inserted end-effector position displaced horizontally by the task's hole-position error.
 * Action: a displacement, clipped to +-``ACTION_LIMIT`` per axis (the executed u'), run by
   Algorithm 3 (``tasks.executor``).
-* Reward: minus the Euclidean distance (m) from the peg tip to its fully inserted position.
+* Reward: one of two readings (:data:`REWARD_READINGS`), declared by the task's suite and computed by
+  :func:`reward` alone. ``estimated`` (the paper's text, the default): minus the norm of the state,
+  the distance the robot *estimates* between where it is and the fully inserted position it
+  assumes, a function of what it observes. ``true-distance`` (the authors' released code): minus
+  the Euclidean distance (m) from the peg tip to its true fully inserted position; it leaks the goal
+  (four states that are not coplanar and their rewards place it exactly by least squares).
 * Success: the tip within ``SUCCESS_DEPTH`` = 5 mm of full depth and inside the hole.
 * End: at success when ``terminate_on_success`` (a terminal state, dm_env discount 0), else after
   ``max_steps`` steps (a time limit, discount 1). Ended episodes stop stepping.
@@ -38,6 +43,33 @@ SUCCESS_DEPTH = 0.005
 MAX_STEPS = 50
 MM = 1e-3
 
+ESTIMATED = "estimated"
+TRUE_DISTANCE = "true-distance"
+REWARD_READINGS = {
+    ESTIMATED: "r = -||s||, the state's norm (the paper's text)",
+    TRUE_DISTANCE: "r = -||tip - true inserted position|| (the authors' code; leaks the goal)",
+}
+"""The reward readings a task may declare, each with the one-line description captions show."""
+
+
+def check_reward_reading(reading: object) -> str:
+    """``reading`` if it names a reward reading, else a one-line ValueError naming the known ones."""
+    if reading not in REWARD_READINGS:
+        raise ValueError(f"unknown reward reading {reading!r}; known: {', '.join(REWARD_READINGS)}")
+    return str(reading)
+
+
+def reward(reading: np.ndarray, state: np.ndarray, true_rel: np.ndarray) -> np.ndarray:
+    """The (n,) rewards of n episodes: row i under reading ``reading[i]`` (an (n,) array of names).
+
+    ``state`` (n, 3) is what the robot observes, ``true_rel`` (n, 3) the privileged tip minus its
+    fully inserted position; only the ``true-distance`` rows read the latter. The one function that
+    turns a step into a reward: the rollouts, the dm_env and the gymnasium env all call it.
+    """
+    estimated = np.sqrt(np.einsum("ij,ij->i", state, state))
+    true = np.sqrt(np.einsum("ij,ij->i", true_rel, true_rel))
+    return -np.where(np.asarray(reading) == TRUE_DISTANCE, true, estimated)
+
 
 @dataclass(frozen=True, eq=False)
 class TaskSpec:
@@ -47,15 +79,18 @@ class TaskSpec:
     label: str
     hole_error: tuple[float, float] = (0.0, 0.0)
     state_noise: float = 1.0 * MM
-    fixed_noise: tuple[float, float] = (0.0, 0.0)
-    """A horizontal state offset shared by every reset of the task (m): the per-task reading of the
-    paper's state noise (suite ``sim-tasknoise``), added to the per-reset draw of ``state_noise``."""
+    fixed_noise: tuple[float, ...] = (0.0, 0.0)
+    """A state offset shared by every reset of the task (m), (x, y) or (x, y, z): the per-task reading
+    of the paper's state noise (suite ``sim-tasknoise``) or the authors' constant one (``sim-authors``),
+    added to the per-reset draw of ``state_noise``."""
     grasp_error: float = 0.0
     grasp_yaw: float = 0.0
     start_offset: float = 0.5 * MM
     start_height: float = 10.0 * MM
     max_steps: int = MAX_STEPS
     terminate_on_success: bool = True
+    reward: str = ESTIMATED
+    """The reward reading (:data:`REWARD_READINGS`); a suite sets it for all its tasks."""
 
     def __post_init__(self) -> None:
         for name in ("state_noise", "grasp_error", "grasp_yaw", "start_offset"):
@@ -65,8 +100,9 @@ class TaskSpec:
             raise ValueError(f"TaskSpec.start_height must be > 0 m, got {self.start_height!r}")
         if self.max_steps < 1:
             raise ValueError(f"TaskSpec.max_steps must be >= 1, got {self.max_steps!r}")
-        if len(self.fixed_noise) != 2 or not np.all(np.isfinite(self.fixed_noise)):
-            raise ValueError(f"TaskSpec.fixed_noise must be 2 finite numbers, got {self.fixed_noise!r}")
+        if len(self.fixed_noise) not in (2, 3) or not np.all(np.isfinite(self.fixed_noise)):
+            raise ValueError(f"TaskSpec.fixed_noise must be 2 or 3 finite numbers, got {self.fixed_noise!r}")
+        check_reward_reading(self.reward)
         if len(self.hole_error) != 2:
             raise ValueError(f"TaskSpec.hole_error must have 2 entries, got {self.hole_error!r}")
 
@@ -83,7 +119,9 @@ class EpisodeInit:
 def draw_episode(spec: TaskSpec, rng: np.random.Generator) -> EpisodeInit:
     """Draw one reset of ``spec`` from ``rng`` (always 7 uniforms, in a fixed order)."""
     u = rng.uniform(-1.0, 1.0, size=7)
-    noise = np.array([u[0], u[1], 0.0]) * spec.state_noise + np.array([*spec.fixed_noise, 0.0])
+    fixed = np.zeros(3)
+    fixed[: len(spec.fixed_noise)] = spec.fixed_noise
+    noise = np.array([u[0], u[1], 0.0]) * spec.state_noise + fixed
     grasp = np.array([u[2] * spec.grasp_error, u[3] * spec.grasp_error, u[4] * spec.grasp_yaw])
     start = np.array(
         [
@@ -129,6 +167,7 @@ class EpisodeFrame:
         self.noise = np.array([i.noise for i in inits])
         # Where the tip may be while below the rim without having gone through a wall.
         self.inside = np.array([s.peg.radius + s.peg.clearance + 1 * MM for s in specs_])
+        self.reading = np.array([s.reward for s in specs_])
 
     def state(self, ee: np.ndarray) -> np.ndarray:
         return ee - self.assumed_goal + self.noise
@@ -142,8 +181,8 @@ class EpisodeFrame:
         return ee + self.grasp
 
     def reward(self, ee: np.ndarray) -> np.ndarray:
-        rel = self.true_rel(ee)
-        return -np.sqrt(np.einsum("ij,ij->i", rel, rel))
+        """Each row's reward under its task's reading (:func:`reward`)."""
+        return reward(self.reading, self.state(ee), self.true_rel(ee))
 
     def success(self, ee: np.ndarray) -> np.ndarray:
         rel = self.true_rel(ee)

@@ -30,6 +30,15 @@ a constant -1 mm on every axis for every task and reset. What ``sim-tasknoise`` 
 that a demonstration and every trial of a task see the same noise; it differs in drawing another
 offset per task.) Which reading a result used changes what one demonstration can reveal.
 
+``sim-authors``: the task of the authors' released code, kept by name. The same 60 tasks as ``sim``
+(the same draws), with the authors' state noise -- their ``uniform(-r, -r)`` with r = 1 mm, a
+constant -1 mm on x, y and z for every task and every reset -- and their reward, the exact
+distance to the true hole (``true-distance``), which leaks the goal.
+
+Reward readings (``tasks.episode.REWARD_READINGS``): each suite declares one in its
+:class:`SuiteInfo`, and :func:`load` sets it on every task it builds (the one source). Every suite
+but ``sim-authors`` uses ``estimated``, the paper's text: r = -||s||, the norm of the state.
+
 Every random stream is derived from the suite seed and the task's identity with
 ``numpy.random.SeedSequence`` over stable integers (never Python's ``hash``).
 
@@ -49,6 +58,7 @@ suite's own demonstrations aim the expert from the resets the suite draws itself
 
 from __future__ import annotations
 
+import dataclasses
 import zlib
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -58,7 +68,7 @@ import numpy as np
 from tasks import pegs
 from tasks.controllers import ExpertPolicy
 from tasks.env import MM, PegInHoleEnv, TaskSpec, draw_episode
-from tasks.episode import EpisodeFrame
+from tasks.episode import ESTIMATED, TRUE_DISTANCE, EpisodeFrame, check_reward_reading
 from tasks.rollout import RolloutSampler, run_episodes
 from tasks.runtime import DEFAULT_RUNTIME
 from tasks.trajectory import Trajectory
@@ -78,6 +88,11 @@ class Suite:
     def __init__(self, name: str, split: str, seed: int, tasks: dict[int, TaskSpec]) -> None:
         self.name, self.split, self.seed = name, split, int(seed)
         self.tasks = tasks
+        readings = {spec.reward for spec in tasks.values()}
+        if len(readings) > 1:
+            raise ValueError(f"suite {name!r} mixes reward readings {sorted(readings)}; a suite has one")
+        self.reward = readings.pop() if readings else ESTIMATED
+        """The suite's reward reading (``tasks.episode.REWARD_READINGS``)."""
         self.task_ids = sorted(tasks)
         self._demos: dict[int, Trajectory] = {}
 
@@ -169,7 +184,7 @@ class TaskOracle:
 
     def goal_offset(self, task_id: int) -> np.ndarray:
         spec = self._spec(task_id)
-        return np.asarray(spec.hole_error, dtype=float) - np.asarray(spec.fixed_noise, dtype=float)
+        return np.asarray(spec.hole_error, dtype=float) - np.asarray(spec.fixed_noise[:2], dtype=float)
 
     def reset_uncertainty(self, task_id: int) -> float:
         return float(self._spec(task_id).state_noise)
@@ -203,6 +218,12 @@ class SuiteInfo:
     could not)."""
     grasp: str | None = None
     """Which grasp error the suite draws (its cells record it in config.json; None: no grasp error)."""
+    reward: str = ESTIMATED
+    """The suite's reward reading (``tasks.episode.REWARD_READINGS``): set on every task it builds,
+    recorded in each of its cells' config.json and manifest, shown in every caption."""
+
+    def __post_init__(self) -> None:
+        check_reward_reading(self.reward)
 
     @property
     def trains(self) -> bool:
@@ -219,7 +240,13 @@ def _sim_draws(seed: int) -> Iterable[tuple[int, str, float, np.ndarray]]:
         yield tid, shape, size, err
 
 
-def _sim_split(name: str, split: str, seed: int, noise_per_task: bool) -> Suite:
+AUTHORS_NOISE = (-1.0 * MM, -1.0 * MM, -1.0 * MM)
+"""The authors' state noise: ``np.random.uniform(-r, -r)`` with r = 1 mm, i.e. -1 mm on each axis."""
+
+
+def _sim_split(name: str, split: str, seed: int, noise: str) -> Suite:
+    """The ``sim`` tasks of ``split`` under a noise reading: ``reset`` (drawn at every reset),
+    ``task`` (drawn once per task) or ``authors`` (the authors' constant offset)."""
     if split not in ("train", "test"):
         raise KeyError(f"suite {name!r} has splits 'train' and 'test', not {split!r}")
     noise_rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("sim"), _tag("task-noise")]))
@@ -230,7 +257,11 @@ def _sim_split(name: str, split: str, seed: int, noise_per_task: bool) -> Suite:
         if not in_split:
             continue
         peg, label = pegs.sim_peg(shape, size), f"sim-{shape}"
-        if noise_per_task:
+        if noise == "authors":
+            tasks[tid] = TaskSpec(
+                peg, label, hole_error=(err[0], err[1]), state_noise=0.0, fixed_noise=AUTHORS_NOISE
+            )
+        elif noise == "task":
             tasks[tid] = TaskSpec(
                 peg,
                 label,
@@ -244,11 +275,15 @@ def _sim_split(name: str, split: str, seed: int, noise_per_task: bool) -> Suite:
 
 
 def _sim(split: str, seed: int) -> Suite:
-    return _sim_split("sim", split, seed, noise_per_task=False)
+    return _sim_split("sim", split, seed, noise="reset")
 
 
 def _sim_tasknoise(split: str, seed: int) -> Suite:
-    return _sim_split("sim-tasknoise", split, seed, noise_per_task=True)
+    return _sim_split("sim-tasknoise", split, seed, noise="task")
+
+
+def _sim_authors(split: str, seed: int) -> Suite:
+    return _sim_split("sim-authors", split, seed, noise="authors")
 
 
 LOOSE_GRASP = (1.0 * MM, float(np.deg2rad(1.0)))
@@ -311,6 +346,7 @@ SUITES: dict[str, SuiteInfo] = {
     "pegs14-loosegrasp": SuiteInfo(
         "pegs14-loosegrasp", _pegs14_loosegrasp, trained_on="sim", grasp=GRASP_LOOSE
     ),
+    "sim-authors": SuiteInfo("sim-authors", _sim_authors, trained_on="sim-authors", reward=TRUE_DISTANCE),
 }
 """Every suite, in the order tables list them: the one source of suite names and roles."""
 
@@ -332,4 +368,6 @@ def load(name: str, split: str = "test", seed: int = 0) -> Suite:
     entry = info(name)
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
         raise ValueError(f"suite seed must be an int, got {seed!r}")
-    return entry.build(split, int(seed))
+    suite = entry.build(split, int(seed))
+    tasks = {t: dataclasses.replace(spec, reward=entry.reward) for t, spec in suite.tasks.items()}
+    return Suite(suite.name, suite.split, suite.seed, tasks)

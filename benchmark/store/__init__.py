@@ -30,6 +30,8 @@ from benchmark.store.cells import (
     placement_problem,
     read_config,
     remove_cell,
+    reward_reading,
+    stale_reading,
     unshipped_checkpoints,
     verify_logs,
 )
@@ -124,6 +126,8 @@ __all__ = [
     "find_profile_dir",
     "finished_cell_folders",
     "finished_under_other_config",
+    "reward_reading",
+    "stale_reading",
     "format_field",
     "from_safe",
     "holds_cells",

@@ -265,7 +265,10 @@ def check_config(
     existing, diff = _config_difference(path, config)
     if diff is None:
         return False
-    if existing is not None and _config_vouched(folder):
+    vouched = existing is not None and _config_vouched(folder)
+    if vouched and existing.get("reward") != config.get("reward"):
+        raise StoreError(stale_reading(cell, folder, existing.get("reward"), config.get("reward")))
+    if vouched:
         raise StoreError(
             f"cell {cell} in {folder} was computed with another config ({diff}); "
             f"use another --results folder or remove that cell"
@@ -280,6 +283,25 @@ def check_config(
     remove_cell(folder)
     replace(f"cell {cell}: {why} ({diff}); starting it afresh")
     return True
+
+
+LEGACY_REWARD = "true-distance"
+"""The reward reading of a cell whose config.json records none: made before the readings existed,
+when every reward was the exact distance to the true hole."""
+
+
+def reward_reading(config: dict[str, Any]) -> str:
+    """The reward reading a cell's config.json says it ran (``LEGACY_REWARD`` where it records none)."""
+    return str(config.get("reward") or LEGACY_REWARD)
+
+
+def stale_reading(cell: CellId, folder: Path, recorded: str | None, wanted: str | None) -> str:
+    """The one-line refusal of a cell made under another reward reading than the run asks for."""
+    made = f"{recorded!r}" if recorded else f"{LEGACY_REWARD!r} (it records none: made before the readings)"
+    return (
+        f"cell {cell} in {folder} is stale: it was made under reward reading {made}, this run uses "
+        f"{wanted!r}; use another --results folder or remove that cell"
+    )
 
 
 def _config_difference(path: Path, config: dict[str, Any]) -> tuple[Any, str | None]:

@@ -134,3 +134,23 @@ def test_apply_override_builds_nested_tables():
     apply_override(tables, "methods.maml.fast_lr=0.05")
     apply_override(tables, "run.seeds=[1,2]")
     assert tables == {"methods": {"maml": {"fast_lr": 0.05}}, "run": {"seeds": [1, 2]}}
+
+
+def test_a_profile_that_extends_another_takes_its_tables_and_overrides_field_by_field(tmp_path):
+    default = load_profile("default")
+    authors = load_profile("authors")
+    assert authors.run.suites == ("sim-authors",) and authors.run.seeds == default.run.seeds
+    assert authors.run.iterations == default.run.iterations and authors.run.skip == ()
+    assert authors.method_overrides["mrpl"] == default.method_overrides["mrpl"]
+    path = tmp_path / "mine.toml"
+    path.write_text('extends = "default"\n[run]\nseeds = [7]\n[methods.mrpl]\ngamma = 0.5\n')
+    mine = load_profile(str(path))
+    assert mine.run.seeds == (7,) and mine.run.suites == default.run.suites
+    assert mine.method_overrides["mrpl"] == {**default.method_overrides["mrpl"], "gamma": 0.5}
+    loop = tmp_path / "loop.toml"
+    loop.write_text(f'extends = "{loop}"\n[run]\nseeds = [1]\n')
+    with pytest.raises(ConfigError, match="extends it back"):
+        load_profile(str(loop))
+    path.write_text('extends = "nosuch"\n')
+    with pytest.raises(ConfigError, match="unknown profile 'nosuch'"):
+        load_profile(str(path))

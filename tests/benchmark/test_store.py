@@ -83,6 +83,19 @@ def test_config_mismatch_of_a_finished_cell_names_the_cell_and_keeps_it(tmp_path
     assert notices == [] and (folder / "config.json").exists() and (folder / store.DONE).exists()
 
 
+def test_a_finished_cell_of_another_reward_reading_is_refused_as_stale(tmp_path):
+    folder = store.cell_dir(tmp_path, CELL)
+    store.write_atomic(folder / "config.json", store.canonical_json({"run": {"iterations": 2}}))
+    store.mark_done(folder, ["config.json"])
+    wanted = {"run": {"iterations": 2}, "reward": "estimated"}
+    with pytest.raises(
+        store.StoreError, match=r"stale: .*reading 'true-distance' \(it records none.*uses 'estimated'"
+    ):
+        store.check_config(folder, wanted, CELL, replace=[].append)
+    assert (folder / store.DONE).exists()
+    assert store.reward_reading(json.loads((folder / "config.json").read_text())) == "true-distance"
+
+
 def test_unfinished_cell_with_another_config_is_replaced_with_a_notice(tmp_path):
     """A cell that never finished (e.g. it failed on a bad setting) must not block the corrected rerun,
     and its checkpoints, trained under the other config, must not be resumed from."""

@@ -58,7 +58,7 @@ def test_success_ends_the_episode_with_discount_zero_and_timeout_with_one():
     assert env.last_info["success"] and ts.discount == 0.0 and env.last_info["insertion_step"] == k
     rel = env.last_info["true_rel_pos"]
     assert rel[2] <= SUCCESS_DEPTH and np.array_equal(rel, env.privileged_info()["true_rel_pos"])
-    assert ts.reward == pytest.approx(-np.linalg.norm(rel))
+    assert ts.reward == pytest.approx(-np.linalg.norm(ts.observation["state"]))  # sim: the estimated reading
     # The step after LAST starts a new episode.
     assert env.step(np.zeros(3)).step_type == dm_env.StepType.FIRST
     # A policy that stays away runs into the 50-step limit: LAST with discount 1.

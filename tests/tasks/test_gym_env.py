@@ -67,7 +67,7 @@ def test_an_expert_episode_terminates_with_success_and_a_blocked_one_truncates()
         total += reward
         k += 1
         assert env.observation_space.contains(obs)
-        assert reward == pytest.approx(-np.linalg.norm(info["true_rel_pos"]))
+        assert reward == pytest.approx(-np.linalg.norm(obs))  # sim: the estimated reading
         if terminated or truncated:
             break
     assert terminated and not truncated and info["success"] and info["insertion_step"] == k < 50
