@@ -84,7 +84,14 @@ NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]*")
 ``..``, no upper case (two names that differ only in case would share a folder on some disks)."""
 PRIVILEGED_MARK = " [privileged]"
 """Appended to the display name of every privileged method, so no figure or table hides it."""
-BUILTIN_MODULES = ("agents.mrpl", "agents.privileged", "agents.maml", "agents.baselines")
+BUILTIN_MODULES = (
+    "agents.mrpl",
+    "agents.privileged",
+    "agents.demogoal",
+    "agents.maml",
+    "agents.baselines",
+    "agents.probe_baselines",
+)
 """The modules whose import registers the built-in methods (each next to its class)."""
 _loading_builtins = False
 

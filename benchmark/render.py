@@ -25,6 +25,7 @@ from benchmark.config import ConfigError, RunConfig, build_dataclass
 from benchmark.seeds import CellSeeds
 from benchmark.sessions import adaptation_agent, adaptation_session
 from benchmark.store import CellId
+from tasks.policy import reward_observer
 from tasks.runtime import DEFAULT_RUNTIME
 
 FRAMES = ("start", "end", "strip")
@@ -61,6 +62,27 @@ class _RecordingEnv:
         self._record.actions.append(np.array(self._env.last_info["action"], copy=True))
         self._record.rewards.append(float(timestep.reward))
         self._record.states.append(np.array(timestep.observation["state"], copy=True))
+        return timestep
+
+
+class _RewardTellingEnv:
+    """The dm_env that tells the policy each step's reward, as the rollouts do (``observe_reward``),
+    so that a replayed trial of a policy that reads rewards (``he-probe``) is the logged one."""
+
+    def __init__(self, env, observer) -> None:
+        self._env, self._observer, self._step = env, observer, 0
+
+    def __getattr__(self, name: str):
+        return getattr(self._env, name)
+
+    def reset(self):
+        self._step = 0
+        return self._env.reset()
+
+    def step(self, action):
+        timestep = self._env.step(action)
+        self._observer(np.array([float(timestep.reward)]), self._step)
+        self._step += 1
         return timestep
 
 
@@ -174,6 +196,9 @@ def render_policy(
     env.reseed(copy.deepcopy(session.sampler.rng))
     if record is not None:
         env = _RecordingEnv(env, record)
+    observer = reward_observer(policy)
+    if observer is not None:
+        env = _RewardTellingEnv(env, observer)
 
     def act(state_vector, step):
         return policy.act(state_vector[None, :], step)[0]

@@ -3,9 +3,10 @@
 For quick comparisons outside the benchmark's runner (which also adapts, logs and bootstraps):
 ``evaluate(HandEngineeredPolicy(), suites.load("sim", "test"), episodes=10, seed=0)`` runs
 ``episodes`` episodes of every task with the suite's own sampler in one batched call and
-returns per-task success rates and mean returns. The result is a function of (policy, suite,
-episodes, seed) only: the resets come from ``suite.sampler(seed)``, and batched stepping equals
-serial stepping bit for bit.
+returns per-task success rates and mean returns. A policy with the optional ``observe_reward``
+(``tasks.policy``) is told each step's rewards, as in every rollout. The result is a function of
+(policy, suite, episodes, seed) only: the resets come from ``suite.sampler(seed)``, and batched
+stepping equals serial stepping bit for bit.
 """
 
 from __future__ import annotations

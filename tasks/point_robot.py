@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from tasks.controllers import ACTION_LIMIT
-from tasks.policy import Policy
+from tasks.policy import Policy, reward_observer
 from tasks.trajectory import Trajectory
 
 MAX_STEP = 0.1
@@ -114,6 +114,7 @@ class PointRobotSampler:
         rew = np.zeros((HORIZON, n))
         obs[0, :, :2] = state * UNIT
         policy.reset(rows)
+        observer = reward_observer(policy)
         for t in range(HORIZON):
             a = np.asarray(policy.act(obs[t].copy(), t), dtype=float)
             if a.shape != (n, 3):
@@ -123,6 +124,8 @@ class PointRobotSampler:
             act[t] = executed * UNIT
             rew[t] = reward * UNIT
             obs[t + 1, :, :2] = state * UNIT
+            if observer is not None:
+                observer(rew[t].copy(), t)
         self.env_steps += n * HORIZON
         no_success = np.zeros(HORIZON, dtype=bool)
         return [

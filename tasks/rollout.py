@@ -18,10 +18,19 @@ Randomness: the sampler owns one ``numpy.random.Generator``; each ``rollouts`` c
 resets of its rows from it in row order. ``state_dict`` saves the generator's state and the
 env-step counter, so a resumed run continues bit-identically.
 
-Privileged knowledge: a rollout hands a policy its states and nothing else. The one way to roll
+Rewards: a policy with the optional ``observe_reward(reward, step)`` (``tasks.policy``) is told
+the (N,) rewards of every step it acted on, right after the step (its ended rows as with ``act``);
+the rewards are those the trajectories record, so serial, batched and ``rollouts_together``
+stepping tell it the same numbers.
+
+Privileged knowledge: a rollout hands a policy its states (and, if it asks, the rewards the
+trajectories record) and nothing else. The one way to roll
 out on an episode's true goal is ``tasks.suites.TaskOracle.expert_rollouts``, which the runner
 hands only to methods registered as privileged; it draws its rows through this sampler's
 ``_draw`` and steps them with ``_run``, exactly as ``rollouts`` does.
+``RolloutSampler.demonstrations`` rolls the same expert out for any method, as the paper's setup
+gives a demonstration of every task: it returns the trajectories only, never the goals the
+expert was aimed with (``agents.demogoal`` trains on them without being privileged).
 """
 
 from __future__ import annotations
@@ -36,8 +45,17 @@ import mujoco.batch
 import numpy as np
 
 from tasks import executor
-from tasks.episode import EpisodeInit, Episodes, TaskSpec, apply_episode, draw_episode, reset_data
-from tasks.policy import Policy
+from tasks.controllers import ExpertPolicy
+from tasks.episode import (
+    EpisodeFrame,
+    EpisodeInit,
+    Episodes,
+    TaskSpec,
+    apply_episode,
+    draw_episode,
+    reset_data,
+)
+from tasks.policy import Policy, reward_observer
 from tasks.runtime import DEFAULT_RUNTIME
 from tasks.scene import compile_scene
 from tasks.trajectory import Trajectory
@@ -72,6 +90,18 @@ class RolloutSampler:
     # --- Sampler interface ------------------------------------------------------------------
     def rollouts(self, task_ids: Sequence[int], policy: Policy, episodes: int = 1) -> list[Trajectory]:
         return self._run(*self._draw(task_ids, episodes), policy)
+
+    def demonstrations(self, task_ids: Sequence[int], episodes: int = 1) -> list[Trajectory]:
+        """``episodes`` demonstrations of each task, each from a fresh reset drawn from this sampler's
+        generator (task-major, env steps counted, as ``rollouts``): the controller with accurate
+        goal positions, pi_H aimed at each episode's true goal, which the paper's setup uses to give
+        a demonstration for every task, training tasks included. Only the trajectories come back,
+        as from the suite's own ``demonstration``; the goals the expert was aimed with never leave
+        this call, so a method that is not privileged may ask for them (``agents.demogoal``). The
+        same trajectories as ``TaskOracle.expert_rollouts`` on a sampler in the same state."""
+        rows, specs_, inits = self._draw(task_ids, episodes)
+        goals = EpisodeFrame(specs_, inits).true_goal_state()
+        return self._run(rows, specs_, inits, ExpertPolicy(goals))
 
     def _draw(
         self, task_ids: Sequence[int], episodes: int
@@ -177,9 +207,10 @@ def rollouts_together(
 ) -> list[list[Trajectory]]:
     """Several independent ``sampler.rollouts(task_ids, policy, episodes)`` calls, stepped as one.
 
-    Each request draws its resets from its own sampler and its policy sees exactly the rows, states
-    and steps it would see alone (it is called only while one of its rows still runs, as alone the
-    loop would stop), so each request gets the trajectories its own call would return, bit for bit.
+    Each request draws its resets from its own sampler and its policy sees exactly the rows, states,
+    steps (and, through ``observe_reward``, rewards) it would see alone (it is called only while one
+    of its rows still runs, as alone the loop would stop), so each request gets the trajectories its
+    own call would return, bit for bit.
     What is shared is the physics: every row goes through one executor call per step, so the Python
     between physics chunks is paid once per step instead of once per request (a cell's evaluation
     and adaptation sessions are one row each). The samplers must agree on ``batched`` and
@@ -223,7 +254,8 @@ def _run_groups(
     """Episodes of several policies, each owning the rows ``start:stop``, stepped together.
 
     A policy is reset on its own rows and called on them at every step while any of them runs,
-    which for a single policy is the plain rollout loop."""
+    which for a single policy is the plain rollout loop; after each step it acted on, a policy with
+    ``observe_reward`` is told that step's rewards of its rows."""
     n = len(rows)
     sims = _Sims(specs_, inits, batched, threads)
     eps = Episodes(specs_, inits, sims.steppers, sims.tare)
@@ -240,15 +272,22 @@ def _run_groups(
     peak = np.zeros((T_max, n))
     obs[0] = eps.state()
     a = np.zeros((n, 3))
+    observers = [reward_observer(policy) for policy, _, _ in groups]
     for t in range(T_max):
-        for policy, start, stop in groups:
+        acted = []
+        for k, (policy, start, stop) in enumerate(groups):
             if not eps.alive[start:stop].any():
                 continue
             part = np.asarray(policy.act(obs[t, start:stop].copy(), t), dtype=float)
             if part.shape != (stop - start, 3):
                 raise ValueError(f"policy.act returned shape {part.shape}, expected {(stop - start, 3)}")
             a[start:stop] = part
+            acted.append(k)
         out = eps.step(a)
+        for k in acted:  # the policies that acted on this step read its rewards, if they want them
+            if observers[k] is not None:
+                _, start, stop = groups[k]
+                observers[k](out.reward[start:stop].copy(), t)
         live = out.live
         obs[t + 1] = out.state
         act[t, live] = out.actions[live]

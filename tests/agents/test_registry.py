@@ -278,7 +278,7 @@ def _register_calls(tree: ast.AST) -> list[ast.Call]:
 
 def test_each_builtin_method_is_declared_in_exactly_one_registration_next_to_its_class() -> None:
     builtins = registry.builtin_names()
-    assert len(builtins) == 16 and set(BUILTINS) <= set(builtins)
+    assert set(BUILTINS) | {"he-probe", "he-spiral"} <= set(builtins)
     where: dict[str, list[str]] = {}
     for path in _sources():
         tree = ast.parse(path.read_text())

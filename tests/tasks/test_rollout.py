@@ -139,3 +139,82 @@ def test_rollouts_together_refuses_a_shared_policy_and_mixed_samplers():
                 (s.sampler(1), [1], controllers.HandEngineeredPolicy(), 1),
             ]
         )
+
+
+# --- the optional observe_reward(reward, step) of tasks.policy ------------------------------------
+
+
+class _RewardRecorder:
+    """pi_H that records what ``observe_reward`` tells it: per call, the step and a copy of the rewards."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[int, np.ndarray]] = []
+        self.acted: list[int] = []
+
+    def reset(self, task_ids):
+        self.calls, self.acted = [], []
+
+    def act(self, obs, step):
+        self.acted.append(step)
+        return controllers.pi_h(obs, step)
+
+    def observe_reward(self, reward, step):
+        self.calls.append((step, np.array(reward, copy=True)))
+
+
+def _check_told(recorder, trajectories):
+    """Every step acted on is followed by one call with that step and each live row's recorded reward."""
+    assert [step for step, _ in recorder.calls] == recorder.acted == list(range(len(recorder.acted)))
+    assert len(recorder.acted) == max(len(t) for t in trajectories)
+    for step, reward in recorder.calls:
+        assert reward.shape == (len(trajectories),)
+        for row, traj in enumerate(trajectories):
+            if step < len(traj):  # a row still running at this step: the reward its trajectory records
+                assert reward[row] == traj.rewards[step]
+
+
+@pytest.mark.parametrize("name", ["sim", "pegs14"])
+def test_observe_reward_is_told_each_steps_rewards_bit_identically_serial_and_batched(name):
+    from tasks.policy import Policy, reward_observer
+
+    s = suites.load(name, "test")
+    tasks = s.task_ids[:6]
+    told = []
+    for batched in (False, True):
+        recorder = _RewardRecorder()
+        assert isinstance(recorder, Policy) and reward_observer(recorder) is not None
+        trajectories = s.sampler(0, batched=batched).rollouts(tasks, recorder, 2)
+        _check_told(recorder, trajectories)
+        told.append((recorder.calls, trajectories))
+    (serial_calls, serial), (batched_calls, batched) = told
+    assert _same(serial, batched)
+    assert len({len(t) for t in serial}) > 1  # rows ended at different steps: the ended rows were passed
+    for (step_a, a), (step_b, b) in zip(serial_calls, batched_calls, strict=True):
+        assert step_a == step_b and a.tobytes() == b.tobytes()
+    # a policy that reads the rewards and one that does not act alike: the same trajectories
+    assert _same(serial, s.sampler(0, batched=False).rollouts(tasks, controllers.HandEngineeredPolicy(), 2))
+
+
+def test_observe_reward_in_rollouts_together_is_told_what_it_is_told_alone():
+    from tasks.rollout import rollouts_together
+
+    s = suites.load("sim", "test")
+    alone = _RewardRecorder()
+    s.sampler(21).rollouts([s.task_ids[2]], alone, 1)
+    together = _RewardRecorder()
+    rollouts_together(
+        [
+            (s.sampler(20), [s.task_ids[0], s.task_ids[1]], controllers.HandEngineeredPolicy(), 2),
+            (s.sampler(21), [s.task_ids[2]], together, 1),
+        ]
+    )
+    assert [k for k, _ in alone.calls] == [k for k, _ in together.calls]
+    assert all(a.tobytes() == b.tobytes() for (_, a), (_, b) in zip(alone.calls, together.calls, strict=True))
+
+
+def test_policies_without_observe_reward_are_not_observers():
+    from tasks.policy import reward_observer
+
+    assert reward_observer(controllers.HandEngineeredPolicy()) is None
+    assert reward_observer(controllers.ExpertPolicy(np.zeros((1, 3)))) is None
+    assert reward_observer(_NoisyPolicy(0)) is None
