@@ -13,6 +13,12 @@ One env step executes one displacement u' (already clipped to +-2 mm per axis):
    ``A_Z`` above ``s_cur`` and run *synchronously* the same way (reach within DELTA or DELTA_T),
    without the force guard.
 
+A chunk is ``CHUNK_TIME`` = 5 ms of simulated time whatever the timestep (``chunk_substeps``), so
+the filter and the guard keep their timing under another ``tasks.scene.Physics``; with its
+``rest_stop`` a move also ends once the wrist is at rest short of its goal with no force above
+F_TS and the filter settled (``_at_rest``; off by default: on ``sim`` it saved under 1 % of the
+substeps and cost more Python than that).
+
 Values: DELTA_T = 75 ms = 150 substeps of 0.5 ms (the paper's 3 s are for a real arm; in
 simulation a 2 mm move comes within DELTA in about 50 ms at the chosen impedance, so a free
 move ends early, at about 100 substeps, and a blocked one at the guard or at 150), CHUNK = 10
@@ -40,24 +46,38 @@ from typing import Protocol, runtime_checkable
 import mujoco
 import numpy as np
 
-from tasks.scene import TIMESTEP
+from tasks import scene
 
 DELTA_T = 0.075
-CHUNK = 10
+CHUNK_TIME = 0.005
 DELTA = 1e-4
 F_TS = 10.0
 A_Z = 0.003
 FILTER_ALPHA = 0.5
-MAX_CHUNKS = int(round(DELTA_T / TIMESTEP)) // CHUNK
+MAX_CHUNKS = int(round(DELTA_T / CHUNK_TIME))
+V_REST = 1e-4
+W_REST = 1e-3
+F_SETTLED = 0.05
+
+
+def chunk_substeps(settings: scene.Physics | None = None) -> int:
+    """Substeps in one chunk of ``CHUNK_TIME`` under ``settings`` (default: those in force)."""
+    ph = scene.physics() if settings is None else settings
+    return int(round(CHUNK_TIME / ph.timestep))
+
+
+CHUNK = chunk_substeps(scene.PHYSICS)
+"""Substeps per chunk under the default physics."""
 N_WARNINGS = int(mujoco.mjtWarning.mjNWARNING)
 
 
 class Stepper(Protocol):
     """The simulations Algorithm 3 drives, addressed by index: all the physics the executor touches.
 
-    ``ids`` are indices into the stepper's simulations; ``qpos3`` and ``sensors`` return (k, 3) and
-    (k, 6) arrays (the wrist position and the raw F/T reading), ``set_target`` writes (k, 3)
-    impedance set-points, ``warnings`` (k,) counts of MuJoCo warnings raised so far.
+    ``ids`` are indices into the stepper's simulations; ``qpos3``, ``qvel6`` and ``sensors`` return
+    (k, 3), (k, 6) and (k, 6) arrays (the wrist position, its velocity and the raw F/T reading),
+    ``set_target`` writes (k, 3) impedance set-points, ``warnings`` (k,) counts of MuJoCo warnings
+    raised so far.
     """
 
     def __len__(self) -> int: ...
@@ -65,6 +85,8 @@ class Stepper(Protocol):
     def step(self, ids: np.ndarray, nstep: int) -> None: ...
 
     def qpos3(self, ids: np.ndarray) -> np.ndarray: ...
+
+    def qvel6(self, ids: np.ndarray) -> np.ndarray: ...
 
     def sensors(self, ids: np.ndarray) -> np.ndarray: ...
 
@@ -105,6 +127,9 @@ class SerialStepper:
     def qpos3(self, ids: np.ndarray) -> np.ndarray:
         return np.array([self.datas[i].qpos[:3] for i in ids])
 
+    def qvel6(self, ids: np.ndarray) -> np.ndarray:
+        return np.array([self.datas[i].qvel[:6] for i in ids])
+
     def sensors(self, ids: np.ndarray) -> np.ndarray:
         return np.array([self.datas[i].sensordata[:6] for i in ids])
 
@@ -127,6 +152,7 @@ class BatchStepper:
     def __init__(self, batch) -> None:
         self.batch = batch
         self._qpos = batch.bind("qpos")
+        self._qvel = batch.bind("qvel")
         self._ctrl = batch.bind("ctrl")
         self._sensordata = batch.bind("sensordata")
         self._nsim = batch.nsim
@@ -142,6 +168,9 @@ class BatchStepper:
 
     def qpos3(self, ids: np.ndarray) -> np.ndarray:
         return self._qpos[ids, :3]
+
+    def qvel6(self, ids: np.ndarray) -> np.ndarray:
+        return self._qvel[ids, :6]
 
     def sensors(self, ids: np.ndarray) -> np.ndarray:
         return self._sensordata[ids, :6]
@@ -227,10 +256,12 @@ def _run(stepper: Stepper, ids, goal, filt, tare, peak, substeps, guard, use_gua
     are written back once, when it finishes: the Python between two Batch calls runs on one core
     while the batch's threads wait, so it is kept to a fixed, small number of array operations.
     """
+    chunk = chunk_substeps()
+    rest_stop = scene.physics().rest_stop
     active = np.arange(len(ids))
     sims, g, ta, f, pk = ids, goal, tare, filt.copy(), peak.copy()
     for c in range(1, MAX_CHUNKS + 1):
-        stepper.step(sims, CHUNK)
+        stepper.step(sims, chunk)
         raw = ta - stepper.sensors(sims)
         f = FILTER_ALPHA * raw + _B * f
         sq = raw[:, :3] * raw[:, :3]
@@ -246,13 +277,28 @@ def _run(stepper: Stepper, ids, goal, filt, tare, peak, substeps, guard, use_gua
                 stepper.set_target(sims[fired], pos[fired])
                 guard[active[fired]] = True
                 done |= fired
+        if rest_stop and not done.all():
+            done |= _at_rest(stepper.qvel6(sims), raw, f)
         if c == MAX_CHUNKS or done.all():
-            filt[active], peak[active], substeps[active] = f, pk, substeps[active] + c * CHUNK
+            filt[active], peak[active], substeps[active] = f, pk, substeps[active] + c * chunk
             return
         if done.any():
             fin, keep = active[done], ~done
-            filt[fin], peak[fin], substeps[fin] = f[done], pk[done], substeps[fin] + c * CHUNK
+            filt[fin], peak[fin], substeps[fin] = f[done], pk[done], substeps[fin] + c * chunk
             active, sims, g, ta, f, pk = active[keep], sims[keep], g[keep], ta[keep], f[keep], pk[keep]
+
+
+def _at_rest(qvel: np.ndarray, raw: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """(k,) rows whose move may end early: the wrist at rest (every slide slower than ``V_REST``,
+    every hinge than ``W_REST``), no contact force component above ``F_TS`` (so the guard cannot
+    fire later: the filter only moves towards the reading) and the filter settled within
+    ``F_SETTLED`` of the reading. More chunks would then leave the state and the wrench as they are."""
+    return (
+        (np.abs(qvel[:, :3]).max(axis=1) < V_REST)
+        & (np.abs(qvel[:, 3:6]).max(axis=1) < W_REST)
+        & (np.abs(raw[:, :3]).max(axis=1) <= F_TS)
+        & (np.abs(f - raw).max(axis=1) < F_SETTLED)
+    )
 
 
 def _execute_one(
@@ -282,9 +328,11 @@ def _run_one(stepper: SeparateSims, one, d, goal, f, tare, use_guard: bool) -> t
     gx, gy, gz = goal
     peak, sub = 0.0, 0
     step = stepper.step
+    chunk = chunk_substeps()
+    rest_stop = scene.physics().rest_stop
     for _ in range(MAX_CHUNKS):
-        step(one, CHUNK)
-        sub += CHUNK
+        step(one, chunk)
+        sub += chunk
         s = d.sensordata[:6].tolist()
         r = [tare[k] - s[k] for k in range(6)]
         for k in range(6):
@@ -299,4 +347,13 @@ def _run_one(stepper: SeparateSims, one, d, goal, f, tare, use_guard: bool) -> t
         if use_guard and (abs(f[0]) > F_TS or abs(f[1]) > F_TS or abs(f[2]) > F_TS):
             d.ctrl[:3] = q
             return peak, sub, True
+        if rest_stop:
+            v = d.qvel[:6].tolist()
+            if (
+                max(abs(v[0]), abs(v[1]), abs(v[2])) < V_REST
+                and max(abs(v[3]), abs(v[4]), abs(v[5])) < W_REST
+                and max(abs(r[0]), abs(r[1]), abs(r[2])) <= F_TS
+                and max(abs(f[k] - r[k]) for k in range(6)) < F_SETTLED
+            ):
+                return peak, sub, False
     return peak, sub, False

@@ -11,7 +11,19 @@ Contact settings (measured for tight fits; multi-CCD off for an unchamfered roun
 ``build_mjcf``): 0.5 ms timestep, ``implicitfast``,
 elliptic cones, ``solref="0.001 1"`` (time constant twice the timestep, the least MuJoCo keeps),
 ``solimp="0.99 0.999 0.0002"``, margin 0, condim 3. Penetration stays at a few micrometres, far
-under a tenth of the tightest per-side clearance here (RJ45: 0.15 mm).
+under a tenth of the tightest per-side clearance here (RJ45: 0.15 mm), in the physics tests' presses
+(HE-NG episodes on R-0.6 reach one 312 um contact: ``tools/physics_fingerprint.py``).
+
+These settings are one :class:`Physics` value (:data:`PHYSICS`); :func:`use_physics` swaps in another
+for a measurement. Issue 30 measured the alternatives against this default side by side
+(``tools/physics_speed.py``, CPU time of pi_H plus a random residual, one thread, Zen 2) and
+against its behaviour fingerprint (``tests/expected/physics_fingerprint.json``): a 1 ms timestep
+with ``solref 0.002`` (and ``solimp 0.9975 0.9995`` to hold the static sink) runs 1.3-1.6x per env
+step on the suites and 1.2-1.8x per peg, but raises the peak contact forces of the guarded moves
+(median of the touched steps 10.1 -> 11.7 N on ``sim`` HE-NG, 15.9 -> 19.9 N for the ``pegs14``
+expert; KS 0.5-0.7) and its impact transient at 1.25 ms and beyond reaches 55 um; pyramidal cones,
+``tolerance 1e-6``, fewer iterations and a rest stop of Algorithm 3 gained nothing measurable. So
+the default is unchanged.
 
 Impedance: translational stiffness 10 kN/m with critical damping (1.05 kg moving mass, so a
 2 mm move in free space comes within 0.1 mm of its goal in about 50 ms, 100 substeps, inside
@@ -23,8 +35,10 @@ at the few kN/m a free-space-only design would pick, the guard could never fire.
 
 from __future__ import annotations
 
+import contextlib
 import copy
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -33,7 +47,6 @@ from dm_control import mjcf
 from tasks import geometry
 from tasks.pegs import PegSpec
 
-TIMESTEP = 0.0005
 HOLE_DEPTH = 0.015
 PEG_LENGTH = 0.040
 PEG_CONTACT_LENGTH = 0.020
@@ -46,8 +59,62 @@ ROT_STIFFNESS = 50.0
 ROT_ARMATURE = 0.002
 PIVOT_HEIGHT = PEG_LENGTH + 0.03
 FRICTION = 0.3
-SOLREF = (0.001, 1.0)
-SOLIMP = (0.99, 0.999, 0.0002)
+
+
+@dataclass(frozen=True)
+class Physics:
+    """The solver and contact settings of every scene, and when Algorithm 3's loop may stop early.
+
+    One frozen value (:data:`PHYSICS`) is the default; :func:`use_physics` swaps another in for a
+    measurement (``tools.physics_speed`` times candidates against the default in one process).
+    Compiled scenes are cached per (peg, settings), and ``tasks.executor`` reads the active
+    settings at every step, so a swap never mixes two settings in one rollout started under one.
+    """
+
+    timestep: float = 0.0005
+    solref: tuple[float, float] = (0.001, 1.0)
+    solimp: tuple[float, float, float] = (0.99, 0.999, 0.0002)
+    cone: str = "elliptic"
+    iterations: int = 100
+    ls_iterations: int = 50
+    tolerance: float = 1e-8
+    rest_stop: bool = False
+    """Let Algorithm 3 end a move early once the wrist is at rest short of its goal (see
+    ``tasks.executor``)."""
+
+    def __post_init__(self) -> None:
+        if not self.solref[0] >= 2 * self.timestep * (1 - 1e-9):
+            raise ValueError(f"solref time constant {self.solref[0]} < twice the timestep {self.timestep}")
+        if self.cone not in ("elliptic", "pyramidal"):
+            raise ValueError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}")
+
+    def replace(self, **changes) -> Physics:
+        return replace(self, **changes)
+
+
+PHYSICS = Physics()
+"""The default physics settings."""
+_ACTIVE = [PHYSICS]
+
+
+def physics() -> Physics:
+    """The physics settings in force (the default unless inside :func:`use_physics`)."""
+    return _ACTIVE[-1]
+
+
+@contextlib.contextmanager
+def use_physics(settings: Physics) -> Iterator[Physics]:
+    """Build and step scenes under ``settings`` inside the ``with`` block (for measurements)."""
+    _ACTIVE.append(settings)
+    try:
+        yield settings
+    finally:
+        _ACTIVE.pop()
+
+
+TIMESTEP = PHYSICS.timestep
+SOLREF = PHYSICS.solref
+SOLIMP = PHYSICS.solimp
 
 SLIDES = ("x", "y", "z")
 HINGES = ("rx", "ry", "rz")
@@ -65,14 +132,19 @@ def _look_at(pos, target) -> tuple:
     return (*x, *np.cross(x, fwd))
 
 
-def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
-    """The scene of ``peg`` as an MJCF element tree (see the module docstring for frames)."""
+def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElement:
+    """The scene of ``peg`` as an MJCF element tree (see the module docstring for frames), under
+    ``settings`` (default: those in force, :func:`physics`)."""
+    ph = physics() if settings is None else settings
     root = mjcf.RootElement(model=f"peg_in_hole_{peg.name}")
     root.compiler.angle = "radian"
     opt = root.option
-    opt.timestep = TIMESTEP
+    opt.timestep = ph.timestep
     opt.integrator = "implicitfast"
-    opt.cone = "elliptic"
+    opt.cone = ph.cone
+    opt.iterations = ph.iterations
+    opt.ls_iterations = ph.ls_iterations
+    opt.tolerance = ph.tolerance
     if peg.round_radius > 0 and peg.chamfer == 0:
         # MuJoCo's multi-CCD finds a cylinder's extra contacts by four more penetration searches
         # per touching piece (mesh and box pairs get theirs in one pass): on the rim that made
@@ -83,8 +155,8 @@ def build_mjcf(peg: PegSpec) -> mjcf.RootElement:
         opt.flag.multiccd = "disable"
     root.visual.headlight.ambient = (0.4, 0.4, 0.4)
     g = root.default.geom
-    g.solref = SOLREF
-    g.solimp = SOLIMP
+    g.solref = ph.solref
+    g.solimp = ph.solimp
     g.margin = 0.0
     g.condim = 3
     g.friction = (FRICTION, 0.005, 0.0001)
@@ -201,8 +273,8 @@ class CompiledScene:
 _CACHE: dict[tuple, CompiledScene] = {}
 
 
-def _compile(peg: PegSpec) -> CompiledScene:
-    root = build_mjcf(peg)
+def _compile(peg: PegSpec, settings: Physics) -> CompiledScene:
+    root = build_mjcf(peg, settings)
     xml = root.to_xml_string()
     assets = root.get_assets()
     model = mujoco.MjModel.from_xml_string(xml, assets)
@@ -216,10 +288,12 @@ def _compile(peg: PegSpec) -> CompiledScene:
 
 
 def compile_scene(peg: PegSpec) -> CompiledScene:
-    """Compile (once per geometry) the scene of ``peg``; the result is shared, never edit its model."""
-    key = peg.key()
+    """Compile (once per geometry and settings) the scene of ``peg`` under the settings in force; the
+    result is shared, never edit its model."""
+    settings = physics()
+    key = (peg.key(), settings)
     if key not in _CACHE:
         if len(_CACHE) > 512:
             _CACHE.clear()
-        _CACHE[key] = _compile(peg)
+        _CACHE[key] = _compile(peg, settings)
     return _CACHE[key]

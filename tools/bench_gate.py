@@ -9,6 +9,11 @@ regresses when its slowdown (current median / baseline median, or baseline ops /
 exceeds ``1 + threshold``; each regression is one line, and the exit status is 1. Without a
 baseline, or with one measured on another machine, the gate says so and exits 0: no evidence is
 not a failure. Unreadable input is a one-line error and exit status 2.
+
+Beside the gate it prints the speed ratios of the rates both runs record in ``extra_info``: every
+number under a key ending in ``steps_per_s`` (also nested, as ``per_peg.R-0.6.env_steps_per_s`` or
+``per_suite.sim.env_steps_per_s``), as current / baseline (> 1: faster). That is how a change of the
+physics shows its ratio per suite and per peg (``tests/bench/test_bench_tasks.py``).
 """
 
 from __future__ import annotations
@@ -78,6 +83,34 @@ def compare(
     return out, sorted(set(base) - set(now)), sorted(set(now) - set(base))
 
 
+def rates(data: dict) -> dict[str, float]:
+    """``test name :: dotted extra_info key`` -> each positive number under a key ending ``steps_per_s``."""
+    out: dict[str, float] = {}
+
+    def walk(prefix: str, node: object) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(f"{prefix}.{key}" if prefix else str(key), value)
+        elif isinstance(node, int | float) and not isinstance(node, bool) and prefix.endswith("steps_per_s"):
+            if node > 0:
+                out[prefix] = float(node)
+
+    for entry in data["benchmarks"]:
+        name = entry.get("fullname") or entry["name"]
+        for key, value in (entry.get("extra_info") or {}).items():
+            before = len(out)
+            walk(str(key), value)
+            for k in list(out)[before:]:
+                out[f"{name} :: {k}"] = out.pop(k)
+    return out
+
+
+def rate_ratios(baseline: dict, current: dict) -> list[tuple[str, float, float, float]]:
+    """(name, baseline rate, current rate, current / baseline) of the rates both runs hold."""
+    base, now = rates(baseline), rates(current)
+    return [(k, base[k], now[k], now[k] / base[k]) for k in sorted(set(base) & set(now))]
+
+
 def machine_difference(baseline: dict, current: dict) -> str | None:
     """Why the two runs are not from the same machine, or None when they are (as far as recorded)."""
     a, b = baseline.get("machine_info") or {}, current.get("machine_info") or {}
@@ -140,6 +173,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         print(f"bench_gate: {error}", file=sys.stderr)
         return 2
+    for name, b, c, ratio in rate_ratios(baseline, current):
+        print(f"rate {name}: {b:.4g} -> {c:.4g} ({ratio:.2f}x)")
     limit = 1.0 + args.threshold
     regressions = [c for c in comparisons if c.slowdown > limit]
     for c in regressions:

@@ -4,6 +4,9 @@ Reported in ``extra_info`` (and printed), measured in the same run, in alternati
 fastest is kept, so that the ratios hold on a shared, noisy machine:
 
 * ``env_steps_per_s`` of one env;
+* ``per suite`` (``test_env_steps_per_second_of_every_suite``): every default suite's env steps/s
+  of a batched rollout under pi_H plus a random residual; with ``BENCH_BASE`` the gate prints each
+  rate, and each peg's below, over the base commit's (the physics ratio of issue 30);
 * ``cost per peg`` (``test_env_steps_per_second_of_every_peg``): every ``pegs14`` peg and the
   ``sim`` circle, under pi_H plus a random residual on one thread, and each one's rate over the
   square peg's (S-0.6) in the same run; goal >= 2/3;
@@ -170,6 +173,42 @@ def test_env_steps_per_second_of_every_peg(benchmark):
         + ", ".join(f"{k} {v:.0f} ({v / square:.2f})" for k, v in fastest.items())
     )
     assert set(fastest) == {*pegs.PEGS14_LABELS, "sim-circle"}
+    assert all(np.isfinite(v) and v > 0 for v in fastest.values())
+
+
+SUITE_NAMES = ("sim", "sim-tasknoise", "pegs14", "pegs14-loosegrasp", "sim-authors")
+
+
+class _ResidualPolicy:
+    """pi_H plus a uniform residual of +-2 mm per axis, the same draws at every reset."""
+
+    def reset(self, task_ids) -> None:
+        self.rng = np.random.default_rng(0)
+
+    def act(self, obs, step):
+        return controllers.pi_h(obs, step) + self.rng.uniform(-ACTION_LIMIT, ACTION_LIMIT, obs.shape)
+
+
+def _suite_rate(suite) -> float:
+    """Env steps per CPU second of one batched rollout (1 thread) of every test task of ``suite``."""
+    sampler = suite.sampler(7, batched=True, threads=1)
+    start = time.process_time()
+    trajs = sampler.rollouts(suite.task_ids, _ResidualPolicy(), 1)
+    return sum(len(t) for t in trajs) / (time.process_time() - start)
+
+
+def test_env_steps_per_second_of_every_suite(benchmark):
+    """Each default suite's env steps/s: pi_H plus a random residual, every test task once, batched
+    on one thread (training's rollouts), the fastest of the rounds. With ``BENCH_BASE`` the gate
+    prints each suite's rate over the base commit's (``per_suite.<name>.env_steps_per_s``)."""
+    loaded = {name: suites.load(name, "test", 0) for name in SUITE_NAMES}
+    benchmark.pedantic(_suite_rate, args=(loaded["sim"],), rounds=1, iterations=1)
+    fastest = dict.fromkeys(loaded, 0.0)
+    for _ in range(_rounds(benchmark)):
+        for name, suite in loaded.items():
+            fastest[name] = max(fastest[name], _suite_rate(suite))
+    benchmark.extra_info.update(per_suite={k: dict(env_steps_per_s=v) for k, v in fastest.items()})
+    print("\nenv steps/s per suite: " + ", ".join(f"{k} {v:.0f}" for k, v in fastest.items()))
     assert all(np.isfinite(v) and v > 0 for v in fastest.values())
 
 
