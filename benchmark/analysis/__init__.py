@@ -8,13 +8,17 @@ it writes into the output folder:
 - ``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper's published Table I and the difference)
   and ``table1_extended.{csv,md,tex}`` (every method);
 - ``encoder_info.{png,pdf,csv}`` (what each task encoder knows about the goal during training);
+- ``sensitivity.{csv,md,png,pdf}``, ``sensitivity_by_trial.csv`` and ``gains.csv`` (zero-trial
+  success under each noise reading; every learned method's gain over its own iteration 0);
 - ``claims.md`` (each claim of the paper: verdict, statistic, test, figure), ``verdicts.md`` (the
   count of each verdict and one line per claim, embedded in the README) and ``index.md``
   (every figure with its caption, and Table I).
 
-Modules: ``frames`` (store -> tidy frames), ``stats`` (seeded stratified bootstrap, rliable's
-aggregates), ``aggregate`` (score matrices and curves), ``figures``, ``table``, ``claims``,
-``methods`` (names, colours, demonstrations used). Same results, same bytes: see ``figures``.
+Modules: ``frames`` (store -> tidy frames, the reward reading of each cell), ``stats`` (t-intervals
+over seed scores, paired where models are shared; a seeded whole-seed bootstrap for the IQM),
+``aggregate`` (score matrices, curves, paired or Welch comparisons), ``gains`` (gain over the start),
+``budgets`` (the plateau rule), ``figures``, ``table``, ``sensitivity``, ``claims``, ``methods``
+(names, colours, demonstrations used). Same results, same bytes: see ``figures``.
 """
 
 from __future__ import annotations

@@ -5,12 +5,17 @@ seed adapt the same model, so they are not independent draws of what the method 
 trained again: a row of a score matrix is one seed, its cell the mean over that seed's sessions
 (and trials, where several are pooled) on the task. Resampling seeds (within each task as the
 stratum) makes an interval as wide as the seeds disagree, however well the sessions of one seed
-agree. A *task* is a stratum (a test task of ``sim``, a peg of ``pegs14``). For meta-training the
-unit is the seed as well. Every aggregate here says how many seeds, sessions and tasks it pooled.
+agree. A seed is scored by its mean over the tasks (a test task of ``sim``, a peg of ``pegs14``),
+and an interval is the t-interval of the seed scores (``benchmark.analysis.stats`` says why). For
+meta-training the unit is the seed as well. Every aggregate here says how many seeds, sessions and
+tasks it pooled.
 
-Two methods' seeds are different trained models (each cell's seed derives from the suite, the
-method and the seed, ``benchmark.seeds.cell_seed``), so seed 0 of MRPL and seed 0 of PEARL share
-nothing: a difference or P(X > Y) resamples each method's own seeds independently, never paired.
+Methods of one recipe share their trained model: seed n of MRPL, MRPL-NoDemo and MRPL-DemoAim is
+one model evaluated three ways (``agents.registry.recipe_of``), on ``sim`` and on the pegs alike
+(the pegs cells load the ``sim`` model of their seed). Their difference is taken per seed and its
+interval is paired (``compare``). Methods of different recipes are different trained models (each
+cell's seed derives from the suite, the method and the seed), so seed 0 of MRPL and seed 0 of PEARL
+share nothing: their difference is Welch's, each method's seeds on their own.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from agents import registry
 from benchmark.analysis import stats
 from benchmark.analysis.methods import demonstrations_used, sort_methods
 
@@ -27,6 +33,43 @@ ADAPT_RUN = ("seed",)
 """The unit of adaptation results: a seed (its sessions averaged into one row)."""
 TRAIN_RUN = ("seed",)
 STATISTICS = {"mean": stats.mean, "iqm": stats.iqm}
+RATES = ("success", "eval_success")
+"""Metrics that are rates: their intervals are clipped to [0, 1]."""
+
+
+def interval_of(statistic: str, values: np.ndarray, metric: str) -> stats.Interval:
+    """The mean's t-interval over seed scores, or the IQM's seed-bootstrap t-interval."""
+    bounds = (0.0, 1.0) if metric in RATES else None
+    if statistic == "mean":
+        return stats.mean_interval(values, bounds=bounds)
+    return stats.bootstrap_interval(STATISTICS[statistic], values, bounds=bounds)
+
+
+def shares_model(x: str, y: str) -> bool:
+    """Whether seed n of ``x`` and of ``y`` is one trained model (same recipe, and a recipe that trains)."""
+    names = set(registry.names())
+    if x not in names or y not in names:
+        return False
+    return (
+        registry.info(x).trains and registry.info(y).trains and registry.recipe_of(x) == registry.recipe_of(y)
+    )
+
+
+def compare(x: Matrix, y: Matrix, method_x: str, method_y: str, metric: str = "") -> stats.Interval:
+    """Mean seed score of ``x`` minus ``y``'s on the tasks both cover: per seed and paired where the
+    two methods share their trained models (on the seeds both have), Welch's t otherwise."""
+    common = [t for t in x.tasks if t in set(y.tasks)]
+    if not common:
+        raise ValueError("the two methods share no tasks")
+    a = x.values[:, [x.tasks.index(t) for t in common]]
+    b = y.values[:, [y.tasks.index(t) for t in common]]
+    bounds = (-1.0, 1.0) if metric in RATES else None
+    if shares_model(method_x, method_y):
+        seeds = [r for r in x.runs if r in set(y.runs)]
+        a = a[[x.runs.index(r) for r in seeds]]
+        b = b[[y.runs.index(r) for r in seeds]]
+        return stats.difference_interval(a, b, paired=True, bounds=bounds)
+    return stats.difference_interval(a, b, paired=False, bounds=bounds)
 
 
 @dataclass(frozen=True)
@@ -100,7 +143,8 @@ def adaptation_curves(
     shift: bool = True,
     statistics: tuple[str, ...] = ("mean", "iqm"),
 ) -> pd.DataFrame:
-    """Per method and trial: mean and IQM of ``metric`` with 95 % CIs (units = seeds, sessions averaged).
+    """Per method and trial: mean and IQM of ``metric`` with 95 % CIs (units = seeds, sessions averaged;
+    the mean's a t-interval over seed scores, the IQM's a seed-bootstrap t-interval).
 
     ``x`` is the trial index, plus the demonstrations the method used when ``shift`` (Fig. 3b:
     every curve is plotted against the episodes of task data it has seen).
@@ -115,8 +159,7 @@ def adaptation_curves(
         for trial, at_trial in own.groupby("trial", sort=True):
             matrix = score_matrix(at_trial, metric)
             for name in statistics:
-                statistic = STATISTICS[name]
-                interval = stats.bootstrap_interval(statistic, matrix.values)
+                interval = interval_of(name, matrix.values, metric)
                 out.append(_row(method, interval, matrix, name, trial=int(trial), x=int(trial) + offset))
     return pd.DataFrame(out, columns=_CURVE_COLUMNS + ["trial", "x"])
 
@@ -132,8 +175,8 @@ def training_curves(
         for iteration, at_point in own.groupby("iteration", sort=True):
             matrix = score_matrix(at_point, "value", run=TRAIN_RUN)
             steps = float(at_point["env_steps"].mean())
-            for name, statistic in STATISTICS.items():
-                interval = stats.bootstrap_interval(statistic, matrix.values)
+            for name in STATISTICS:
+                interval = interval_of(name, matrix.values, metric)
                 out.append(_row(method, interval, matrix, name, iteration=int(iteration), x=steps))
     return pd.DataFrame(out, columns=_CURVE_COLUMNS + ["iteration", "x"])
 

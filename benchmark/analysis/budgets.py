@@ -3,8 +3,11 @@
 The runner evaluates every recipe on its suite's test tasks every ``eval_every`` iterations
 (``train.csv``, metric ``eval_success``). The plateau rule: at least ``MIN_EVALUATIONS`` evaluations,
 and the mean eval success of the last two within ``PLATEAU_TOLERANCE`` of the mean of the two before,
-pooled over seeds and tasks. The curve is the recipe owner's own protocol (``mrpl`` for recipe
-``mrpl``); every training suite is checked. Writes ``budgets.csv`` (the curves) and ``budgets.md``.
+pooled over seeds and tasks. The rule also flags a curve whose end (the last two) is below its
+start (the evaluation at iteration 0, before any update): a budget that ends there has not shown
+learning, however flat it is. The curve is the recipe owner's own protocol (``mrpl`` for recipe
+``mrpl``); every training suite is checked. Writes ``budgets.csv`` (the curves) and ``budgets.md``;
+every learned method's gain over its start, with its interval over seeds, is ``benchmark.analysis.gains``.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ def verdicts(curve: pd.DataFrame) -> pd.DataFrame:
         last = float(np.mean(values[-2:])) if len(values) >= 2 else float("nan")
         before = float(np.mean(values[-4:-2])) if len(values) >= 4 else float("nan")
         ok = len(values) >= MIN_EVALUATIONS and abs(last - before) <= PLATEAU_TOLERANCE
+        start = float(values[0]) if int(own["iteration"].min()) == 0 else float("nan")
         records.append(
             {
                 "suite": suite,
@@ -49,11 +53,43 @@ def verdicts(curve: pd.DataFrame) -> pd.DataFrame:
                 "last_two": last,
                 "two_before": before,
                 "plateau": bool(ok),
+                "start": start,
+                "below_start": bool(np.isfinite(start) and last < start),
             }
         )
-    return pd.DataFrame.from_records(
-        records, columns=["suite", "recipe", "evaluations", "iterations", "last_two", "two_before", "plateau"]
-    )
+    return pd.DataFrame.from_records(records, columns=VERDICT_COLUMNS)
+
+
+VERDICT_COLUMNS = [
+    "suite",
+    "recipe",
+    "evaluations",
+    "iterations",
+    "last_two",
+    "two_before",
+    "plateau",
+    "start",
+    "below_start",
+]
+
+
+def flags(table: pd.DataFrame, suite: str, recipe: str) -> list[str]:
+    """What the plateau rule says against the training of ``recipe`` on ``suite``: off its plateau,
+    ending below its start (empty when neither, or when the recipe has no curve there)."""
+    own = table[(table["suite"] == suite) & (table["recipe"] == recipe)]
+    if own.empty:
+        return []
+    row = own.iloc[0]
+    out = []
+    if not row.plateau:
+        out.append(
+            f"off its plateau on {suite} (last two {row.last_two:.2f}, two before {row.two_before:.2f})"
+        )
+    if row.below_start:
+        out.append(
+            f"ends below its start on {suite} ({row.last_two:.2f} against {row.start:.2f} at iteration 0)"
+        )
+    return out
 
 
 def write(results: Results, out_dir: Path) -> list[Path]:
@@ -67,15 +103,21 @@ def write(results: Results, out_dir: Path) -> list[Path]:
         "",
         f"Rule: at least {MIN_EVALUATIONS} evaluations, and the mean eval success of the last two within "
         f"{PLATEAU_TOLERANCE} of the two before, pooled over seeds and test tasks (the recipe owner's own "
-        "protocol; the curves are in [budgets.csv](budgets.csv)).",
+        "protocol; the curves are in [budgets.csv](budgets.csv)); flagged as well when the last two end "
+        "below the start (iteration 0, before any update). Every learned method's gain over its start, "
+        "with its "
+        "interval over seeds: sensitivity.md and claims.md.",
         "",
-        "| suite | recipe | iterations | evaluations | last two | two before | plateau |",
-        "|---|---|---|---|---|---|---|",
+        "| suite | recipe | iterations | evaluations | start | last two | two before | plateau "
+        "| end vs start |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for row in table.itertuples():
+        start = f"{row.start:.3f}" if np.isfinite(row.start) else "-"
         lines.append(
-            f"| {row.suite} | {display_name(row.recipe)} | {row.iterations} | {row.evaluations} | "
-            f"{row.last_two:.3f} | {row.two_before:.3f} | {'yes' if row.plateau else '**no**'} |"
+            f"| {row.suite} | {display_name(row.recipe)} | {row.iterations} | {row.evaluations} | {start} | "
+            f"{row.last_two:.3f} | {row.two_before:.3f} | {'yes' if row.plateau else '**no**'} | "
+            f"{'**below its start**' if row.below_start else 'at or above'} |"
         )
     md = out_dir / "budgets.md"
     md.write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -4,12 +4,20 @@ Verdicts, three-valued on the 95 % interval of the claim's statistic: ``holds`` 
 supports the claim: every value in it satisfies it), ``refuted`` (the interval excludes it: no
 value in it does), ``inconclusive`` (the interval straddles the claim's boundary); and ``not enough
 data`` (a method or enough seeds are missing) or ``not run`` (a reading of a suite the results do
-not hold). A claim made of several comparisons holds when all hold, is refuted when one is, and is
-inconclusive otherwise. Comparisons use rliable's probability of improvement P(X > Y) over tasks
-with its 95 % stratified-bootstrap CI (a comparison holds when the CI lies above 0.5, is refuted
-when it lies at or below 0.5). The unit of every interval is the trained model: seeds resampled
-within each task, the sessions of a seed averaged first (``benchmark.analysis.aggregate``), each
-method's seeds resampled on their own; at least ``MIN_SEEDS`` seeds per method are needed.
+not hold). A claim the paper makes on its real robot (the pegs of Table I, Fig. 7), judged here on
+simulated pegs, reads ``reproduced in simulation`` or ``not reproduced in simulation`` instead of
+holds or refuted: a simulation can fail to reproduce a real-robot result, not refute it. A claim
+made of several comparisons holds when all hold, is refuted when one is, and is inconclusive
+otherwise.
+
+The unit of every interval is the trained model (``benchmark.analysis.stats``): a seed is scored by
+its mean over the suite's tasks (its sessions averaged first), and a comparison is the difference of
+two methods' mean seed scores with its Student t-interval: paired (per-seed differences) where the
+two methods share their trained models (same recipe and seed, ``aggregate.shares_model``), Welch's
+otherwise. A comparison holds when the interval lies above 0 and is refuted when it lies at or
+below 0. At least ``MIN_SEEDS`` seeds per method are needed. A verdict that rests on fewer seeds
+than the profile names, or on a training run that the plateau rule flags (off its plateau, or ending
+below its start: ``benchmark.analysis.budgets``), says so in the same line.
 """
 
 from __future__ import annotations
@@ -22,20 +30,24 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from agents import registry
 from agents.registry import PRIVILEGED_MARK
-from benchmark.analysis import frames, methods, stats
-from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, score_matrix
+from benchmark.analysis import budgets, frames, gains, methods, stats
+from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, compare, score_matrix, shares_model
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import PEGS14, PEGS_06MM, PEGS_2MM, demonstrations_used, display_name
 from benchmark.analysis.table import ZERO_TRIAL_MARK, after_first_insertion
 
 HOLDS, REFUTED, INCONCLUSIVE = "holds", "refuted", "inconclusive"
+REPRODUCED, NOT_REPRODUCED = "reproduced in simulation", "not reproduced in simulation"
 NO_DATA, NOT_RUN = "not enough data", "not run"
-VERDICTS = (HOLDS, REFUTED, INCONCLUSIVE, NO_DATA, NOT_RUN)
+VERDICTS = (HOLDS, REFUTED, REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE, NO_DATA, NOT_RUN)
 """Every verdict, in the order the counts list them."""
+IN_SIMULATION = {HOLDS: REPRODUCED, REFUTED: NOT_REPRODUCED}
+"""The words of a verdict on a claim the paper makes on its real robot, judged in simulation."""
 MIN_SEEDS = 3
-"""Fewest seeds (trained models) per method for an interval: with two, a bootstrap sees at most
-three distinct resamples per task and reports intervals far narrower than the data justify."""
+"""Fewest seeds (trained models) per method for an interval: with two, a t-interval has one degree
+of freedom (t = 12.7) and says next to nothing."""
 ALMOST_ALL_PEGS = 12
 """'Almost all' of the 14 pegs, for MRPL's zero-trial claim: at least this many."""
 
@@ -44,6 +56,10 @@ ALMOST_ALL_PEGS = 12
 class Verdict:
     status: str
     statistic: str
+    seeds: tuple[tuple[str, int], ...] = ()
+    """(method, seeds) of every score matrix the verdict rests on."""
+    flags: tuple[str, ...] = ()
+    """What weakens it: fewer seeds than the profile names, a training run the plateau rule flags."""
 
 
 @dataclass(frozen=True)
@@ -90,7 +106,7 @@ def _trials(results: Results, suite: str, method: str) -> pd.DataFrame:
 
 
 def _checked(matrix: Matrix, what: str) -> Matrix:
-    if matrix.values.shape[0] < MIN_SEEDS:
+    if matrix.n_seeds < MIN_SEEDS:
         raise NotEnoughData(f"{what}: {matrix.values.shape[0]} seed(s), a CI needs at least {MIN_SEEDS}")
     return matrix
 
@@ -136,7 +152,9 @@ def same_data(results: Results, suite: str, method: str, other: str) -> tuple[Ma
 
 
 def training_matrix(results: Results, method: str, which: str, horizon: float | None = None) -> Matrix:
-    """(seeds, tasks) of the final eval return, or of its mean over [0, horizon] env steps (``"auc"``)."""
+    """(seeds, tasks) of the final eval return, of its mean over [0, horizon] env steps (``"auc"``), or
+    of the mean over [0, horizon] of its gain over its own iteration-0 value (``"gain"``: what training
+    added, whatever level pi_H started the curve at)."""
     train = results.train
     rows = train[
         (train["suite"] == "sim")
@@ -157,6 +175,8 @@ def training_matrix(results: Results, method: str, which: str, horizon: float | 
     for (seed, task), curve in rows.groupby(["seed", "task"], sort=True):
         curve = curve.sort_values("env_steps")
         value = np.interp(grid, curve["env_steps"].to_numpy(float), curve["value"].to_numpy(float))
+        if which == "gain":
+            value = value - float(curve.loc[curve["iteration"] == curve["iteration"].min(), "value"].iloc[0])
         records.append({"seed": seed, "task": task, "value": float(value.mean())})
     return _checked(
         score_matrix(pd.DataFrame(records), "value", run=TRAIN_RUN), f"{display_name(method)} training"
@@ -181,28 +201,42 @@ def _aligned(x: Matrix, y: Matrix) -> tuple[np.ndarray, np.ndarray]:
     return (x.values[:, [x.tasks.index(t) for t in common]], y.values[:, [y.tasks.index(t) for t in common]])
 
 
-def poi(x: Matrix, y: Matrix) -> stats.Interval:
-    return stats.bootstrap_interval(stats.probability_of_improvement, *_aligned(x, y))
-
-
-def _poi_text(name_x: str, name_y: str, interval: stats.Interval, what: str) -> str:
-    return f"P({name_x} > {name_y}) on {what} = {interval.format()} ({_pool(interval)})"
+def difference(x: Matrix, y: Matrix, method_x: str, method_y: str, metric: str = "") -> stats.Interval:
+    """Mean seed score of ``x`` minus ``y``'s, paired where the two share their trained models."""
+    _aligned(x, y)
+    if shares_model(method_x, method_y) and len([r for r in x.runs if r in set(y.runs)]) < MIN_SEEDS:
+        raise NotEnoughData(
+            f"{display_name(method_x)} and {display_name(method_y)} share fewer than {MIN_SEEDS} seeds"
+        )
+    return compare(x, y, method_x, method_y, metric)
 
 
 def _pool(interval: stats.Interval) -> str:
+    if interval.how == "paired t":
+        return f"paired over {interval.n_runs[0]} shared models x {interval.n_tasks} tasks"
     seeds = " and ".join(str(n) for n in interval.n_runs)
-    return f"{seeds} seeds x {interval.n_tasks} tasks"
+    return f"{seeds} seeds x {interval.n_tasks} tasks" + (", Welch" if interval.how == "Welch t" else "")
+
+
+def _difference_text(name_x: str, name_y: str, interval: stats.Interval, what: str, metric: str) -> str:
+    text = interval.format(percent=True) if metric == "success" else interval.format(3)
+    return f"{name_x} - {name_y} on {what} = {text} ({_pool(interval)})"
 
 
 def _pairs_hold(
-    pairs: list[tuple[str, str]], matrices: Callable[[str, str], tuple[Matrix, Matrix]], what: str
+    pairs: list[tuple[str, str]],
+    matrices: Callable[[str, str], tuple[Matrix, Matrix]],
+    what: str,
+    metric: str = "return",
 ) -> Verdict:
-    texts, statuses = [], []
+    texts, statuses, seeds = [], [], []
     for x, y in pairs:
-        interval = poi(*matrices(x, y))
-        texts.append(_poi_text(display_name(x), display_name(y), interval, what))
-        statuses.append(judge(interval, 0.5))
-    return Verdict(combine(statuses), "; ".join(texts))
+        a, b = matrices(x, y)
+        interval = difference(a, b, x, y, metric)
+        texts.append(_difference_text(display_name(x), display_name(y), interval, what, metric))
+        statuses.append(judge(interval, 0.0))
+        seeds += [(x, a.n_seeds), (y, b.n_seeds)]
+    return Verdict(combine(statuses), "; ".join(texts), tuple(seeds))
 
 
 def _optional_pairs(results: Results, required: tuple[str, str], optional: tuple[str, str]) -> list:
@@ -219,10 +253,12 @@ def _optional_pairs(results: Results, required: tuple[str, str], optional: tuple
 def _trains_faster(results: Results) -> Verdict:
     def matrices(x: str, y: str):
         horizon = min(last_env_steps(results, x), last_env_steps(results, y))
-        return training_matrix(results, x, "auc", horizon), training_matrix(results, y, "auc", horizon)
+        return training_matrix(results, x, "gain", horizon), training_matrix(results, y, "gain", horizon)
 
     return _pairs_hold(
-        [("mrpl", "pearl"), ("mrpl", "maml")], matrices, "mean eval return over the common env-step range"
+        [("mrpl", "pearl"), ("mrpl", "maml")],
+        matrices,
+        "mean gain in eval return over its iteration 0, over the common env-step range",
     )
 
 
@@ -247,11 +283,12 @@ def _starts_high_for(method: str) -> Callable[[Results], Verdict]:
 
     def evaluate(results: Results) -> Verdict:
         matrix = at_trial(results, "sim", method, "first", metric="success")
-        interval = stats.bootstrap_interval(stats.mean, matrix.values)
+        interval = stats.mean_interval(matrix.values, bounds=(0.0, 1.0))
         return Verdict(
             judge(interval, ZERO_TRIAL_MARK, strict=False),
             f"{display_name(method).removesuffix(PRIVILEGED_MARK)} zero-trial success rate = "
             f"{interval.format(percent=True)} ({_pool(interval)})",
+            ((method, matrix.n_seeds),),
         )
 
     return evaluate
@@ -283,23 +320,25 @@ def _hand_engineered_poor(results: Results) -> Verdict:
     )
 
 
-def _zero_trial_difference(results: Results, x: str, y: str) -> stats.Interval:
-    """Zero-trial success of ``x`` minus ``y`` on sim, with its 95 % CI (each method's seeds on their own)."""
+def _zero_trial_difference(results: Results, x: str, y: str) -> tuple[stats.Interval, tuple]:
+    """Zero-trial success of ``x`` minus ``y`` on sim, with its 95 % CI (paired where they share models)."""
     a = at_trial(results, "sim", x, "first", metric="success")
     b = at_trial(results, "sim", y, "first", metric="success")
-    return stats.bootstrap_interval(stats.difference_of(stats.mean), *_aligned(a, b))
+    return difference(a, b, x, y, "success"), ((x, a.n_seeds), (y, b.n_seeds))
 
 
-def _starts_above(x: str, y: str) -> Callable[[Results], Verdict]:
-    """``x``'s sim zero-trial success exceeds ``y``'s: the lower CI bound of the difference > 0."""
+def _starts_above(x: str, *others: str) -> Callable[[Results], Verdict]:
+    """``x``'s sim zero-trial success exceeds each of ``others``': every difference's lower CI bound > 0."""
 
     def evaluate(results: Results) -> Verdict:
-        interval = _zero_trial_difference(results, x, y)
-        names = " - ".join(display_name(m).removesuffix(PRIVILEGED_MARK) for m in (x, y))
-        return Verdict(
-            judge(interval, 0.0),
-            f"zero-trial success {names} = {interval.format(percent=True)} ({_pool(interval)})",
-        )
+        texts, statuses, seeds = [], [], ()
+        for y in others:
+            interval, used = _zero_trial_difference(results, x, y)
+            names = " - ".join(display_name(m).removesuffix(PRIVILEGED_MARK) for m in (x, y))
+            texts.append(f"zero-trial success {names} = {interval.format(percent=True)} ({_pool(interval)})")
+            statuses.append(judge(interval, 0.0))
+            seeds += used
+        return Verdict(combine(statuses), "; ".join(texts), seeds)
 
     return evaluate
 
@@ -316,29 +355,46 @@ def _pegs_curves(results: Results) -> Verdict:
 
     first = _pairs_hold([("mrpl", b) for b in PEG_BASELINES], matrices("first"), "zero-trial return")
     last = _pairs_hold([("mrpl", b) for b in PEG_BASELINES], matrices("last"), "last-trial return")
-    return Verdict(combine([first.status, last.status]), f"{first.statistic}; {last.statistic}")
+    return Verdict(
+        combine([first.status, last.status]), f"{first.statistic}; {last.statistic}", first.seeds + last.seeds
+    )
 
 
 def _pegs_success(results: Results) -> Verdict:
     x, y = (after_adaptation(results, "pegs14", m, "success") for m in ("mrpl", "pearl"))
-    interval = stats.bootstrap_interval(stats.difference_of(stats.nanmean), *_aligned(x, y))
+    interval = difference(x, y, "mrpl", "pearl", "success")
     return Verdict(
         judge(interval, 0.0, strict=False),
-        f"success rate after the first insertion MRPL - PEARL, pegs pooled = {interval.format(percent=True)} "
-        f"({_pool(interval)})",
+        "success rate after the first insertion MRPL - PEARL, mean over pegs = "
+        f"{interval.format(percent=True)} ({_pool(interval)})",
+        (("mrpl", x.n_seeds), ("pearl", y.n_seeds)),
     )
 
 
 def _pegs_steps(results: Results) -> Verdict:
+    """Insertion steps of both methods over one peg set: the pegs on which every seed of both methods has
+    a successful trial after its first insertion (a mean over different pegs would compare the pegs)."""
     x, y = (after_adaptation(results, "pegs14", m, "insertion_step") for m in ("mrpl", "pearl"))
-    interval = stats.bootstrap_interval(stats.difference_of(stats.nanmean), *_aligned(x, y))
-    if not np.isfinite(interval.point):
-        raise NotEnoughData("no successful insertions to count steps of")
+    pegs = [p for p in x.tasks if p in set(y.tasks)]
+    pegs = [
+        p
+        for p in pegs
+        if np.isfinite(x.values[:, x.tasks.index(p)]).all()
+        and np.isfinite(y.values[:, y.tasks.index(p)]).all()
+    ]
+    if not pegs:
+        raise NotEnoughData("no peg on which every seed of MRPL and of PEARL has a successful insertion")
+    same = [
+        Matrix(m.values[:, [m.tasks.index(p) for p in pegs]], m.runs, pegs, m.n_seeds, m.n_sessions)
+        for m in (x, y)
+    ]
+    interval = difference(*same, "mrpl", "pearl")
     return Verdict(
         judge(interval, 0.0, above=False),
-        f"insertion steps MRPL - PEARL (successful trials after the first insertion, pegs pooled) = "
-        f"{interval.format(1)} "
+        f"insertion steps MRPL - PEARL (successful trials after the first insertion, mean over the "
+        f"{len(pegs)} pegs on which every seed of both inserted: {', '.join(pegs)}) = {interval.format(1)} "
         f"({_pool(interval)})",
+        (("mrpl", x.n_seeds), ("pearl", y.n_seeds)),
     )
 
 
@@ -348,16 +404,16 @@ def _pearl_loses_zero_trial(results: Results) -> Verdict:
     coarse = [matrix.tasks.index(p) for p in PEGS_2MM if p in matrix.tasks]
     if not fine or not coarse:
         raise NotEnoughData("needs PEARL on both 2 mm and 0.6 mm pegs")
-    at_fine = stats.bootstrap_interval(stats.columns_of(stats.mean, fine), matrix.values)
-
-    def gap(scores: np.ndarray) -> np.ndarray:
-        return stats.columns_of(stats.mean, coarse)(scores) - stats.columns_of(stats.mean, fine)(scores)
-
-    drop = stats.bootstrap_interval(gap, matrix.values)
+    at_fine = stats.mean_interval(matrix.values[:, fine], bounds=(0.0, 1.0))
+    # the same model on both peg sets: the drop is taken per seed (paired)
+    drop = stats.difference_interval(
+        matrix.values[:, coarse], matrix.values[:, fine], paired=True, bounds=(-1, 1)
+    )
     return Verdict(
         combine([judge(at_fine, ZERO_TRIAL_MARK, above=False), judge(drop, 0.0)]),
         f"PEARL zero-trial success at 0.6 mm = {at_fine.format(percent=True)}, "
-        f"2 mm minus 0.6 mm = {drop.format(percent=True)} ({_pool(at_fine)})",
+        f"2 mm minus 0.6 mm = {drop.format(percent=True)} (per seed, {_pool(at_fine)})",
+        (("pearl", matrix.n_seeds),),
     )
 
 
@@ -367,7 +423,7 @@ def _mrpl_zero_trial_pegs(results: Results) -> Verdict:
         raise NotEnoughData(f"MRPL has results on {len(matrix.tasks)} of {len(PEGS14)} pegs")
     per_peg = {
         peg: judge(
-            stats.bootstrap_interval(stats.columns_of(stats.mean, [matrix.tasks.index(peg)]), matrix.values),
+            stats.mean_interval(matrix.values[:, [matrix.tasks.index(peg)]], bounds=(0.0, 1.0)),
             ZERO_TRIAL_MARK,
             strict=False,
         )
@@ -383,9 +439,10 @@ def _mrpl_zero_trial_pegs(results: Results) -> Verdict:
         status = INCONCLUSIVE
     return Verdict(
         status,
-        f"zero-trial success CI (over {matrix.n_seeds} seeds) >= {ZERO_TRIAL_MARK:.0%} on {len(marked)} of "
+        f"zero-trial success CI (t over {matrix.n_seeds} seeds) >= {ZERO_TRIAL_MARK:.0%} on {len(marked)} of "
         f"{len(PEGS14)} pegs, < {ZERO_TRIAL_MARK:.0%} on {len(excluded)} "
         f"({', '.join(excluded) or 'none'}), straddling on {len(PEGS14) - len(marked) - len(excluded)}",
+        (("mrpl", matrix.n_seeds),),
     )
 
 
@@ -393,22 +450,23 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "trains-faster",
         "MRPL meta-trains faster than PEARL and MAML (sim).",
-        "lower CI bound of P(MRPL > X) > 0.5 for X in PEARL, MAML, on the mean eval return over the env-step "
-        "range both reach (each seed's curve interpolated at 51 points)",
+        "lower CI bound of MRPL - X > 0 for X in PEARL, MAML, on the gain in eval return over each curve's "
+        "own iteration 0, averaged over the env-step range both reach (each seed's curve interpolated at 51 "
+        "points): learning speed, not pi_H's head start",
         "fig3.png",
         _trains_faster,
     ),
     Claim(
         "converges-higher",
         "MRPL converges to a higher return than PEARL and MAML (sim).",
-        "lower CI bound of P(MRPL > X) > 0.5 for X in PEARL, MAML, on the final eval return",
+        "lower CI bound of MRPL - X > 0 for X in PEARL, MAML, on the final eval return",
         "fig3.png",
         _converges_higher,
     ),
     Claim(
         "adapts-better",
         "MRPL adapts better than every baseline with the same amount of data (sim).",
-        "lower CI bound of P(MRPL > X) > 0.5 for every baseline X, on the mean return over the "
+        "lower CI bound of MRPL - X > 0 for every baseline X, on the mean return over the "
         "episodes-of-data range (demonstrations + trials) both cover",
         "fig3.png",
         _adapts_better,
@@ -423,15 +481,15 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "demo-beginning",
         "The demonstration raises the beginning value of adaptation (sim).",
-        "lower CI bound of P(with demo > without) > 0.5 on the zero-trial return, for MRPL vs MRPL-NoDemo "
-        "and, when present, MRPL-NoResi vs MRPL-NoResi-NoDemo",
+        "lower CI bound of (with demo - without) > 0 on the zero-trial return, paired per shared model, for "
+        "MRPL vs MRPL-NoDemo and, when present, MRPL-NoResi vs MRPL-NoResi-NoDemo",
         "fig4.png",
         _demo_raises_beginning,
     ),
     Claim(
         "residual-convergence",
         "The residual raises the converged value of adaptation (sim).",
-        "lower CI bound of P(residual > none) > 0.5 on the last-trial return, for MRPL vs MRPL-NoResi and, "
+        "lower CI bound of (residual - none) > 0 on the last-trial return, for MRPL vs MRPL-NoResi and, "
         "when present, MRPL-NoDemo vs MRPL-NoResi-NoDemo",
         "fig4.png",
         _residual_raises_convergence,
@@ -439,14 +497,14 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "hand-engineered-poor",
         "Hand-engineered controllers (HE-NG, HE-DG) do poorly (sim).",
-        "lower CI bound of P(MRPL > X) > 0.5 for X in HE-NG, HE-DG, on the return averaged over all trials",
+        "lower CI bound of MRPL - X > 0 for X in HE-NG, HE-DG, on the return averaged over all trials",
         "fig3.png",
         _hand_engineered_poor,
     ),
     Claim(
         "pegs-curves",
         "On the 14 pegs MRPL has higher beginning and converged values than the baselines.",
-        "lower CI bound of P(MRPL > X) > 0.5 on both the zero-trial and the last-trial return, for X in "
+        "lower CI bound of MRPL - X > 0 on both the zero-trial and the last-trial return, for X in "
         "PEARL, MAML, random search, HE-NG, HE-DG (tasks = pegs)",
         "fig7.png",
         _pegs_curves,
@@ -463,7 +521,7 @@ CLAIMS: tuple[Claim, ...] = (
         "pegs-steps",
         "On the 14 pegs MRPL needs fewer insertion steps than PEARL.",
         "upper CI bound of the mean insertion steps MRPL - PEARL < 0 (successful trials after each "
-        "session's first insertion)",
+        "session's first insertion, on the pegs where every seed of both inserted)",
         "table1.md",
         _pegs_steps,
     ),
@@ -511,6 +569,15 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
         "lower CI bound of the zero-trial success difference MRPL-Privileged - HE-DG > 0",
         "sensitivity.md",
         _starts_above("mrpl-privileged", "he-dg"),
+    ),
+    Claim(
+        "demogoal-vs-baselines",
+        "[ours] Fusing one demonstration with a residual policy, trained without simulator knowledge "
+        "(MRPL-DemoGoal), beats HE-DG and the spiral search (HE-Spiral) at zero trial (sim).",
+        "lower CI bound of the zero-trial success differences MRPL-DemoGoal - HE-DG > 0 and "
+        "MRPL-DemoGoal - HE-Spiral > 0 (Welch: different models)",
+        "sensitivity.md",
+        _starts_above("mrpl-demogoal", "he-dg", "he-spiral"),
     ),
 )
 """Claims about our privileged extension (not the paper's), reported apart from the paper's."""
@@ -561,11 +628,58 @@ def evaluate(results: Results, claims: tuple[Claim, ...] | None = None) -> list[
     return out
 
 
+def trained_on(suite: str) -> str:
+    """The suite whose models ``suite``'s cells use (``tasks.suites``; itself when unknown)."""
+    from tasks import suites as task_suites
+
+    try:
+        return task_suites.info(suite).trained_on
+    except Exception:  # noqa: BLE001 - a suite this checkout does not register
+        return suite
+
+
+def _qualified(verdict: Verdict, claim: Claim, suite: str, plateau: pd.DataFrame, expected: int) -> Verdict:
+    """``verdict`` in simulation's words for a claim on the paper's real robot, with what weakens it:
+    fewer seeds than the profile names, a training run the plateau rule flags."""
+    status = verdict.status
+    if on_real_robot(claim):
+        status = IN_SIMULATION.get(status, status)
+    flags: list[str] = []
+    seeds = dict(sorted(set(verdict.seeds)))
+    for method, n in seeds.items():
+        if n < expected:
+            flags.append(f"{display_name(method)} rests on {n} of the profile's {expected} seeds")
+    recipes = []
+    for method in seeds:
+        if method in registry.names() and registry.info(method).trains:
+            recipe = registry.recipe_of(method)
+            if recipe not in recipes:
+                recipes.append(recipe)
+    for recipe in recipes:
+        flags += [
+            f"{display_name(recipe)}'s training {text}"
+            for text in budgets.flags(plateau, trained_on(suite), recipe)
+        ]
+    statistic = verdict.statistic + (f" [**{'; '.join(flags)}**]" if flags else "")
+    return dataclasses.replace(verdict, status=status, statistic=statistic, flags=tuple(flags))
+
+
+def on_real_robot(claim: Claim) -> bool:
+    """Whether the paper makes ``claim`` on its real robot (the pegs of Table I and Fig. 7)."""
+    return claim in CLAIMS and not _uses_sim(claim)
+
+
 def evaluate_readings(
-    results: Results, claims: tuple[Claim, ...]
+    results: Results, claims: tuple[Claim, ...], plateau: pd.DataFrame | None = None
 ) -> list[tuple[Claim, list[tuple[str, Verdict]]]]:
-    """Per claim, its verdict on each reading of its suite (``not run`` where the results hold none)."""
+    """Per claim, its verdict on each reading of its suite (``not run`` where the results hold none),
+    in simulation's words for a claim on the paper's real robot, flagged where it rests on fewer seeds
+    than the profile names or on a training run off its plateau (``plateau``: the plateau rule's table
+    of the results as trained, when ``results`` stand one method's rows in for another's)."""
     present = set(results.trials["suite"]) if not results.trials.empty else set()
+    if plateau is None:
+        plateau = budgets.verdicts(budgets.curves(results))
+    expected = results.profile_seeds()
     out = []
     for claim in claims:
         readings = readings_of(claim)
@@ -574,7 +688,8 @@ def evaluate_readings(
             if suite not in present:
                 verdicts.append((suite, Verdict(NOT_RUN, f"no finished `{suite}` cells in these results")))
                 continue
-            verdicts.append((suite, evaluate(as_reading(results, suite, readings[0]), (claim,))[0][1]))
+            verdict = evaluate(as_reading(results, suite, readings[0]), (claim,))[0][1]
+            verdicts.append((suite, _qualified(verdict, claim, suite, plateau, expected)))
         out.append((claim, verdicts))
     return out
 
@@ -582,7 +697,7 @@ def evaluate_readings(
 def counts(by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]], slot: int) -> str:
     """'3 holds, 5 refuted, 4 inconclusive' over the claims' verdicts on reading ``slot`` (0: the paper's)."""
     statuses = [verdicts[slot][1].status for _, verdicts in by_claim if slot < len(verdicts)]
-    return ", ".join(f"{statuses.count(v)} {v}" for v in VERDICTS if statuses.count(v) or v in VERDICTS[:3])
+    return ", ".join(f"{statuses.count(v)} {v}" for v in VERDICTS if statuses.count(v))
 
 
 METHOD_READINGS: dict[str, str] = {
@@ -635,8 +750,12 @@ def _method_readings_section(results: Results) -> list[str]:
     """claims.md's section: every claim about MRPL under both readings of the method (and of the noise)."""
     claims = tuple(c for c in CLAIMS if about_mrpl(c))
     # Per method reading, per claim (by position): the verdict on each reading of its suite.
+    plateau = budgets.verdicts(budgets.curves(results))  # the recipes as trained, whichever method stands in
     by_method = {
-        m: [dict(verdicts) for _, verdicts in evaluate_readings(as_method_reading(results, m), claims)]
+        m: [
+            dict(verdicts)
+            for _, verdicts in evaluate_readings(as_method_reading(results, m), claims, plateau)
+        ]
         for m in METHOD_READINGS
     }
     noise = list(SIM_READINGS)
@@ -677,8 +796,8 @@ def _brackets(results: Results) -> list[str]:
     table = sensitivity.compute(results)
     lines = []
     for suite in SIM_READINGS:
-        methods = ("mrpl", "mrpl-demo-aim", "mrpl-nodemo", "he-dg", "mrpl-privileged", "oracle-demo")
-        methods += ("oracle",)
+        methods = ("mrpl", "mrpl-demo-aim", "mrpl-nodemo", "mrpl-demogoal", "he-dg", "he-spiral", "he-probe")
+        methods += ("mrpl-privileged", "oracle-demo", "oracle")
         shown = [(m, table.rate(suite, m)) for m in methods]
         shown = [(m, i) for m, i in shown if i is not None]
         if not shown:
@@ -721,14 +840,21 @@ def summary(results: Results, by_claim: list[tuple[Claim, list[tuple[str, Verdic
     lines = [
         f"Verdicts on the paper's readings (`sim`, `pegs14`): {counts(by_claim, 0)}; on the other readings "
         f"(`sim-tasknoise`, `pegs14-loosegrasp`): {counts(by_claim, 1)} (of {len(by_claim)} claims; "
-        "holds: the 95 % interval supports the claim, refuted: it excludes it, inconclusive: neither; "
-        "the unit of every interval is the trained model; statistics and tests in `claims.md`).",
+        "holds: the 95 % interval supports the claim, refuted: it excludes it, inconclusive: neither; a "
+        "claim the paper makes on its real robot, judged on simulated pegs, is reproduced or not reproduced "
+        "in simulation instead; the unit of every interval is the trained model: a t-interval over seed "
+        "scores, paired where two methods share their models; a verdict resting on fewer seeds than the "
+        "profile names or on a training run the plateau rule flags says so in brackets; statistics and tests "
+        f"in `claims.md`). {results.reward_caption()}",
         "",
         "| claim | paper's reading | other reading |",
         "|---|---|---|",
     ]
     for claim, verdicts in by_claim:
-        cells = " | ".join(f"`{suite}`: {verdict.status}" for suite, verdict in verdicts)
+        cells = " | ".join(
+            f"`{suite}`: {verdict.status}" + (f" ({'; '.join(verdict.flags)})" if verdict.flags else "")
+            for suite, verdict in verdicts
+        )
         lines.append(f"| {claim.text} | {cells} |")
     return lines
 
@@ -742,14 +868,19 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         f"# Claims of the paper, checked on the results (profile `{results.profile}`)",
         "",
         "Generated by `benchmark.analysis` from the results store; do not edit by hand. Intervals: 95 % "
-        f"stratified-bootstrap CIs ({stats.REPS} replicates, seed {stats.BOOTSTRAP_SEED}) whose unit is the "
-        "trained model: the seeds of a method are resampled within each task, each seed the mean of its "
-        "adaptation sessions (sessions of one seed share its model, so they are never counted as runs), and "
-        "two methods' seeds are resampled independently (they are different models). P(X > Y) is rliable's "
-        "probability of improvement averaged over tasks. Verdicts: **holds** (the interval supports the "
-        "claim), **refuted** (the interval excludes it), **inconclusive** (it straddles the claim's "
-        f"boundary); **{NO_DATA}** and **{NOT_RUN}** say what is missing. `pegs14` is a simulated version of "
-        "the paper's real-world pegs.",
+        "Student t-intervals whose unit is the trained model: a seed is scored by its mean over the suite's "
+        "tasks, each seed the mean of its adaptation sessions (sessions of one seed share its model, so they "
+        "are never counted as runs); a difference of two methods that share their trained models (same "
+        "recipe and seed) is taken per seed and its interval is paired, that of two methods of different "
+        "models is Welch's (`benchmark/analysis/stats.py` says why a percentile bootstrap over 3 seeds "
+        "cannot reach 95 %). Verdicts: **holds** (the interval supports the claim), **refuted** (the "
+        "interval excludes it), **inconclusive** (it straddles the claim's boundary); a claim the paper "
+        f"makes on its real robot, judged on the simulated pegs, is **{REPRODUCED}** or "
+        f"**{NOT_REPRODUCED}**; "
+        f"**{NO_DATA}** and **{NOT_RUN}** say what is missing. A verdict that rests on fewer seeds than the "
+        "profile names, or on a training run that the plateau rule flags (off its plateau, or ending below "
+        "its start), says so in brackets in its line. `pegs14` is a simulated version of the paper's "
+        f"real-world pegs. {results.reward_caption()}",
         "",
         f"Counts on the paper's readings (`sim`, `pegs14`): {counts(by_claim, 0)}. On the other readings "
         f"(`sim-tasknoise`, `pegs14-loosegrasp`): {counts(by_claim, 1)}.",
@@ -772,6 +903,8 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         *_brackets(results),
         "",
         *_method_readings_section(results),
+        "",
+        *gains.markdown(gains.compute(results)),
         "",
         "## Claims about our extension (not the paper's)",
         "",

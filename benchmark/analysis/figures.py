@@ -1,10 +1,11 @@
 """Fig. 3, Fig. 4 and Fig. 7 of the paper from the results store, as seaborn figures (PNG and PDF).
 
 Each figure shows what the store holds and says in its caption what is missing, what the shaded
-band is (a 95 % stratified-bootstrap CI of the mean) and how many seeds, sessions and tasks it
-pools. The same results give byte-identical files: no timestamps or software versions in the
-metadata, one bundled font, a fixed bootstrap seed, and no global pyplot state (each figure is a
-``matplotlib.figure.Figure`` of its own, so figures drawn before cannot leak into it).
+band is (a 95 % t-interval of the mean over seed scores), how many seeds, sessions and tasks it
+pools, and which reward reading its cells ran. The same results give byte-identical files: no
+timestamps or software versions in the metadata, one bundled font, a fixed bootstrap seed, and no
+global pyplot state (each figure is a ``matplotlib.figure.Figure`` of its own, so figures drawn
+before cannot leak into it).
 """
 
 from __future__ import annotations
@@ -43,6 +44,12 @@ FIG4_REFERENCE_ROWS = ("mrpl-privileged", "mrpl-privileged-nodemo")
 AUTHORS_PATH = ("mrpl-demo-aim",)
 """The authors' evaluation path of MRPL (the same model, pi_H aimed at the demonstration's goal):
 drawn beside MRPL in Fig. 3 and 4 where present."""
+EXTENSION_ROWS = ("mrpl-demogoal",)
+"""Our non-privileged extension (a residual policy trained with z the demonstration's end state):
+drawn in Fig. 3 (a and b) and Fig. 4 where present."""
+EXTRA_BASELINES = ("he-spiral", "he-probe")
+"""Baselines beyond the paper's, drawn in Fig. 3b where present: the practitioner's spiral search
+around the demonstration's goal, and the leak detector that trilaterates the goal from rewards."""
 
 PNG_METADATA = {"Software": None}
 PDF_METADATA = {"Creator": None, "Producer": None, "CreationDate": None, "ModDate": None}
@@ -55,9 +62,9 @@ RC = {
     "path.simplify": False,
 }
 BAND = (
-    f"Lines: mean; shaded: its 95\u00a0% stratified-bootstrap CI with the trained model as the unit (seeds "
-    f"resampled within each task, each seed the mean of its sessions; {REPS} replicates, seed "
-    f"{BOOTSTRAP_SEED}); the CSV beside the figure adds the IQM and its CI"
+    "Lines: mean; shaded: its 95\u00a0% Student t-interval with the trained model as the unit (each seed "
+    "scored by its mean over the tasks and its sessions); the CSV beside the figure adds the IQM and its "
+    f"seed-bootstrap t-interval ({REPS} replicates, seed {BOOTSTRAP_SEED})"
 )
 
 
@@ -157,12 +164,14 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
     references = _present_references(results, REFERENCE_ROWS)
     authors = _present_references(results, AUTHORS_PATH)
+    ours = _present_references(results, EXTENSION_ROWS)
+    extra = _present_references(results, EXTRA_BASELINES)
     train = training_curves(
         results.train,
         "sim",
-        list(FIG3A_METHODS) + authors + [m for m in references if m in ("mrpl-privileged", "oracle")],
+        list(FIG3A_METHODS) + authors + ours + [m for m in references if m in ("mrpl-privileged", "oracle")],
     )
-    shown = list(FIG3B_METHODS) + authors + references + _user_methods(results, "sim")
+    shown = list(FIG3B_METHODS) + authors + ours + extra + references + _user_methods(results, "sim")
     adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
     missing = sorted(
         set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
@@ -174,8 +183,9 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
         f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
         f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(FIG3A_METHODS))}). "
         f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
-        f"(MRPL, MRPL-DemoAim, HE-DG: 1) ({pooled(sim_trials, shown)}). {BAND}. "
-        f"{_missing_text(missing)}{_REFERENCE_NOTE}"
+        "(MRPL, MRPL-DemoAim, HE-DG and every other method that reads it: 1) "
+        f"({pooled(sim_trials, shown)}). "
+        f"{BAND}. {results.reward_caption(['sim'])} {_missing_text(missing)}{_REFERENCE_NOTE}"
     )
     with _style():
         fig = Figure(figsize=(10, 4.2), layout="constrained")
@@ -227,14 +237,15 @@ def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
 def fig4(results: Results, out_dir: Path) -> Drawn:
     """Fig. 4: adaptation curves of MRPL and its three ablations on sim (unshifted: trial index)."""
     references = _present_references(results, FIG4_REFERENCE_ROWS)
-    authors = _present_references(results, AUTHORS_PATH)
+    authors = _present_references(results, AUTHORS_PATH) + _present_references(results, EXTENSION_ROWS)
     adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS) + authors + references, shift=False)
     missing = _missing(FIG4_METHODS, adapt["method"])
     sim_trials = results.trials[results.trials["suite"] == "sim"]
     caption = (
         f"Fig. 4 (sim suite, profile {results.profile}). Return per adaptation trial of MRPL and its "
         f"ablations; trial 0 is the zero-trial (only the demonstration, if any, precedes it) "
-        f"({pooled(sim_trials, list(FIG4_METHODS))}). {BAND}. {_missing_text(missing)}"
+        f"({pooled(sim_trials, list(FIG4_METHODS))}). {BAND}. {results.reward_caption(['sim'])} "
+        f"{_missing_text(missing)}"
         f"{_REFERENCE_NOTE if references else ''}"
     )
     with _style():
@@ -275,7 +286,7 @@ def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
         f"without further training; profile {results.profile}). Return per adaptation trial, shifted right "
         "by the demonstrations used; "
         f"left: pooled over pegs ({pooled(trials, present)}); right: one panel per peg. {BAND}. "
-        f"{_missing_text(missing)}"
+        f"{results.reward_caption([suite])} {_missing_text(missing)}"
         + (f"Pegs missing: {', '.join(pegs_missing)}." if pegs_missing and not trials.empty else "")
     )
     with _style():

@@ -9,10 +9,17 @@ A cell is labelled by its suite folder, with one exception: a ``pegs14`` cell wh
 records no ``grasp`` was made before ``pegs14``'s grasp error followed the board's clearance, with
 the +-1 mm / +-1 deg grasp that ``pegs14-loosegrasp`` now draws, so it is read as a
 ``pegs14-loosegrasp`` cell (``LEGACY_READINGS``; the shipped reference logs predate the record).
+
+Every cell also ran one reading of the reward (config.json's ``"reward"``): ``estimated`` (the
+paper's text: r = -||s||, from the state the robot observes) or ``true-distance`` (the authors'
+code: the exact distance to the true hole). A cell whose config.json records none was made before
+the readings existed and ran ``true-distance`` (``LEGACY_REWARD``: every shipped reference cell);
+``reward_caption`` says which reading the cells of the suites a figure or table shows ran.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,6 +47,20 @@ LEGACY_READINGS = {"pegs14": "pegs14-loosegrasp"}
 """A cell of the key suite whose config.json records no ``grasp`` ran the value's grasp reading."""
 
 
+REWARD_READINGS = {
+    "estimated": "r = -||s||, the estimated distance (the paper's text)",
+    "true-distance": "r = minus the exact distance to the true hole (the authors' code)",
+}
+"""The readings of the reward a cell may record, with what each hands the learner."""
+LEGACY_REWARD = "true-distance"
+"""The reward reading of a cell whose config.json records none (made before the readings existed)."""
+
+
+def reward_of(config: dict) -> str:
+    """The reward reading a cell's config.json records, ``LEGACY_REWARD`` when it records none."""
+    return str(config.get("reward", LEGACY_REWARD))
+
+
 class IncompleteCellWarning(UserWarning):
     """A cell folder without its ``DONE`` marker (still running, crashed or killed): skipped."""
 
@@ -52,6 +73,10 @@ class Cell:
     method: str
     seed: int
     path: Path
+    reward: str = LEGACY_REWARD
+    """The reward reading the cell ran (``reward_of`` its config.json)."""
+    reward_recorded: bool = False
+    """Whether config.json records it (False: a cell made before the readings, read as ``LEGACY_REWARD``)."""
 
 
 @dataclass
@@ -81,6 +106,43 @@ class Results:
     def seeds(self, suite: str, method: str) -> list[int]:
         return sorted({c.seed for c in self.cells if c.suite == suite and c.method == method})
 
+    def profile_seeds(self) -> int:
+        """How many seeds the profile names (its TOML's ``run.seeds``), or, for a profile folder named
+        after no known profile, the most seeds any (suite, method) of these results holds."""
+        held = max((len(self.seeds(c.suite, c.method)) for c in self.cells), default=0)
+        try:
+            from benchmark.config import load_profile
+
+            return max(held, len(load_profile(self.profile).run.seeds))
+        except Exception:  # noqa: BLE001 - a profile folder named after no shipped profile
+            return held
+
+    def rewards(self, suites=None) -> dict[str, list[Cell]]:
+        """The reward readings of the cells of ``suites`` (all when None), each with its cells."""
+        out: dict[str, list[Cell]] = {}
+        for cell in self.cells:
+            if suites is None or cell.suite in suites:
+                out.setdefault(cell.reward, []).append(cell)
+        return dict(sorted(out.items()))
+
+    def reward_caption(self, suites=None) -> str:
+        """'Reward: true-distance (...)', for a caption: the reading the cells of ``suites`` ran, with a
+        count per reading when they differ, and a note when a cell predates the record."""
+        readings = self.rewards(suites)
+        if not readings:
+            return "Reward: no finished cells."
+        legacy = sum(not c.reward_recorded for cells in readings.values() for c in cells)
+        note = (
+            f" ({legacy} cell(s) record none: made before the readings existed, read as {LEGACY_REWARD})"
+            if legacy
+            else ""
+        )
+        if len(readings) == 1:
+            (reading,) = readings
+            return f"Reward: {reading}, {REWARD_READINGS.get(reading, 'an unknown reading')}{note}."
+        parts = ", ".join(f"{r} ({len(c)} cells)" for r, c in readings.items())
+        return f"Rewards MIXED: {parts}{note}."
+
 
 def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
     """Finished cells and unfinished cell folders under ``profile_dir``, in a fixed (sorted) order."""
@@ -91,7 +153,7 @@ def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
             cells.append(Cell(cell.suite, cell.method, cell.seed, folder))
         else:
             incomplete.append(folder)
-    cells = [_reading(c) for c in cells]
+    cells = [_reading(_reward(c)) for c in cells]
     identities = [(c.suite, c.method, c.seed) for c in cells]
     for cell in cells:
         if (
@@ -106,13 +168,19 @@ def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
     return cells, incomplete
 
 
+def _reward(cell: Cell) -> Cell:
+    """``cell`` with the reward reading its config.json records (``LEGACY_REWARD`` when none)."""
+    config = read_config(cell.path)
+    return dataclasses.replace(cell, reward=reward_of(config), reward_recorded="reward" in config)
+
+
 def _reading(cell: Cell) -> Cell:
     """``cell`` under the suite whose grasp reading it ran (see ``LEGACY_READINGS``)."""
     if cell.suite not in LEGACY_READINGS:
         return cell
     if "grasp" in read_config(cell.path):
         return cell
-    return Cell(LEGACY_READINGS[cell.suite], cell.method, cell.seed, cell.path)
+    return dataclasses.replace(cell, suite=LEGACY_READINGS[cell.suite])
 
 
 def read_csv_checked(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:

@@ -11,13 +11,15 @@ Outputs ``sensitivity.csv`` (one row per suite and method: rate, 95 % CI, seeds,
 trials), ``sensitivity.md`` and ``sensitivity.png``/``.pdf``; and, since a zero-trial is only the
 start of adaptation, the success of the same methods (and of the per-trial bracket Oracle-Trials)
 at every adaptation trial on both suites: ``sensitivity_by_trial.csv`` and a table per suite in
-``sensitivity.md``. Intervals are the stratified bootstrap
-of ``benchmark.analysis.stats`` over seeds (trained models, each the mean of its sessions) within
-tasks.
+``sensitivity.md``. Intervals are the t-intervals of ``benchmark.analysis.stats`` over seed scores
+(trained models, each the mean of its sessions and the suite's tasks). ``sensitivity.md`` also holds
+every learned method's gain over its start (``benchmark.analysis.gains``, ``gains.csv``), and every
+caption says which reward reading the cells ran.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,24 +28,32 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from benchmark.analysis import stats
+from benchmark.analysis import gains, stats
 from benchmark.analysis.aggregate import adaptation_curves, score_matrix
 from benchmark.analysis.figures import _caption, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
 
-SENSITIVITY_METHODS: tuple[str, ...] = (
-    "mrpl", "mrpl-demo-aim", "mrpl-nodemo", "mrpl-privileged", "mrpl-privileged-nodemo",
-    "oracle", "oracle-demo", "he-dg", "he-ng",
+LEARNED_ROWS: tuple[str, ...] = (
+    "mrpl", "mrpl-demo-aim", "mrpl-nodemo", "mrpl-demogoal", "mrpl-privileged", "mrpl-privileged-nodemo",
 )  # fmt: skip
-"""The methods of the study, in the order it lists them."""
-BY_TRIAL_METHODS: tuple[str, ...] = (*SENSITIVITY_METHODS[:5], "oracle-trials", *SENSITIVITY_METHODS[5:])
+"""The learned rows: the paper's MRPL under both evaluation paths and its twin, our non-privileged
+extension (MRPL-DemoGoal: z the demonstration's end state), our privileged extension and its twin."""
+BRACKET_ROWS: tuple[str, ...] = ("oracle", "oracle-demo")
+BASELINE_ROWS: tuple[str, ...] = ("he-dg", "he-spiral", "he-ng", "he-probe")
+"""The controllers: aimed at the demonstration (HE-DG), a spiral search around it (HE-Spiral), pi_H
+alone (HE-NG) and the leak detector that trilaterates the goal from rewards (HE-Probe)."""
+SENSITIVITY_METHODS: tuple[str, ...] = (*LEARNED_ROWS, *BRACKET_ROWS, *BASELINE_ROWS)
+"""The methods of the study, in the order it lists them (each shown where its cells exist)."""
+BY_TRIAL_METHODS: tuple[str, ...] = (*LEARNED_ROWS, "oracle-trials", *BRACKET_ROWS, *BASELINE_ROWS)
 """The methods of the per-trial tables: the study's, with the bracket of what the trials reveal."""
 READINGS: dict[str, str] = {
     "sim": "noise drawn at every reset (the paper's text)",
     "sim-tasknoise": "noise fixed per task (the authors' code)",
+    "sim-authors": "the authors' code's task: a constant -1 mm noise and the true-distance reward",
 }
-"""The two suites of the study and the reading of the state noise each implements."""
+"""The suites of the study and the reading of the state noise each implements (each shown where it
+has cells; the first two are the default profile's)."""
 COLUMNS = (
     "suite",
     "method",
@@ -64,6 +74,12 @@ class Sensitivity:
     """One row per (suite, method) with data, columns ``COLUMNS``."""
     by_trial: pd.DataFrame
     """Success per (suite, method, trial): ``adaptation_curves``' mean rows with a ``suite`` column."""
+    gains: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
+    """Every learned method's gain over its start (``benchmark.analysis.gains.compute``)."""
+    suites: tuple[str, ...] = ("sim", "sim-tasknoise")
+    """The suites of ``READINGS`` with data, in its order."""
+    reward: str = ""
+    """The reward reading those suites' cells ran, for captions (``Results.reward_caption``)."""
 
     def rate(self, suite: str, method: str) -> stats.Interval | None:
         """The zero-trial success interval of ``method`` on ``suite`` (None when it has no data)."""
@@ -90,7 +106,7 @@ def compute(results: Results) -> Sensitivity:
             if rows.empty:
                 continue
             matrix = score_matrix(rows, "success")
-            interval = stats.bootstrap_interval(stats.mean, matrix.values)
+            interval = stats.mean_interval(matrix.values, bounds=(0.0, 1.0))
             records.append(
                 {
                     "suite": suite,
@@ -111,7 +127,9 @@ def compute(results: Results) -> Sensitivity:
         if not curve.empty:
             curves.append(curve.assign(suite=suite))
     by_trial = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()
-    return Sensitivity(pd.DataFrame.from_records(records, columns=list(COLUMNS)), by_trial)
+    rows = pd.DataFrame.from_records(records, columns=list(COLUMNS))
+    suites = tuple(s for s in READINGS if s in set(rows["suite"]))
+    return Sensitivity(rows, by_trial, gains.compute(results), suites, results.reward_caption(suites))
 
 
 def by_trial_markdown(result: Sensitivity) -> list[str]:
@@ -124,12 +142,12 @@ def by_trial_markdown(result: Sensitivity) -> list[str]:
         "## Success by adaptation trial",
         "",
         "Success (%) at each adaptation trial (trial 0 is the zero-trial), mean and 95 % "
-        "stratified-bootstrap CI over seeds, each seed the mean of its sessions, on the same "
-        "tasks. Oracle-Trials [privileged] is told the goal that the demonstration and the earlier "
+        "t-interval over seeds, each seed the mean of its sessions and of the same tasks. Oracle-Trials "
+        "[privileged] is told the goal that the demonstration and the earlier "
         "successful trials reveal (the mean of where they ended): what the context of each trial "
         "holds.",
     ]
-    for suite in READINGS:
+    for suite in result.suites:
         own = frame[frame["suite"] == suite]
         if own.empty:
             continue
@@ -165,19 +183,18 @@ def markdown(result: Sensitivity, profile: str) -> str:
     lines = [
         f"# Sensitivity of the zero-trial claim to the noise reading (profile `{profile}`)",
         "",
-        "Zero-trial success (%) on the unseen test tasks, with its 95 % stratified-bootstrap CI "
-        f"(seeds resampled within tasks, each seed the mean of its sessions; {stats.REPS} replicates, "
-        f"seed {stats.BOOTSTRAP_SEED}). Each model is trained on the suite it is evaluated on. Methods "
-        "marked [privileged] use simulator knowledge a real robot lacks (the task's goal offset in "
-        "training, and for the oracle rows also at test time): they are reference brackets, not "
-        "competitors.",
+        "Zero-trial success (%) on the unseen test tasks, with its 95 % t-interval over seeds (each seed "
+        "scored by its mean over the suite's tasks and its sessions: the trained model is the unit). Each "
+        "model is trained on the suite it is evaluated on. Methods marked [privileged] use simulator "
+        "knowledge a real robot lacks (the task's goal offset in training, and for the oracle rows also at "
+        f"test time): they are reference brackets, not competitors. {result.reward}",
         "",
-        "| method | " + " | ".join(f"`{s}`: {r}" for s, r in READINGS.items()) + " |",
-        "|---|" + "---|" * len(READINGS),
+        "| method | " + " | ".join(f"`{s}`: {READINGS[s]}" for s in result.suites) + " |",
+        "|---|" + "---|" * len(result.suites),
     ]
     for method in SENSITIVITY_METHODS:
         cells = []
-        for suite in READINGS:
+        for suite in result.suites:
             interval = result.rate(suite, method)
             if interval is None:
                 cells.append("no data")
@@ -190,6 +207,9 @@ def markdown(result: Sensitivity, profile: str) -> str:
         if any(c != "no data" for c in cells):
             lines.append(f"| {display_name(method)} | " + " | ".join(cells) + " |")
     lines += by_trial_markdown(result)
+    gain_lines = gains.markdown(result.gains)
+    if gain_lines:
+        lines += ["", *gain_lines]
     return "\n".join(lines) + "\n"
 
 
@@ -198,7 +218,7 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
     with _style():
         fig = Figure(figsize=(7.0, 3.4), layout="constrained")
         ax = fig.subplots()
-        suites = list(READINGS)
+        suites = list(result.suites)
         methods = [m for m in SENSITIVITY_METHODS if m in set(result.rows["method"])]
         width = 0.8 / max(1, len(methods))
         for i, method in enumerate(methods):
@@ -211,7 +231,8 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
                     [x],
                     [interval.point],
                     yerr=[[interval.point - interval.low], [interval.high - interval.point]],
-                    fmt=marker(method),
+                    marker=marker(method),  # any matplotlib marker, mathtext ones too
+                    linestyle="none",
                     color=color(method),
                     markersize=5,
                     capsize=2,
@@ -226,10 +247,9 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
             ax.legend(fontsize=6, ncols=2, frameon=True, loc="lower right")
         _caption(
             fig,
-            f"Zero-trial success on unseen tasks under the two readings of the state noise, mean and "
-            f"95 % stratified-bootstrap CI over seeds, each the mean of its sessions (profile {profile}; "
-            "see sensitivity.md for the counts). "
-            "[privileged] rows use simulator knowledge.",
+            f"Zero-trial success on unseen tasks under the readings of the state noise, mean and "
+            f"95 % t-interval over seeds, each the mean of its sessions and tasks (profile {profile}; "
+            f"see sensitivity.md for the counts). [privileged] rows use simulator knowledge. {result.reward}",
             width=120,
         )
         return save(fig, out_dir, "sensitivity")
@@ -243,6 +263,8 @@ def write(results: Results, out_dir: Path) -> tuple[Sensitivity, list[Path]]:
     result.rows.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
     by_trial = out_dir / "sensitivity_by_trial.csv"
     result.by_trial.to_csv(by_trial, index=False, float_format="%.6g", lineterminator="\n")
+    gain_csv = out_dir / "gains.csv"
+    result.gains.to_csv(gain_csv, index=False, float_format="%.6g", lineterminator="\n")
     md = out_dir / "sensitivity.md"
     md.write_text(markdown(result, results.profile), encoding="utf-8")
-    return result, [csv, by_trial, md, *figure(result, out_dir, results.profile)]
+    return result, [csv, by_trial, gain_csv, md, *figure(result, out_dir, results.profile)]

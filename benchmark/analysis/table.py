@@ -40,6 +40,9 @@ ZERO_TRIAL_MARK = 0.5
 
 MAIN_METHODS = ("mrpl", "mrpl-privileged", "pearl")
 """The methods of Table I: the paper's two, and our privileged variant beside MRPL (marked as such)."""
+OPTIONAL_METHODS = ("mrpl-demogoal", "he-spiral")
+"""Shown in Table I beside them where their cells exist: our non-privileged extension (z the
+demonstration's end state) and the practitioner's spiral search around the demonstration's goal."""
 PAPER_METHODS = ("mrpl", "pearl")
 """The methods whose published numbers the paper's Table I gives."""
 BRACKET = "true-aim"
@@ -52,7 +55,8 @@ HOW = (
     "'average performance after the adaptation'); a session with no insertion counts as failed "
     "throughout. Insertion steps: mean over the successful trials after the first insertion. Each number is "
     "the mean over seeds of the seed's value (its sessions pooled); the CSV adds a 95 % bootstrap CI "
-    "over seeds (the trained model as the unit) and the all-trials reading (zero-trial included). "
+    "over seeds (a t-interval: the trained model as the unit) and the all-trials reading (zero-trial "
+    "included). "
     f"Zero-trial: check mark when the trial-0 success rate over all seeds and sessions is >= "
     f"{ZERO_TRIAL_MARK:.0%} (a point estimate), the rate beneath it. The paper's MRPL zero-trial row has "
     f"{LEGIBLE_MARKS} legible marks in its text; they are assigned to the first {LEGIBLE_MARKS} pegs by "
@@ -154,6 +158,7 @@ _ROW_COLUMNS = [
     "zero_trial_rate",
     "zero_trial",
     "n_seeds",
+    "n_seeds_steps",
     "n_sessions",
     "n_sessions_no_insertion",
     "n_trials_after",
@@ -175,20 +180,20 @@ def after_first_insertion(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def _seed_mean(trials: pd.DataFrame, value: str) -> tuple[stats.Interval, float]:
-    """The CI over seeds of the mean of ``value`` (one task column) and its mean over seeds (NaN skipped)."""
+    """The t-interval over seeds of the mean of ``value`` (one task column) and its mean over the seeds
+    that have one (NaN skipped: a seed with no successful trial has no insertion steps)."""
     if trials.empty:
         return stats.Interval(np.nan, np.nan, np.nan, (0,), 1), np.nan
     matrix = score_matrix(trials, value, task="label")
-    interval = stats.bootstrap_interval(stats.nanmean, matrix.values)
-    values = matrix.values[np.isfinite(matrix.values)]
-    return interval, float(values.mean()) if values.size else np.nan
+    interval = stats.mean_interval(matrix.values, bounds=(0.0, 1.0) if value == "success" else None)
+    return interval, interval.point
 
 
 def _peg_row(method: str, peg: str, own: pd.DataFrame) -> dict:
     after = after_first_insertion(own)
     rate, rate_point = _seed_mean(after, "success")
     rate_all, rate_all_point = _seed_mean(own, "success")
-    _, steps = _seed_mean(after, "insertion_step")
+    steps_interval, steps = _seed_mean(after, "insertion_step")
     _, steps_all = _seed_mean(own, "insertion_step")
     sessions = own.groupby(["seed", "task", "session"])["success"].max()
     zero = own[own["trial"] == 0]
@@ -208,6 +213,7 @@ def _peg_row(method: str, peg: str, own: pd.DataFrame) -> dict:
         "zero_trial_rate": 100.0 * zero_rate,
         "zero_trial": bool(zero_rate >= ZERO_TRIAL_MARK) if np.isfinite(zero_rate) else pd.NA,
         "n_seeds": matrix.n_seeds,
+        "n_seeds_steps": steps_interval.n_runs[0],
         "n_sessions": len(sessions),
         "n_sessions_no_insertion": int((sessions < 1).sum()),
         "n_trials_after": len(after),
@@ -365,11 +371,12 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
                 f"results; this table shows the `{loose.suite}` reading instead. "
             )
     out_dir.mkdir(parents=True, exist_ok=True)
+    methods = list(MAIN_METHODS) + [m for m in OPTIONAL_METHODS if m in table.methods]
+    extra = "".join(f", {display_name(m)}" for m in methods if m in OPTIONAL_METHODS)
     title = (
         f"Table I ({table.suite}, simulated: {PEG_READINGS[table.suite]}): MRPL, PEARL and our "
-        "MRPL-Privileged, beside the paper's published numbers"
+        f"MRPL-Privileged{extra}, beside the paper's published numbers"
     )
-    methods = list(MAIN_METHODS)
     csv = out_dir / "table1.csv"
     table.rows[table.rows["method"].isin(methods)].to_csv(
         csv, index=False, float_format="%.6g", lineterminator="\n"
@@ -408,7 +415,7 @@ def _tex_note(note: str) -> str:
 
 
 def _note(table: TableI, results: Results, methods: list[str], bracket: bool = False) -> str:
-    parts = [HOW, f"Profile {results.profile}."]
+    parts = [HOW, f"Profile {results.profile}.", results.reward_caption([table.suite])]
     rows = table.rows[table.rows["method"].isin(methods) & table.rows["n_seeds"].notna()]
     if rows.empty:
         parts.append(
@@ -428,6 +435,19 @@ def _note(table: TableI, results: Results, methods: list[str], bracket: bool = F
                     for m, r in pooled.loc[[m for m in methods if m in pooled.index]].iterrows()
                 )
                 + "."
+            )
+        expected = results.profile_seeds()
+        short = [
+            f"{display_name(r.method)} {r.peg} ({what} {int(n)} seed{'s' if int(n) != 1 else ''})"
+            for r in rows.itertuples()
+            for what, n in (("all numbers from", r.n_seeds), ("insertion steps from", r.n_seeds_steps))
+            if np.isfinite(n)
+            and int(n) < expected
+            and (what != "insertion steps from" or np.isfinite(r.insertion_steps))
+        ]
+        if short:
+            parts.append(
+                f"Cells resting on fewer than the profile's {expected} seeds: " + ", ".join(short) + "."
             )
         failed = rows.groupby("method")["n_sessions_no_insertion"].sum()
         total = rows.groupby("method")["n_sessions"].sum()

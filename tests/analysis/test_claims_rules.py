@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from benchmark.analysis import claims, stats
+from benchmark.analysis import budgets, claims, stats
 from benchmark.analysis.aggregate import Matrix
 
 
@@ -16,28 +17,29 @@ def _matrix(values) -> Matrix:
     )
 
 
-def test_a_comparison_holds_only_when_the_lower_bound_clears_one_half():
+def test_a_comparison_holds_only_when_the_lower_bound_clears_zero():
     rng = np.random.default_rng(0)
     better, worse = _matrix(rng.normal(1.0, 0.1, (5, 4))), _matrix(rng.normal(0.0, 0.1, (5, 4)))
     verdict = claims._pairs_hold([("mrpl", "pearl")], lambda x, y: (better, worse), "a score")
     assert (
         verdict.status == claims.HOLDS
-        and "P(MRPL > PEARL) on a score = 1.00 [1.00, 1.00]" in verdict.statistic
+        and "MRPL - PEARL on a score = 0.975 [0.892, 1.059]" in verdict.statistic
     )
+    assert "Welch" in verdict.statistic  # different recipes: different models
     reversed_ = claims._pairs_hold([("mrpl", "pearl")], lambda x, y: (worse, better), "a score")
     assert reversed_.status == claims.REFUTED  # the interval lies below one half: excluded
     noise = _matrix(rng.normal(0.0, 1.0, (5, 4)))
     unresolved = claims._pairs_hold(
         [("mrpl", "pearl")], lambda x, y: (noise, _matrix(noise.values[::-1])), "s"
     )
-    assert unresolved.status == claims.INCONCLUSIVE  # equal in distribution: the interval straddles 0.5
+    assert unresolved.status == claims.INCONCLUSIVE  # equal in distribution: the interval straddles 0
 
 
 def test_every_pair_must_hold():
     better, worse = _matrix(np.ones((3, 2))), _matrix(np.zeros((3, 2)))
     pairs = {("mrpl", "pearl"): (better, worse), ("mrpl", "maml"): (worse, better)}
     verdict = claims._pairs_hold(list(pairs), lambda x, y: pairs[(x, y)], "s")
-    assert verdict.status == claims.REFUTED and verdict.statistic.count("P(MRPL >") == 2
+    assert verdict.status == claims.REFUTED and verdict.statistic.count("MRPL - ") == 2
 
 
 def _interval(low: float, high: float) -> stats.Interval:
@@ -78,3 +80,65 @@ def test_comparisons_use_the_tasks_both_methods_have():
     np.testing.assert_array_equal(right[0], [5.0, 0.0])
     with pytest.raises(claims.NotEnoughData):
         claims._aligned(x, Matrix(np.zeros((3, 1)), [(0,), (1,), (2,)], ["z"], 3))
+
+
+def test_methods_of_one_recipe_are_compared_per_seed():
+    """MRPL and MRPL-NoDemo are one trained model per seed: the difference is paired, and a model effect
+    shared by both cancels; Welch's interval of the same numbers straddles zero."""
+    rng = np.random.default_rng(1)
+    model = rng.normal(0.0, 0.3, (3, 1))
+    base = model + rng.normal(0.0, 0.01, (3, 5))
+    with_demo = _matrix(base + 0.05)
+    without = _matrix(base)
+    paired = claims.difference(with_demo, without, "mrpl", "mrpl-nodemo")
+    assert paired.how == "paired t" and paired.low > 0
+    apart = claims.difference(with_demo, without, "mrpl", "pearl")
+    assert apart.how == "Welch t" and apart.low < 0 < apart.high
+
+
+def _claim(key: str) -> claims.Claim:
+    return next(c for c in claims.CLAIMS + claims.EXTENSION_CLAIMS if c.key == key)
+
+
+def test_real_robot_claims_are_judged_in_simulations_words():
+    plateau = pd.DataFrame(columns=budgets.VERDICT_COLUMNS)
+    held = claims.Verdict(claims.HOLDS, "s", (("pearl", 3),))
+    pegs = claims._qualified(held, _claim("pearl-0.6mm"), "pegs14", plateau, 3)
+    assert pegs.status == claims.REPRODUCED and pegs.flags == ()
+    lost = claims._qualified(claims.Verdict(claims.REFUTED, "s"), _claim("pegs-curves"), "pegs14", plateau, 3)
+    assert lost.status == claims.NOT_REPRODUCED
+    sim = claims._qualified(held, _claim("zero-trial"), "sim", plateau, 3)
+    assert sim.status == claims.HOLDS  # a claim the paper makes in simulation keeps its words
+
+
+def test_a_verdict_says_what_weakens_it():
+    """Fewer seeds than the profile names, and a training run the plateau rule flags (off its plateau,
+    ending below its start), are said in the verdict's own line."""
+    plateau = pd.DataFrame(
+        [["sim-tasknoise", "mrpl", 9, 40, 0.34, 0.54, False, 0.5, True]], columns=budgets.VERDICT_COLUMNS
+    )
+    verdict = claims.Verdict(claims.INCONCLUSIVE, "MRPL zero-trial", (("mrpl", 2), ("he-dg", 3)))
+    out = claims._qualified(verdict, _claim("zero-trial"), "sim-tasknoise", plateau, 3)
+    assert "MRPL rests on 2 of the profile's 3 seeds" in out.flags
+    assert any("off its plateau on sim-tasknoise" in f for f in out.flags)
+    assert any("ends below its start on sim-tasknoise" in f for f in out.flags)
+    assert out.statistic.startswith("MRPL zero-trial [**") and "HE-DG" not in out.statistic
+    # the pegs' models are trained on sim: its plateau speaks for them, sim-tasknoise's does not
+    pegs = claims._qualified(verdict, _claim("pegs-success"), "pegs14", plateau, 3)
+    assert not any("plateau" in f for f in pegs.flags)
+
+
+def test_the_plateau_rule_flags_an_end_below_the_start():
+    curve = pd.DataFrame(
+        {
+            "suite": "sim",
+            "recipe": "mrpl",
+            "iteration": range(0, 45, 5),
+            "env_steps": range(9),
+            "eval_success": [0.55, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5],
+            "n": 60,
+        }
+    )
+    row = budgets.verdicts(curve).iloc[0]
+    assert row.plateau and row.below_start and row.start == 0.55
+    assert any("ends below its start" in f for f in budgets.flags(budgets.verdicts(curve), "sim", "mrpl"))

@@ -41,6 +41,7 @@ EXPECTED = [
     "table1_extended.tex",
     "sensitivity.csv",
     "sensitivity_by_trial.csv",
+    "gains.csv",
     "sensitivity.md",
     "sensitivity.png",
     "sensitivity.pdf",
@@ -125,7 +126,7 @@ def test_curve_points_are_the_bootstrap_of_the_logged_trials(smoke_store, genera
     )
     zero = raw[(raw["metric"] == "return") & (raw["trial"] == 0)]
     matrix = zero.pivot(index="seed", columns="task", values="value").to_numpy()
-    expected = stats.bootstrap_interval(stats.mean, matrix)
+    expected = stats.mean_interval(matrix)  # the t-interval over the seeds' means over tasks
     fig3 = pd.read_csv(out / "fig3.csv")
     row = fig3[(fig3["method"] == "he-ng") & (fig3["trial"] == 0) & (fig3["statistic"] == "mean")].iloc[0]
     assert row["point"] == pytest.approx(zero["value"].mean(), rel=1e-5)
@@ -133,8 +134,9 @@ def test_curve_points_are_the_bootstrap_of_the_logged_trials(smoke_store, genera
 
 
 def test_success_by_trial_is_the_seed_bootstrap_of_each_trial(smoke_store, generated):
-    """The sensitivity report's per-trial success: at each trial, sessions averaged per seed, the
-    seeds resampled within tasks (recomputed here from adapt.csv with plain pandas)."""
+    """The sensitivity report's per-trial success: at each trial, sessions averaged per seed, each seed
+    scored by its mean over the tasks, the t-interval over the seeds clipped to [0, 1] (recomputed here
+    from adapt.csv with plain pandas)."""
     out, _, _ = generated
     raw = pd.concat(
         [
@@ -148,7 +150,15 @@ def test_success_by_trial_is_the_seed_bootstrap_of_each_trial(smoke_store, gener
     assert sorted(mine["trial"]) == sorted(success["trial"].unique())
     for trial, at in success.groupby("trial"):
         matrix = at.groupby(["seed", "task"])["value"].mean().unstack("task").to_numpy()
-        expected = stats.bootstrap_interval(stats.mean, matrix)
+        seed_scores = matrix.mean(axis=1)  # each seed scored by its mean over the tasks
+        half = 4.302652729911275 * seed_scores.std(ddof=1) / np.sqrt(3)  # t_{2, 0.975}
+        expected = stats.Interval(
+            seed_scores.mean(),
+            max(0.0, seed_scores.mean() - half),
+            min(1.0, seed_scores.mean() + half),
+            (3,),
+            3,
+        )
         row = mine[mine["trial"] == trial].iloc[0]
         assert (row["point"], row["low"], row["high"]) == pytest.approx(
             (expected.point, expected.low, expected.high), rel=1e-5
@@ -235,7 +245,12 @@ def test_table_numbers_match_the_logs(smoke_store, generated):
 def test_claims_need_the_methods_they_compare(generated):
     out, _, _ = generated
     text = (out / "claims.md").read_text()
-    lines = [line for line in text.splitlines() if line.startswith("| ") and "verdict" not in line]
+    gain_rows = ("| suite ", "| sim ", "| sim-tasknoise ")  # the gain-over-start table
+    lines = [
+        line
+        for line in text.splitlines()
+        if line.startswith("| ") and "verdict" not in line and not line.startswith(gain_rows)
+    ]
     about_mrpl = [c for c in claims.CLAIMS if claims.about_mrpl(c)]  # again under the code's reading
     assert len(lines) == len(claims.CLAIMS) + len(claims.EXTENSION_CLAIMS) + len(about_mrpl)
     # no MRPL, PEARL or MAML in this store; claims on the pegs are n/a in the method-readings section
@@ -248,9 +263,10 @@ def test_claim_statistics_on_real_matrices(smoke_store):
     results = load_results(smoke_store)
     x, y = claims.same_data(results, "sim", "he-dg", "he-ng")
     assert x.values.shape == y.values.shape == (3, 3)  # rows = 3 seeds (1 session each), 3 tasks
-    interval = claims.poi(x, y)
-    assert 0.0 <= interval.low <= interval.point <= interval.high <= 1.0
-    assert claims.poi(x, x).point == 0.5
+    interval = claims.difference(x, y, "he-dg", "he-ng")
+    assert interval.how == "Welch t" and interval.low <= interval.point <= interval.high
+    same = claims.difference(x, x, "he-dg", "he-dg")
+    assert same.point == 0.0
     with pytest.raises(claims.NotEnoughData, match="2 seed"):  # two seeds on pegs14: too few for a CI
         claims.at_trial(results, "pegs14", "he-ng", "first", metric="success", task="label")
     pegs = results.trials[(results.trials["suite"] == "pegs14") & (results.trials["method"] == "he-ng")]
@@ -310,3 +326,57 @@ def test_a_corrupt_csv_is_one_error_naming_the_file(smoke_store, tmp_path, damag
     with pytest.raises(ValueError, match=r"corrupt results file .*pegs14/he-dg/seed=0/adapt.csv") as error:
         load_results(copy)
     assert "\n" not in str(error.value)
+
+
+def test_the_reward_reading_is_read_and_captioned(smoke_store, generated, tmp_path):
+    """Cells record their reward reading in config.json; one that records none predates the readings and
+    ran the true distance. Every figure and table caption says which the cells ran."""
+    out, _, _ = generated
+    results = load_results(smoke_store)
+    recorded = {c.reward_recorded for c in results.cells}
+    index = (out / "index.md").read_text()
+    assert index.count("Reward: ") >= 4 and "Reward: " in (out / "table1.md").read_text()
+    assert (
+        "Reward: " in (out / "claims.md").read_text() and "Reward: " in (out / "sensitivity.md").read_text()
+    )
+    copy = tmp_path / "results"
+    shutil.copytree(smoke_store, copy)
+    cell = copy / "smoke" / "sim" / "he-ng" / "seed=0"
+    config = json.loads((cell / "config.json").read_text())
+    config.pop("reward", None)
+    (cell / "config.json").write_text(json.dumps(config))
+    other = copy / "smoke" / "sim" / "he-ng" / "seed=1"
+    config = json.loads((other / "config.json").read_text())
+    config["reward"] = "estimated" if config.get("reward") != "estimated" else "true-distance"
+    (other / "config.json").write_text(json.dumps(config))
+    mixed = load_results(copy)
+    by_path = {c.path: c for c in mixed.cells}
+    assert by_path[cell].reward == frames.LEGACY_REWARD and not by_path[cell].reward_recorded
+    assert by_path[other].reward_recorded
+    caption = mixed.reward_caption(["sim"])
+    assert caption.startswith("Rewards MIXED") and "record none" in caption
+    assert recorded <= {True, False}
+
+
+def test_gains_are_the_seed_differences_of_the_logged_evaluations(smoke_store):
+    """MAML's gain over its start, recomputed from train.csv: per seed, the mean eval success over the
+    last two evaluations minus iteration 0's, its t-interval over the 3 seeds."""
+    from benchmark.analysis import gains
+
+    results = load_results(smoke_store)
+    table = gains.compute(results)
+    row = table[(table["suite"] == "sim") & (table["method"] == "maml")].iloc[0]
+    evals = results.train[(results.train["method"] == "maml") & (results.train["metric"] == "eval_success")]
+    per_seed = evals.groupby(["seed", "iteration"])["value"].mean().unstack("iteration")
+    last = per_seed.columns.sort_values()[-gains.LAST_EVALUATIONS :]
+    gain = per_seed[last].mean(axis=1) - per_seed[0]
+    expected = stats.t_bounds(gain.to_numpy())
+    assert (row["gain"], row["n_seeds"]) == (pytest.approx(float(expected[0])), 3)
+    assert row["ends_below_start"] == bool(gain.mean() < 0)
+    assert row["random_search"] == pytest.approx(
+        results.trials.query("suite == 'sim' and method == 'random-search' and trial == 0")
+        .groupby("seed")["success"]
+        .mean()
+        .mean()
+    )
+    assert "he-ng" not in set(table["method"])  # a controller learns nothing: no gain row

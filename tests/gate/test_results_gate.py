@@ -9,8 +9,8 @@ Exactness: CI runs on a machine of the same kind as the one that wrote the file,
 is bit-deterministic (one torch thread per cell, seeded everything), so the comparison is exact.
 On another platform (a different CPU model or kernel set, or other library versions, recorded in
 ``tests/expected/smoke_platform.json``) floating-point kernels may differ; then the physics-only
-methods (he-ng, he-dg, random-search) must still agree within 1e-9 and the learners, whose
-training amplifies any last-bit difference, are reported but not compared.
+methods (he-ng, he-dg, random-search, he-probe, he-spiral) must still agree within 1e-9 and the
+learners, whose training amplifies any last-bit difference, are reported but not compared.
 
 After an intended change of results, rewrite the expected files with
 ``MRPL_UPDATE_EXPECTED=1 pytest tests/gate`` and commit them with the change that caused them.
@@ -37,7 +37,7 @@ from benchmark.manifest import cpu_fields, cpu_model
 REPO = Path(__file__).resolve().parents[2]
 EXPECTED = REPO / "tests" / "expected" / "smoke_metrics.csv"
 PLATFORM = REPO / "tests" / "expected" / "smoke_platform.json"
-PHYSICS_ONLY = {"he-ng", "he-dg", "random-search"}
+PHYSICS_ONLY = {"he-ng", "he-dg", "random-search", "he-probe", "he-spiral"}
 
 
 def platform_fingerprint() -> dict[str, str]:
