@@ -230,7 +230,13 @@ def test_every_registered_method_trains_and_adapts_through_the_interface(train_s
         if agents.recipe_of(name).startswith("mrpl"):
             overrides = TINY
         privileged = agents.registry.info(name).privileged
-        if privileged and agents.registry.info(name).trains:  # true-aim: privileged, nothing to train
+        # The recipes whose z is a 2-D goal offset (the privileged ones and mrpl-demogoal, which share
+        # their config); true-aim is privileged with nothing to train.
+        goal_z = (
+            agents.registry.info(name).trains
+            and "demos_per_task" in agents.config_class(name).__dataclass_fields__
+        )
+        if goal_z:
             overrides = {**TINY, "latent_size": 2, "demos_per_task": 2}
         agent = agents.make(name, seed=0, **overrides)
         if privileged:
