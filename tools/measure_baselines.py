@@ -20,13 +20,13 @@ trials), and prints the table.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmark import store
 from benchmark.sessions import Session, make_agent, run_together
 from tasks import suites
 
@@ -95,13 +95,10 @@ def measure(suite_name: str, methods: list[str], trials: int, seed: int) -> list
 
 
 def write(rows: list[dict], out: Path) -> Path:
+    """The rows as one CSV, written atomically with the results store's exact float format."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / "zero_trial.csv"
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    store.write_atomic(path, store.csv_bytes(COLUMNS, [[row[c] for c in COLUMNS] for row in rows]))
     return path
 
 

@@ -24,7 +24,6 @@ each stage's winner), so the choice can be re-read without re-running.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import itertools
 import math
@@ -34,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.probe_baselines import SpiralConfig, SpiralPolicy
+from benchmark import store
 from tasks import suites
 from tasks.controllers import demonstration_goal
 
@@ -134,13 +134,10 @@ def stage_two(best: dict) -> list[SpiralConfig]:
 
 
 def write(rows: list[dict], out: Path) -> Path:
+    """The rows as one CSV, written atomically with the results store's exact float format."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{SUITE}-{SPLIT}.csv"
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    store.write_atomic(path, store.csv_bytes(COLUMNS, [[row[c] for c in COLUMNS] for row in rows]))
     return path
 
 
