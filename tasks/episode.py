@@ -59,8 +59,9 @@ def check_reward_reading(reading: object) -> str:
     return str(reading)
 
 
-def reward(reading: np.ndarray, state: np.ndarray, true_rel: np.ndarray) -> np.ndarray:
-    """The (n,) rewards of n episodes: row i under reading ``reading[i]`` (an (n,) array of names).
+def reward(true_distance: np.ndarray, state: np.ndarray, true_rel: np.ndarray) -> np.ndarray:
+    """The (n,) rewards of n episodes: row i under ``true-distance`` where ``true_distance[i]``, else
+    under ``estimated`` (an (n,) bool array, fixed per episode: see ``EpisodeFrame``).
 
     ``state`` (n, 3) is what the robot observes, ``true_rel`` (n, 3) the privileged tip minus its
     fully inserted position; only the ``true-distance`` rows read the latter. The one function that
@@ -68,7 +69,7 @@ def reward(reading: np.ndarray, state: np.ndarray, true_rel: np.ndarray) -> np.n
     """
     estimated = np.sqrt(np.einsum("ij,ij->i", state, state))
     true = np.sqrt(np.einsum("ij,ij->i", true_rel, true_rel))
-    return -np.where(np.asarray(reading) == TRUE_DISTANCE, true, estimated)
+    return -np.where(true_distance, true, estimated)
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,7 +168,7 @@ class EpisodeFrame:
         self.noise = np.array([i.noise for i in inits])
         # Where the tip may be while below the rim without having gone through a wall.
         self.inside = np.array([s.peg.radius + s.peg.clearance + 1 * MM for s in specs_])
-        self.reading = np.array([s.reward for s in specs_])
+        self.true_distance = np.array([s.reward == TRUE_DISTANCE for s in specs_])
 
     def state(self, ee: np.ndarray) -> np.ndarray:
         return ee - self.assumed_goal + self.noise
@@ -182,7 +183,7 @@ class EpisodeFrame:
 
     def reward(self, ee: np.ndarray) -> np.ndarray:
         """Each row's reward under its task's reading (:func:`reward`)."""
-        return reward(self.reading, self.state(ee), self.true_rel(ee))
+        return reward(self.true_distance, self.state(ee), self.true_rel(ee))
 
     def success(self, ee: np.ndarray) -> np.ndarray:
         rel = self.true_rel(ee)

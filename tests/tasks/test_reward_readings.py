@@ -104,9 +104,7 @@ def test_sim_authors_is_sim_with_the_authors_noise_and_reward():
 
 def test_reward_function_and_unknown_readings():
     state, rel = np.array([[3.0, 4.0, 0.0], [0.0, 0.0, 2.0]]), np.array([[1.0, 0.0, 0.0], [0.0, 6.0, 8.0]])
-    np.testing.assert_array_equal(
-        episode.reward(np.array([ESTIMATED, TRUE_DISTANCE]), state, rel), [-5.0, -10.0]
-    )
+    np.testing.assert_array_equal(episode.reward(np.array([False, True]), state, rel), [-5.0, -10.0])
     with pytest.raises(ValueError, match="unknown reward reading 'exact'"):
         episode.check_reward_reading("exact")
     with pytest.raises(ValueError, match="unknown reward reading"):
