@@ -139,7 +139,9 @@ def test_apply_override_builds_nested_tables():
 def test_a_profile_that_extends_another_takes_its_tables_and_overrides_field_by_field(tmp_path):
     default = load_profile("default")
     authors = load_profile("authors")
-    assert authors.run.suites == ("sim-authors",) and authors.run.seeds == default.run.seeds
+    studies = load_profile("studies")
+    assert authors.run.suites == ("sim-authors",) and authors.run.seeds == (0, 1, 2)
+    assert studies.run.seeds == default.run.seeds and "sim-tasknoise" in studies.run.suites
     assert authors.run.iterations == default.run.iterations and authors.run.skip == ()
     assert authors.method_overrides["mrpl"] == default.method_overrides["mrpl"]
     path = tmp_path / "mine.toml"
