@@ -216,6 +216,7 @@ registry.register(
     color=(0.15, 0.15, 0.15),
     marker="h",
     order=130,
+    role="baseline",
 )
 registry.register(
     "he-ng",
@@ -226,6 +227,7 @@ registry.register(
     color="#949494",
     marker="H",
     order=140,
+    role="baseline",
 )
 registry.register(
     "he-dg",
@@ -237,6 +239,7 @@ registry.register(
     color="#de8f05",
     marker="8",
     order=150,
+    role="baseline",
 )
 registry.register(
     "true-aim",
@@ -248,4 +251,5 @@ registry.register(
     color=(0.27, 0.12, 0.38),
     marker="+",
     order=160,
+    role="bracket",
 )

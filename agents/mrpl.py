@@ -617,6 +617,8 @@ registry.register(
     color="#029e73",
     marker="s",
     order=20,
+    role="ablation",
+    ablation_of="mrpl",
 )
 registry.register(
     "mrpl-nodemo",
@@ -629,6 +631,8 @@ registry.register(
     color="#56b4e9",
     marker="D",
     order=30,
+    role="ablation",
+    ablation_of="mrpl",
 )
 registry.register(
     "mrpl-demo-aim",
@@ -653,6 +657,8 @@ registry.register(
     color="#fbafe4",
     marker="v",
     order=50,
+    role="ablation",
+    ablation_of="mrpl",
 )
 registry.register(
     "pearl",

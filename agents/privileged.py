@@ -438,6 +438,7 @@ registry.register(
     color=(0.46, 0.17, 0.60),
     marker="P",
     order=70,
+    role="bracket",
 )
 registry.register(
     "mrpl-privileged-nodemo",
@@ -451,6 +452,8 @@ registry.register(
     color=(0.72, 0.56, 0.82),
     marker="<",
     order=80,
+    role="bracket",
+    ablation_of="mrpl-privileged",
 )
 registry.register(
     "oracle",
@@ -464,6 +467,7 @@ registry.register(
     color=(0.35, 0.35, 0.35),
     marker=">",
     order=90,
+    role="bracket",
 )
 registry.register(
     "oracle-demo",
@@ -477,6 +481,7 @@ registry.register(
     color=(0.62, 0.62, 0.62),
     marker="d",
     order=100,
+    role="bracket",
 )
 registry.register(
     "oracle-trials",
@@ -490,6 +495,7 @@ registry.register(
     color=(0.50, 0.50, 0.50),
     marker="X",
     order=110,
+    role="bracket",
 )
 
 __all__ = [

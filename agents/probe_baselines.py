@@ -303,6 +303,7 @@ registry.register(
     color="#808000",
     marker="$@$",
     order=155,
+    role="baseline",
 )
 registry.register(
     "he-probe",
@@ -313,4 +314,5 @@ registry.register(
     color="#a50026",
     marker="1",
     order=170,
+    role="baseline",
 )

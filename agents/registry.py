@@ -37,6 +37,11 @@ Color = str | tuple[float, float, float]
 
 FLAGS = ("trains", "uses_demonstration", "privileged")
 """The flags a registration declares and ``make`` sets on every agent it builds."""
+ROLES = ("method", "ablation", "baseline", "bracket")
+"""What a method is to the analysis, which places it by this role, never by its name: a learned
+``method`` (Fig. 3, Table I, the zero-trial comparisons), an ``ablation`` of another method (Fig. 4,
+beside what it ablates), a ``baseline`` controller (Fig. 3b, Table I) or a privileged ``bracket`` that
+shows what is reachable (drawn dashed, named as privileged)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,10 @@ class MethodInfo:
     """Whether the adapter reads the task's demonstration before the zero-trial."""
     privileged: bool
     """Whether the method is handed simulator knowledge a real robot lacks (a ``tasks.suites.TaskOracle``)."""
+    role: str
+    """One of ``ROLES``: where the analysis places the method."""
+    ablation_of: str | None
+    """The method this one ablates (it removes or changes one part of it), or None."""
     display_name: str
     """The name figures and tables show; privileged methods carry ``PRIVILEGED_MARK`` in it."""
     color: Color | None
@@ -117,6 +126,8 @@ def register(
     trains: bool = True,
     uses_demonstration: bool = False,
     privileged: bool = False,
+    role: str = "method",
+    ablation_of: str | None = None,
     display_name: str | None = None,
     color: Color | None = None,
     marker: str | None = None,
@@ -133,7 +144,8 @@ def register(
     model the method uses (default: ``name``); methods with the same recipe must accept each
     other's ``state_dict``. Either may be a ``"module:attribute"`` string, imported on first use.
     ``display_name`` defaults to ``name`` and gets ``PRIVILEGED_MARK`` when ``privileged``;
-    ``line_style`` defaults to dashed for privileged methods, solid otherwise. Re-registering a
+    ``line_style`` defaults to dashed for privileged methods, solid otherwise. ``role`` (one of
+    ``ROLES``) and ``ablation_of`` tell the analysis where the method belongs. Re-registering a
     name needs ``overwrite=True``.
     """
     if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
@@ -147,6 +159,11 @@ def register(
         raise TypeError(f"method '{name}': factory must be callable or 'module:attribute', got {factory!r}")
     if not isinstance(config_cls, str) and not dataclasses.is_dataclass(config_cls):
         raise TypeError(f"method '{name}': config_cls must be a dataclass, got {config_cls!r}")
+    if role not in ROLES:
+        raise ValueError(f"method '{name}': role {role!r} is not one of {', '.join(ROLES)}")
+    named = isinstance(ablation_of, str) and NAME_PATTERN.fullmatch(ablation_of)
+    if ablation_of is not None and not named:
+        raise ValueError(f"method '{name}': ablation_of must name a method, got {ablation_of!r}")
     shown = display_name or name
     if privileged and not shown.endswith(PRIVILEGED_MARK):
         shown += PRIVILEGED_MARK
@@ -156,6 +173,8 @@ def register(
         trains=bool(trains),
         uses_demonstration=bool(uses_demonstration),
         privileged=bool(privileged),
+        role=role,
+        ablation_of=ablation_of,
         display_name=shown,
         color=color,
         marker=marker,
