@@ -6,7 +6,9 @@
     agents.recipe_of("mrpl-nodemo")   # 'mrpl': shares the trained model of 'mrpl'
 
 Registering your own method (from your own code, without editing this package): one module, one
-``register`` call that declares everything the runner and the figures need::
+``register`` call that declares everything the runner needs (and, optionally, how figures show it:
+``display_name``, ``color``, ``marker``, ``line_style``, ``order``, stored for
+``benchmark.analysis.methods``)::
 
     from dataclasses import dataclass
 
@@ -76,9 +78,11 @@ Registering your own method (from your own code, without editing this package): 
     agent = agents.make("nudge", seed=0, gain=0.8)
 
 ``docs/adding_a_method.md`` walks through the same example and what the runner does with it.
-Modules: ``interface`` (the seams), ``registry``, ``mrpl`` (+ ``mrpl_learner``, ``networks``,
-``replay``), ``privileged``, ``baselines``, ``maml``; each method module registers its methods
-next to their classes, and the registry imports the method modules once.
+Modules: ``interface`` (the seams), ``registry``, ``catalogue`` (the built-in methods, one row
+each, as data), ``variants`` (their variant settings), ``mrpl`` (+ ``mrpl_learner``, ``networks``,
+``replay``), ``privileged``, ``demogoal``, ``baselines``, ``probe_baselines``, ``maml``. The method
+modules register nothing: the registry reads the catalogue and imports a method's module the first
+time that method is made, so ``import agents`` imports no torch.
 """
 
 from agents.interface import Adapter, Agent, Sampler

@@ -1,8 +1,9 @@
 """The methods of §V-A that learn nothing: HE-NG, HE-DG and random search.
 
 They sit behind the same interface as the learners so that the runner, the figures and the tables
-treat every method alike: ``train_iteration`` does nothing, each is registered (at the end of this
-module) with ``trains=False``, and the adapter hands out the same controller for every trial.
+treat every method alike: ``train_iteration`` does nothing, each is declared (in
+``agents.catalogue``) with ``trains=False``, and the adapter hands out the same controller for every
+trial.
 
 * ``he-ng``: the hand-engineered P controller pi_H aimed at the noisy assumed goal (the origin of
   the state frame): ``tasks.controllers.HandEngineeredPolicy()``.
@@ -27,7 +28,6 @@ from typing import Any
 
 import numpy as np
 
-from agents import registry
 from agents.interface import Adapter, Agent, Sampler
 from tasks.controllers import ACTION_LIMIT, HandEngineeredPolicy, demonstration_goal
 from tasks.policy import Policy
@@ -203,53 +203,3 @@ class RandomSearchAgent(_NonLearningAgent):
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(task_id)]))
         # One policy for the whole session: its generator moves on from trial to trial.
         return _FixedPolicyAdapter(RandomSearchPolicy(self.config, rng))
-
-
-# The baselines, each declared once (colours: seaborn's colour-blind palette, except random search,
-# whose palette tan is too close to HE-DG's orange; true-aim among the privileged purples).
-registry.register(
-    "random-search",
-    RandomSearchAgent,
-    RandomSearchConfig,
-    trains=False,
-    display_name="Random search",
-    color=(0.15, 0.15, 0.15),
-    marker="h",
-    order=130,
-    role="baseline",
-)
-registry.register(
-    "he-ng",
-    HENGAgent,
-    HandEngineeredConfig,
-    trains=False,
-    display_name="HE-NG",
-    color="#949494",
-    marker="H",
-    order=140,
-    role="baseline",
-)
-registry.register(
-    "he-dg",
-    HEDGAgent,
-    HandEngineeredConfig,
-    trains=False,
-    uses_demonstration=True,
-    display_name="HE-DG",
-    color="#de8f05",
-    marker="8",
-    order=150,
-    role="baseline",
-)
-registry.register(
-    "true-aim",
-    TrueAimAgent,
-    HandEngineeredConfig,
-    trains=False,
-    privileged=True,
-    display_name="True-hole aim",
-    color=(0.27, 0.12, 0.38),
-    marker="+",
-    order=160,
-    role="bracket",
-)

@@ -19,8 +19,8 @@ uses exactly that and nothing else a real robot would lack:
    every trial is rolled out with it (the TCRP searches for what the demonstration cannot tell).
 
 No true goal, no task parameter and no blur derived from them enters training or test: the agent
-is never handed a ``tasks.suites.TaskOracle`` (it is registered as not privileged, so the runner
-hands it none, ``benchmark.sessions.make_agent``), refuses one if offered, and every path of the
+is never handed a ``tasks.suites.TaskOracle`` (it is declared not privileged, so the runner
+hands it none, ``benchmark.runner.sessions.make_agent``), refuses one if offered, and every path of the
 privileged machinery it reuses that would read one raises instead (``_need_oracle``).
 
 Against Oracle-Demo (``agents.privileged``): the same residual SAC, networks, schedule, the same z
@@ -59,10 +59,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents import registry
 from agents.interface import Sampler
 from agents.mrpl import MRPLAgent, transition_rows
-from agents.privileged import LATENT_UNIT, PrivilegedAgent, PrivilegedConfig, PrivilegedVariant, shift_rows
+from agents.privileged import LATENT_UNIT, PrivilegedAgent, PrivilegedConfig, shift_rows
+from agents.variants import DemoGoalVariant
 from tasks.controllers import demonstration_goal
 from tasks.trajectory import Trajectory
 
@@ -79,18 +79,6 @@ class DemoGoalConfig(PrivilegedConfig):
             raise ValueError(
                 "DemoGoalConfig.blur must be None: mrpl-demogoal's z is what a demonstration reveals, "
                 "never a blurred truth"
-            )
-
-
-@dataclass(frozen=True)
-class DemoGoalVariant(PrivilegedVariant):
-    """A method of the ``mrpl-demogoal`` recipe: where z comes from at adaptation (``demo-estimate``
-    or ``encoder``); in training z is always a recorded demonstration's end (``blurred`` unused)."""
-
-    def __post_init__(self) -> None:
-        if self.adaptation not in ("demo-estimate", "encoder"):
-            raise ValueError(
-                f"DemoGoalVariant.adaptation must be 'demo-estimate' or 'encoder', got {self.adaptation!r}"
             )
 
 
@@ -114,7 +102,7 @@ class DemoGoalAgent(PrivilegedAgent):
         self,
         config: DemoGoalConfig | None = None,
         *,
-        variant: str = "mrpl-demogoal",
+        variant: DemoGoalVariant,
         seed: int = 0,
         device: str | torch.device = "cpu",
     ) -> None:
@@ -190,30 +178,5 @@ class DemoGoalAgent(PrivilegedAgent):
             int(t): v.numpy().astype(float, copy=True) for t, v in state["demo_latents"].items()
         }
 
-
-registry.register(
-    "mrpl-demogoal",
-    DemoGoalAgent,
-    DemoGoalConfig,
-    recipe="mrpl-demogoal",
-    uses_demonstration=True,
-    variant=DemoGoalVariant(adaptation="demo-estimate"),
-    display_name="MRPL-DemoGoal",
-    color="#00798c",
-    marker="x",
-    order=62,
-)
-registry.register(
-    "mrpl-demogoal-ten",
-    DemoGoalAgent,
-    DemoGoalConfig,
-    recipe="mrpl-demogoal",
-    uses_demonstration=True,
-    variant=DemoGoalVariant(adaptation="encoder"),
-    display_name="MRPL-DemoGoal-TEN",
-    color="#66c2a5",
-    marker="2",
-    order=64,
-)
 
 __all__ = ["DemoGoalAgent", "DemoGoalConfig", "DemoGoalVariant", "NotPrivilegedError", "revealed_latent"]

@@ -42,7 +42,6 @@ from typing import Any, Literal
 import numpy as np
 import torch
 
-from agents import registry
 from agents.interface import Adapter, Agent, Sampler
 from agents.maml_objective import inner_step, log_probs, outer_task, outer_terms
 from agents.maml_policy import GaussianMLP, Params, SampledGaussianPolicy, detached_params
@@ -399,16 +398,3 @@ class MAMLAdapter(Adapter):
             leaf = theta_req(self.params)
             new = inner_step(agent.module, leaf, batch, agent.config.fast_lr, False, weights)
         self.params = {n: p.detach() for n, p in new.items()}
-
-
-# MAML, declared once: trains, reads no demonstration (colour: seaborn's colour-blind palette).
-registry.register(
-    "maml",
-    MAMLAgent,
-    MAMLConfig,
-    recipe="maml",
-    display_name="MAML",
-    color="#cc78bc",
-    marker="*",
-    order=120,
-)

@@ -1,8 +1,8 @@
 """MRPL (Algorithms 1 and 2 of the paper) and, through three flags, its ablations and PEARL.
 
-One implementation serves six registered methods; each is registered at the end of this module
-with its variant (``MRPLVariant``: residual, adaptation protocol, aim) beside its recipe, its use of
-the demonstration and how figures show it:
+One implementation serves six methods; each is declared in ``agents.catalogue`` with its variant
+(``MRPLVariant``, in ``agents.variants``: residual, adaptation protocol, aim) beside its recipe and
+its use of the demonstration:
 
 ============================  ========  ==================  ==========  ============
 name                          residual  uses_demonstration  protocol    recipe
@@ -64,22 +64,19 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
 
-from agents import registry
 from agents.interface import Adapter, Agent, Sampler
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
 from agents.precision import resolve_amp
 from agents.replay import ROW_DIM, TaskReplay
+from agents.variants import AdaptationProtocol, MRPLVariant
 from tasks.controllers import ACTION_LIMIT, demonstration_goal, pi_h
 from tasks.policy import Policy
 from tasks.trajectory import Trajectory
-
-AdaptationProtocol = Literal["mrpl", "pearl"]
-"""How z is drawn at adaptation: Algorithm 2 (``mrpl``) or PEARL's evaluation (``pearl``)."""
 
 
 @dataclass(frozen=True)
@@ -190,19 +187,6 @@ class MRPLConfig:
                 raise ValueError(
                     f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, got {sizes!r}"
                 )
-
-
-@dataclass(frozen=True)
-class MRPLVariant:
-    """The flags that make the MRPL-family methods out of one implementation (fixed by the method's
-    registration; whether it reads the demonstration is the registration's ``uses_demonstration``)."""
-
-    residual: bool
-    """Whether the learned policy is a residual on pi_H (TCRP, eq. 2) or acts alone."""
-    protocol: AdaptationProtocol = "mrpl"
-    """The adaptation protocol: how z is drawn for each trial."""
-    aim_at_demonstration: bool = False
-    """During adaptation, aim pi_H at the demonstration's last state (HE-DG's aim), not the origin."""
 
 
 def base_actions(trajectory: Trajectory) -> np.ndarray:
@@ -369,44 +353,28 @@ class MRPLAdapter(Adapter):
 class MRPLAgent(Agent):
     """MRPL-family agent: Algorithm 1 in ``train_iteration``, Algorithm 2 in ``adapter``.
 
-    ``variant`` is the name of a method registered with this class; its registration gives the
-    variant's flags, recipe and use of the demonstration (as ``agents.make`` does for every method).
+    ``variant`` is the method's variant object: ``agents.make`` hands it the one its method declares
+    (``agents.catalogue``) and then sets the method's name, recipe and flags on the agent, so build
+    agents with ``agents.make``; the class never asks the registry or the catalogue about itself.
     """
 
     variant_type: type = MRPLVariant
-    """The kind of ``variant`` a registration of this class carries."""
-
-    @classmethod
-    def declared_variant(cls, name: str) -> registry.MethodInfo:
-        """The registration of the method ``name``, checked to be one of this class's variants whose
-        recipe trains one kind of model (the same ``residual`` for all the recipe's methods)."""
-        declared = registry.info(name)
-        if type(declared.variant) is not cls.variant_type:
-            raise KeyError(f"method '{name}' is not registered as a variant of {cls.__name__}")
-        for other in registry.names():
-            theirs = registry.info(other)
-            if theirs.recipe == declared.recipe and isinstance(theirs.variant, MRPLVariant):
-                if theirs.variant.residual != declared.variant.residual:
-                    raise ValueError(
-                        f"methods '{name}' and '{other}' share recipe '{declared.recipe}' but not "
-                        f"the residual flag, so they cannot share one trained model"
-                    )
-        return declared
+    """The kind of ``variant`` this class takes."""
 
     def __init__(
         self,
         config: MRPLConfig | None = None,
         *,
-        variant: str = "mrpl",
+        variant: MRPLVariant,
         seed: int = 0,
         device: str | torch.device = "cpu",
     ) -> None:
-        declared = self.declared_variant(variant)
-        self.name = variant
-        self.variant = declared.variant
+        if type(variant) is not self.variant_type:
+            raise TypeError(
+                f"{type(self).__name__} takes a {self.variant_type.__name__} variant, got {variant!r}"
+            )
+        self.variant = variant
         self.config = config or MRPLConfig()
-        self.recipe = declared.recipe
-        self.uses_demonstration = declared.uses_demonstration
         self.seed = int(seed)
         self.device = torch.device(device)
         cfg = self.config
@@ -592,86 +560,6 @@ class MRPLAgent(Agent):
         self.env_steps = int(state["env_steps"])
         self._initialized = bool(state["initialized"])
 
-
-# The MRPL-family methods, each declared once (colours: seaborn's colour-blind palette).
-registry.register(
-    "mrpl",
-    MRPLAgent,
-    MRPLConfig,
-    recipe="mrpl",
-    uses_demonstration=True,
-    variant=MRPLVariant(residual=True),
-    display_name="MRPL",
-    color="#0173b2",
-    marker="o",
-    order=10,
-)
-registry.register(
-    "mrpl-noresi",
-    MRPLAgent,
-    MRPLConfig,
-    recipe="mrpl-noresi",
-    uses_demonstration=True,
-    variant=MRPLVariant(residual=False),
-    display_name="MRPL-NoResi",
-    color="#029e73",
-    marker="s",
-    order=20,
-    role="ablation",
-    ablation_of="mrpl",
-)
-registry.register(
-    "mrpl-nodemo",
-    MRPLAgent,
-    MRPLConfig,
-    recipe="mrpl",
-    uses_demonstration=False,
-    variant=MRPLVariant(residual=True),
-    display_name="MRPL-NoDemo",
-    color="#56b4e9",
-    marker="D",
-    order=30,
-    role="ablation",
-    ablation_of="mrpl",
-)
-registry.register(
-    "mrpl-demo-aim",
-    MRPLAgent,
-    MRPLConfig,
-    recipe="mrpl",
-    uses_demonstration=True,
-    variant=MRPLVariant(residual=True, aim_at_demonstration=True),
-    display_name="MRPL-DemoAim",
-    color="#ca9161",
-    marker="^",
-    order=40,
-)
-registry.register(
-    "mrpl-noresi-nodemo",
-    MRPLAgent,
-    MRPLConfig,
-    recipe="mrpl-noresi",
-    uses_demonstration=False,
-    variant=MRPLVariant(residual=False),
-    display_name="MRPL-NoResi-NoDemo",
-    color="#fbafe4",
-    marker="v",
-    order=50,
-    role="ablation",
-    ablation_of="mrpl",
-)
-registry.register(
-    "pearl",
-    MRPLAgent,
-    MRPLConfig,
-    recipe="mrpl-noresi",
-    uses_demonstration=False,
-    variant=MRPLVariant(residual=False, protocol="pearl"),
-    display_name="PEARL",
-    color="#d55e00",
-    marker="p",
-    order=60,
-)
 
 __all__ = [
     "LOSS_NAMES",

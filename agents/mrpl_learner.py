@@ -240,58 +240,24 @@ class MRPLLearner:
         reparameterised z and policy samples. Summing the four and calling backward once gives each
         network exactly the gradient of its own objective (see the module docstring).
         """
-        s = self.scales
         tasks, batch, _ = rl_rows.shape
-        flat = rl_rows.reshape(tasks * batch, -1)
-        obs = flat[:, COLUMNS["obs"]] * s.position
-        action = flat[:, COLUMNS["action"]] / s.action_limit
-        reward = flat[:, COLUMNS["reward"]] * s.reward_scale
-        next_obs = flat[:, COLUMNS["next_obs"]] * s.position
-        not_done = 1.0 - flat[:, COLUMNS["done"]]
-        base = flat[:, COLUMNS["base"]] / s.action_limit
-
-        if told is None:
-            # Eq. 3 and the reparameterised z ~ q(z|c) of each task; the KL term of eq. 4.
-            mu, var = self.posterior(s.context(context_rows))
-            z_task = mu + var.sqrt() * z_noise
-            kl = kl_to_standard_normal(mu, var).sum()
-            encoder_term = self.kl_weight * kl
-        else:
-            # Privileged: z is told; the encoder learns to infer it (Gaussian negative log-likelihood
-            # of the target under the product posterior of the task's real context rows).
-            mu, var = self.posterior(s.context(context_rows), told.mask)
-            z_task = told.latents
-            kl = kl_to_standard_normal(mu, var).sum().detach()
-            nll = 0.5 * (var.log() + (told.targets - mu).pow(2) / var + np.log(2 * np.pi)).sum(-1)
-            encoder_term = nll.mean()
+        rows = self._scaled_rows(rl_rows.reshape(tasks * batch, -1))
+        z_task, kl, encoder_term = self._task_latents(context_rows, z_noise, told)
         z = z_task.repeat_interleave(batch, dim=0)
-        z_free = z.detach()
-
-        with self.autocast():
-            new_action, log_pi, pre_mean, log_std = self.policy(torch.cat([obs, z_free], -1), a_noise)
-            q_pred = self.qf(torch.cat([obs, action, z], -1)).float()  # (2, TB, 1)
-            v_pred = self.vf(torch.cat([obs, z_free], -1)).float()
-            with torch.no_grad():
-                v_next = self.target_vf(torch.cat([next_obs, z_free], -1)).float()
-            if self.clip_aware_critic:
-                # The residual that actually acts once the executor clips u' = pi_H + u: the same
-                # quantity the buffers hold (u' - pi_H), so the critic is asked about what it saw.
-                new_action_q = (base + new_action).clamp(-1.0, 1.0) - base
-            else:
-                new_action_q = new_action
-            q_new = self.qf(torch.cat([obs, new_action_q, z_free], -1), self.qf.detached_params()).float()
-        min_q_new = q_new.min(dim=0).values  # (TB, 1)
-        log_pi = log_pi.unsqueeze(-1)
+        passes = self._forward(rows, z, a_noise)
+        min_q_new = passes["q_new"].min(dim=0).values  # (TB, 1)
+        log_pi = passes["log_pi"].unsqueeze(-1)
         alpha = self.log_alpha.detach().exp()
 
-        q_target = (reward + not_done * self.gamma * v_next).detach()
+        q_pred = passes["q_pred"]
+        q_target = (rows["reward"] + rows["not_done"] * self.gamma * passes["v_next"]).detach()
         qf_loss = (q_pred - q_target).pow(2).mean(dim=(1, 2)).sum()  # J_Q1 + J_Q2
-        vf_loss = (v_pred - (min_q_new - alpha * log_pi).detach()).pow(2).mean()  # eqs. 7-8
+        vf_loss = (passes["v_pred"] - (min_q_new - alpha * log_pi).detach()).pow(2).mean()  # eqs. 7-8
         policy_loss = (alpha * log_pi - min_q_new).mean()  # eq. 9
         policy_loss = (
             policy_loss
-            + self.policy_mean_reg * pre_mean.pow(2).mean()
-            + self.policy_std_reg * log_std.pow(2).mean()
+            + self.policy_mean_reg * passes["pre_mean"].pow(2).mean()
+            + self.policy_std_reg * passes["log_std"].pow(2).mean()
         )
         kl_loss = encoder_term
         if self.target_entropy is None:
@@ -306,6 +272,63 @@ class MRPLLearner:
             "alpha": alpha,
         }
         return losses, extras
+
+    def _scaled_rows(self, flat: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The replay rows' columns in the networks' units (positions, actions, scaled reward)."""
+        s = self.scales
+        return {
+            "obs": flat[:, COLUMNS["obs"]] * s.position,
+            "action": flat[:, COLUMNS["action"]] / s.action_limit,
+            "reward": flat[:, COLUMNS["reward"]] * s.reward_scale,
+            "next_obs": flat[:, COLUMNS["next_obs"]] * s.position,
+            "not_done": 1.0 - flat[:, COLUMNS["done"]],
+            "base": flat[:, COLUMNS["base"]] / s.action_limit,
+        }
+
+    def _task_latents(
+        self, context_rows: torch.Tensor, z_noise: torch.Tensor, told: ToldLatents | None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Each task's z, the KL to the prior and the encoder's loss term."""
+        s = self.scales
+        if told is None:
+            # Eq. 3 and the reparameterised z ~ q(z|c) of each task; the KL term of eq. 4.
+            mu, var = self.posterior(s.context(context_rows))
+            z_task = mu + var.sqrt() * z_noise
+            kl = kl_to_standard_normal(mu, var).sum()
+            return z_task, kl, self.kl_weight * kl
+        # Privileged: z is told; the encoder learns to infer it (Gaussian negative log-likelihood
+        # of the target under the product posterior of the task's real context rows).
+        mu, var = self.posterior(s.context(context_rows), told.mask)
+        kl = kl_to_standard_normal(mu, var).sum().detach()
+        nll = 0.5 * (var.log() + (told.targets - mu).pow(2) / var + np.log(2 * np.pi)).sum(-1)
+        return told.latents, kl, nll.mean()
+
+    def _forward(self, rows: dict[str, torch.Tensor], z: torch.Tensor, a_noise: torch.Tensor) -> dict:
+        """The forward passes of one step: the policy's sample, both critics, the value and its target."""
+        obs, z_free = rows["obs"], z.detach()
+        with self.autocast():
+            new_action, log_pi, pre_mean, log_std = self.policy(torch.cat([obs, z_free], -1), a_noise)
+            q_pred = self.qf(torch.cat([obs, rows["action"], z], -1)).float()  # (2, TB, 1)
+            v_pred = self.vf(torch.cat([obs, z_free], -1)).float()
+            with torch.no_grad():
+                v_next = self.target_vf(torch.cat([rows["next_obs"], z_free], -1)).float()
+            if self.clip_aware_critic:
+                # The residual that actually acts once the executor clips u' = pi_H + u: the same
+                # quantity the buffers hold (u' - pi_H), so the critic is asked about what it saw.
+                base = rows["base"]
+                new_action_q = (base + new_action).clamp(-1.0, 1.0) - base
+            else:
+                new_action_q = new_action
+            q_new = self.qf(torch.cat([obs, new_action_q, z_free], -1), self.qf.detached_params()).float()
+        return {
+            "log_pi": log_pi,
+            "pre_mean": pre_mean,
+            "log_std": log_std,
+            "q_pred": q_pred,
+            "v_pred": v_pred,
+            "v_next": v_next,
+            "q_new": q_new,
+        }
 
     # --- state -----------------------------------------------------------------------------------
 

@@ -31,11 +31,11 @@ not with privileged supervision from the simulator, as rapid motor adaptation do
 
 Meta-training uses what only a simulator knows (task parameters, controller demonstrations of
 the training tasks); no human takes part, and at test time the method gets exactly what MRPL
-gets: one demonstration. Every method here is registered as privileged, and figures and tables
+gets: one demonstration. Every method here is declared privileged, and figures and tables
 mark it so.
 
-Methods (one class, the variant fixed by the registered name; each is registered at the end of
-this module, privileged, with its recipe and how figures show it):
+Methods (one class, the variant (``agents.variants.PrivilegedVariant``) fixed by the method; each
+is declared in ``agents.catalogue``, privileged, with its recipe and variant):
 
 ==========================  ================  ==================  ===================================
 name                        recipe            z in training       z at adaptation
@@ -57,18 +57,16 @@ from typing import Any, Literal
 import numpy as np
 import torch
 
-from agents import registry
 from agents.interface import Adapter, Sampler
-from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, MRPLVariant, TCRPPolicy, transition_rows
+from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, TCRPPolicy, transition_rows
 from agents.mrpl_learner import ToldLatents
 from agents.replay import COLUMNS, ROW_DIM, TaskReplay
+from agents.variants import PrivilegedVariant
 from tasks.controllers import KP_ALIGN, KP_INSERT
 from tasks.trajectory import Trajectory
 
 LATENT_UNIT = 1000.0
 """z is the goal offset in millimetres (metres x 1000): order one, like the prior's scale."""
-
-Adaptation = Literal["encoder", "truth", "demo-estimate", "trials-estimate"]
 
 
 @dataclass(frozen=True)
@@ -128,18 +126,6 @@ class PrivilegedConfig(MRPLConfig):
             raise ValueError(
                 f"PrivilegedConfig.trial_sequences_kept must be >= 1, got {self.trial_sequences_kept}"
             )
-
-
-@dataclass(frozen=True)
-class PrivilegedVariant(MRPLVariant):
-    """What distinguishes the privileged methods: how z is told in training and where it comes from
-    later (the residual SAC of MRPL underneath; recipe and demonstration use are the registration's)."""
-
-    residual: bool = True
-    blurred: bool = True
-    """Whether the z told in training is blurred (recipe ``mrpl-privileged``) or exact (``oracle``)."""
-    adaptation: Adaptation = "encoder"
-    """Where z comes from at adaptation (see the module docstring's table)."""
 
 
 _HORIZONTAL_GAIN = KP_INSERT[:2]
@@ -235,7 +221,7 @@ class PrivilegedAgent(MRPLAgent):
         self,
         config: PrivilegedConfig | None = None,
         *,
-        variant: str = "mrpl-privileged",
+        variant: PrivilegedVariant,
         seed: int = 0,
         device: str | torch.device = "cpu",
     ) -> None:
@@ -422,81 +408,6 @@ class PrivilegedAgent(MRPLAgent):
             for t, v in state.get("trial_sequences", {}).items()
         }
 
-
-# Our extension and the oracle brackets, each declared once: all privileged, so their display names
-# carry the privileged mark and their curves are dashed (purples and greys, apart from the palette
-# of the paper's methods).
-registry.register(
-    "mrpl-privileged",
-    PrivilegedAgent,
-    PrivilegedConfig,
-    recipe="mrpl-privileged",
-    uses_demonstration=True,
-    privileged=True,
-    variant=PrivilegedVariant(blurred=True, adaptation="encoder"),
-    display_name="MRPL-Privileged",
-    color=(0.46, 0.17, 0.60),
-    marker="P",
-    order=70,
-    role="bracket",
-)
-registry.register(
-    "mrpl-privileged-nodemo",
-    PrivilegedAgent,
-    PrivilegedConfig,
-    recipe="mrpl-privileged",
-    uses_demonstration=False,
-    privileged=True,
-    variant=PrivilegedVariant(blurred=True, adaptation="encoder"),
-    display_name="MRPL-Privileged-NoDemo",
-    color=(0.72, 0.56, 0.82),
-    marker="<",
-    order=80,
-    role="bracket",
-    ablation_of="mrpl-privileged",
-)
-registry.register(
-    "oracle",
-    PrivilegedAgent,
-    PrivilegedConfig,
-    recipe="oracle",
-    uses_demonstration=False,
-    privileged=True,
-    variant=PrivilegedVariant(blurred=False, adaptation="truth"),
-    display_name="Oracle",
-    color=(0.35, 0.35, 0.35),
-    marker=">",
-    order=90,
-    role="bracket",
-)
-registry.register(
-    "oracle-demo",
-    PrivilegedAgent,
-    PrivilegedConfig,
-    recipe="mrpl-privileged",
-    uses_demonstration=True,
-    privileged=True,
-    variant=PrivilegedVariant(blurred=True, adaptation="demo-estimate"),
-    display_name="Oracle-Demo",
-    color=(0.62, 0.62, 0.62),
-    marker="d",
-    order=100,
-    role="bracket",
-)
-registry.register(
-    "oracle-trials",
-    PrivilegedAgent,
-    PrivilegedConfig,
-    recipe="mrpl-privileged",
-    uses_demonstration=True,
-    privileged=True,
-    variant=PrivilegedVariant(blurred=True, adaptation="trials-estimate"),
-    display_name="Oracle-Trials",
-    color=(0.50, 0.50, 0.50),
-    marker="X",
-    order=110,
-    role="bracket",
-)
 
 __all__ = [
     "LATENT_UNIT",

@@ -17,7 +17,7 @@
 Both read only what a real robot has: the states (and, for he-probe, the rewards of its own
 episode, through ``tasks.policy``'s optional ``observe_reward``), he-spiral also the demonstration
 and the board's known hole depth (``tasks.scene.HOLE_DEPTH``: the fixture's drawing). Both are
-registered (at the end of this module) with ``trains=False``, non-privileged.
+declared (in ``agents.catalogue``) with ``trains=False``, non-privileged.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents import registry
 from agents.baselines import _FixedPolicyAdapter, _NonLearningAgent
 from agents.interface import Adapter
 from tasks.controllers import ACTION_LIMIT, demonstration_goal, pi_h
@@ -291,28 +290,3 @@ class SpiralAgent(_NonLearningAgent):
             )
         goal = demonstration_goal(demonstration)
         return _FixedPolicyAdapter(SpiralPolicy(self.config, {int(task_id): goal}))
-
-
-registry.register(
-    "he-spiral",
-    SpiralAgent,
-    SpiralConfig,
-    trains=False,
-    uses_demonstration=True,
-    display_name="HE-Spiral",
-    color="#808000",
-    marker="$@$",
-    order=155,
-    role="baseline",
-)
-registry.register(
-    "he-probe",
-    ProbeAgent,
-    ProbeConfig,
-    trains=False,
-    display_name="HE-Probe",
-    color="#a50026",
-    marker="1",
-    order=170,
-    role="baseline",
-)

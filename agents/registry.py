@@ -1,19 +1,24 @@
 """The method registry: one registration per method, for built-ins and users alike.
 
-A method is declared once, by one ``register(...)`` call in the module that defines its class: its
-factory, config class, recipe, flags (trains, uses_demonstration, privileged) and how figures and
-tables show it (display name, colour, marker, line style, listing order). That registration
-(:class:`MethodInfo`) is the one source the runner, the analysis and the figures read, without
-building an agent. The built-in modules (``BUILTIN_MODULES``) are imported once, at the end of this
-module, and register themselves; a user's module registers its methods the same way, imported with
-``--import`` (see ``docs/adding_a_method.md``). A factory or config class may also be given as a
-``"module:attribute"`` string, imported on first use, so that a user method whose dependencies fail
-to import breaks only itself.
+A method is declared once: its factory, config class, recipe, flags (trains, uses_demonstration,
+privileged), role, what it ablates and its variant. That registration (:class:`MethodInfo`) is the
+one source the runner and the analysis read, without building an agent. The built-in methods are
+the rows of ``agents.catalogue``, registered when this module is imported, their factories and
+config classes as ``"module:attribute"`` strings imported on first use, so importing the registry
+imports no method module (nor torch). A user's module registers its methods with :func:`register`,
+imported with ``--import`` (see ``docs/adding_a_method.md``); a factory or config class may also be
+given there as a ``"module:attribute"`` string, so that a user method whose dependencies fail to
+import breaks only itself.
+
+How figures and tables show a method (display name, colour, marker, line style, listing order) is
+the analysis's (``benchmark.analysis.methods``); ``register`` only stores what a user passes of it,
+uninterpreted, for the analysis to read (:func:`presentation`).
 
 ``make(name, seed=0, device="cpu", **config)`` validates the config overrides against the method's
 frozen config dataclass (unknown fields and values of the wrong type fail with a one-line error
-naming the field), builds the config, calls the factory and sets the registration's name, recipe
-and flags on the agent it returns.
+naming the field), builds the config, calls the factory (with ``variant=`` the method's variant
+object, for a method that has one) and sets the registration's name, recipe and flags on the agent
+it returns.
 """
 
 from __future__ import annotations
@@ -25,15 +30,19 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from agents import catalogue
 from agents.interface import Agent
 from agents.typecheck import build
 from tasks.runtime import DEFAULT_RUNTIME
 
 Factory = Callable[..., Agent]
-"""``factory(config, *, seed: int, device: str) -> Agent`` (plus ``variant=name`` for a method
-registered with a ``variant``)."""
+"""``factory(config, *, seed: int, device: str) -> Agent`` (plus ``variant=`` the variant object,
+for a method registered with a ``variant``)."""
 Color = str | tuple[float, float, float]
 """A matplotlib colour: a hex string or an RGB triple in [0, 1]."""
+PRESENTATION = ("display_name", "color", "marker", "line_style", "order")
+"""How figures and tables show a method, which a user's ``register`` call may pass: stored as given,
+read by ``benchmark.analysis.methods`` (:func:`presentation`), never by the runner."""
 
 FLAGS = ("trains", "uses_demonstration", "privileged")
 """The flags a registration declares and ``make`` sets on every agent it builds."""
@@ -62,22 +71,12 @@ class MethodInfo:
     """One of ``ROLES``: where the analysis places the method."""
     ablation_of: str | None
     """The method this one ablates (it removes or changes one part of it), or None."""
-    display_name: str
-    """The name figures and tables show; privileged methods carry ``PRIVILEGED_MARK`` in it."""
-    color: Color | None
-    """Its colour in every figure (None: the analysis picks one from the name)."""
-    marker: str | None
-    """Its matplotlib marker in every figure (None: the analysis's default)."""
-    line_style: str
-    """Its matplotlib line style: dashed for privileged methods unless given."""
-    order: int | None
-    """Where legends and tables list it (lowest first); None: after the ordered ones, by name."""
     variant: Any
     """Class-specific settings that make this method out of a class serving several (e.g.
-    ``agents.mrpl.MRPLVariant``); None for a class that is one method. The factory of a method with
-    a variant is called with ``variant=name`` and reads it back with :func:`info`."""
+    ``agents.variants.MRPLVariant``); None for a class that is one method. The factory of a method
+    with a variant is called with ``variant=`` this object."""
     builtin: bool
-    """Registered by one of ``BUILTIN_MODULES`` (the paper's methods and ours), not by a user."""
+    """A row of ``agents.catalogue`` (the paper's methods and ours), not registered by a user."""
 
 
 @dataclass(frozen=True)
@@ -88,21 +87,13 @@ class _Entry:
 
 
 _REGISTRY: dict[str, _Entry] = {}
+_PRESENTATION: dict[str, dict[str, Any]] = {}
 NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]*")
 """What a method name may be: it becomes a folder of the results store, so no separator, no
 ``..``, no upper case (two names that differ only in case would share a folder on some disks)."""
 PRIVILEGED_MARK = " [privileged]"
-"""Appended to the display name of every privileged method, so no figure or table hides it."""
-BUILTIN_MODULES = (
-    "agents.mrpl",
-    "agents.privileged",
-    "agents.demogoal",
-    "agents.maml",
-    "agents.baselines",
-    "agents.probe_baselines",
-)
-"""The modules whose import registers the built-in methods (each next to its class)."""
-_loading_builtins = False
+"""Appended to the display name of every privileged method, so no figure or table hides it
+(``benchmark.analysis.methods.display_name`` appends it)."""
 
 
 def _resolve(ref: Any, name: str, what: str) -> Any:
@@ -128,26 +119,68 @@ def register(
     privileged: bool = False,
     role: str = "method",
     ablation_of: str | None = None,
+    variant: Any = None,
+    overwrite: bool = False,
     display_name: str | None = None,
     color: Color | None = None,
     marker: str | None = None,
     line_style: str | None = None,
     order: int | None = None,
-    variant: Any = None,
-    overwrite: bool = False,
 ) -> None:
     """Register a method under ``name``: the one place it is declared.
 
     ``factory(config, seed=..., device=...)`` returns an ``agents.interface.Agent`` (with a
-    ``variant``, it is also passed ``variant=name``); ``config_cls`` is a frozen dataclass whose
-    every field has a default (``make`` builds it from overrides); ``recipe`` names the trained
-    model the method uses (default: ``name``); methods with the same recipe must accept each
-    other's ``state_dict``. Either may be a ``"module:attribute"`` string, imported on first use.
-    ``display_name`` defaults to ``name`` and gets ``PRIVILEGED_MARK`` when ``privileged``;
-    ``line_style`` defaults to dashed for privileged methods, solid otherwise. ``role`` (one of
-    ``ROLES``) and ``ablation_of`` tell the analysis where the method belongs. Re-registering a
-    name needs ``overwrite=True``.
+    ``variant``, it is also passed ``variant=`` that object); ``config_cls`` is a frozen dataclass
+    whose every field has a default (``make`` builds it from overrides); ``recipe`` names the
+    trained model the method uses (default: ``name``); methods with the same recipe must accept
+    each other's ``state_dict``. Either may be a ``"module:attribute"`` string, imported on first
+    use. ``role`` (one of ``ROLES``) and ``ablation_of`` tell the analysis where the method belongs.
+    Re-registering a name needs ``overwrite=True``.
+
+    ``display_name``, ``color``, ``marker``, ``line_style`` and ``order`` (``PRESENTATION``) are how
+    figures and tables show the method: stored as given for ``benchmark.analysis.methods``, which
+    applies its defaults to what is not given (the name, with ``PRIVILEGED_MARK`` when privileged;
+    a colour picked from the name; a circle; dashed if privileged; listed after the built-ins).
     """
+    _add(
+        name,
+        factory,
+        config_cls,
+        recipe,
+        trains=trains,
+        uses_demonstration=uses_demonstration,
+        privileged=privileged,
+        role=role,
+        ablation_of=ablation_of,
+        variant=variant,
+        overwrite=overwrite,
+        builtin=False,
+    )
+    shown = {
+        "display_name": display_name,
+        "color": color,
+        "marker": marker,
+        "line_style": line_style,
+        "order": order,
+    }
+    _PRESENTATION[name] = {k: v for k, v in shown.items() if v is not None}
+
+
+def _add(
+    name: str,
+    factory: Factory | str,
+    config_cls: type | str,
+    recipe: str | None,
+    *,
+    trains: bool,
+    uses_demonstration: bool,
+    privileged: bool,
+    role: str,
+    ablation_of: str | None,
+    variant: Any,
+    overwrite: bool,
+    builtin: bool,
+) -> None:
     if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
         raise ValueError(
             f"method name {name!r} is not allowed: use lowercase letters, digits, '-' and '_', "
@@ -164,9 +197,6 @@ def register(
     named = isinstance(ablation_of, str) and NAME_PATTERN.fullmatch(ablation_of)
     if ablation_of is not None and not named:
         raise ValueError(f"method '{name}': ablation_of must name a method, got {ablation_of!r}")
-    shown = display_name or name
-    if privileged and not shown.endswith(PRIVILEGED_MARK):
-        shown += PRIVILEGED_MARK
     info = MethodInfo(
         name=name,
         recipe=recipe or name,
@@ -175,15 +205,29 @@ def register(
         privileged=bool(privileged),
         role=role,
         ablation_of=ablation_of,
-        display_name=shown,
-        color=color,
-        marker=marker,
-        line_style=line_style or ("--" if privileged else "-"),
-        order=order,
         variant=variant,
-        builtin=_loading_builtins,
+        builtin=builtin,
     )
+    _check_one_model_per_recipe(info)
     _REGISTRY[name] = _Entry(factory, config_cls, info)
+    _PRESENTATION.pop(name, None)
+
+
+def _check_one_model_per_recipe(declared: MethodInfo) -> None:
+    """Methods of one recipe share one trained model: where their variants say what that model needs
+    (``trained_model()``, e.g. ``agents.variants.MRPLVariant``'s residual flag), they must agree."""
+    needs = getattr(declared.variant, "trained_model", None)
+    if needs is None:
+        return
+    for other, entry in _REGISTRY.items():
+        theirs = getattr(entry.info.variant, "trained_model", None)
+        if other == declared.name or entry.info.recipe != declared.recipe or theirs is None:
+            continue
+        if theirs() != needs():
+            raise ValueError(
+                f"methods '{declared.name}' and '{other}' share recipe '{declared.recipe}' but not "
+                f"their trained model ({needs()} against {theirs()}), so they cannot share one"
+            )
 
 
 def names() -> list[str]:
@@ -201,6 +245,12 @@ def _entry(name: str) -> _Entry:
 def info(name: str) -> MethodInfo:
     """What the registration of ``name`` declares (no agent is built)."""
     return _entry(name).info
+
+
+def presentation(name: str) -> dict[str, Any]:
+    """What the registration of ``name`` passed of ``PRESENTATION`` (only what it gave; empty for the
+    built-ins, whose presentation is ``benchmark.analysis.methods``'s own, and for unknown names)."""
+    return dict(_PRESENTATION.get(name, {}))
 
 
 def recipe_of(name: str) -> str:
@@ -255,7 +305,7 @@ def make(
         cfg = settings
     factory = _resolve(entry.factory, name, "factory")
     declared = entry.info
-    variant = {} if declared.variant is None else {"variant": name}
+    variant = {} if declared.variant is None else {"variant": declared.variant}
     agent = factory(cfg, seed=seed, device=device, **variant)
     if not isinstance(agent, Agent):
         raise TypeError(f"method '{name}': factory returned {type(agent).__name__}, not an agents.Agent")
@@ -273,28 +323,35 @@ def make(
 
 
 def builtin_names() -> list[str]:
-    """The built-in methods in the order legends and tables list them."""
-    return listing_order(n for n in names() if info(n).builtin)
+    """The built-in methods in the order legends and tables list them (``agents.catalogue``'s)."""
+    return [row.name for row in catalogue.BUILTINS if row.name in _REGISTRY and info(row.name).builtin]
 
 
 def listing_order(methods: Any) -> list[str]:
-    """``methods`` in listing order: registered ones by their ``order``, then the rest by name."""
+    """``methods`` in listing order: the built-ins in theirs, then the rest by name (a user's
+    ``order=`` is the analysis's: ``benchmark.analysis.methods.sort_methods``)."""
     unique = set(methods)
-    ordered = sorted(
-        (m for m in unique if m in _REGISTRY and info(m).order is not None), key=lambda m: (info(m).order, m)
-    )
+    ordered = [m for m in builtin_names() if m in unique]
     return ordered + sorted(unique - set(ordered))
 
 
 def _load_builtins() -> None:
-    """Import the built-in modules once; each registers the methods of the classes it defines."""
-    global _loading_builtins
-    _loading_builtins = True
-    try:
-        for module in BUILTIN_MODULES:
-            importlib.import_module(module)
-    finally:
-        _loading_builtins = False
+    """Register the rows of ``agents.catalogue`` (their factories and configs are imported on first use)."""
+    for row in catalogue.BUILTINS:
+        _add(
+            row.name,
+            row.factory,
+            row.config,
+            row.recipe,
+            trains=row.trains,
+            uses_demonstration=row.uses_demonstration,
+            privileged=row.privileged,
+            role=row.role,
+            ablation_of=row.ablation_of,
+            variant=row.variant,
+            overwrite=False,
+            builtin=True,
+        )
 
 
 _load_builtins()

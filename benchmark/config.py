@@ -23,7 +23,7 @@ from typing import Any
 
 from agents.typecheck import build, checked
 from benchmark.errors import UserError
-from benchmark.seeds import PUBLISHED_SEEDS
+from benchmark.runner.seeds import PUBLISHED_SEEDS
 from tasks.runtime import DEFAULT_RUNTIME
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
@@ -33,46 +33,82 @@ class ConfigError(UserError):
     """A bad setting; its message is one line that names the setting."""
 
 
+SHAPES_RESULTS = "shapes_results"
+"""The metadata key of every :class:`RunConfig` field: which results the field's value shapes."""
+ADAPTATION = "adaptation"
+"""Shapes every cell's results (its adaptation): recorded in every cell's config.json."""
+TRAINING = "training"
+"""Shapes a trained model: recorded in the config.json of every cell that trains or loads one."""
+
+
+def run_setting(default: Any, *, shapes: tuple[str, ...]) -> Any:
+    """A :class:`RunConfig` field with its ``default`` and what it ``shapes`` (``ADAPTATION``,
+    ``TRAINING``, both, or ``()``: nothing, like the threads of the simulation).
+
+    What a field shapes decides whether config.json records it, and so whether a change of it
+    makes a finished cell stale (``benchmark.store.check_config`` refuses a finished cell whose
+    config.json differs): a field must say, so that a new one is never left out silently.
+    """
+    unknown = set(shapes) - {ADAPTATION, TRAINING}
+    if unknown:
+        raise ValueError(f"unknown results a run setting shapes: {sorted(unknown)}")
+    return field(default=default, metadata={SHAPES_RESULTS: tuple(shapes)})
+
+
+def results_settings(run_class: type, uses_model: bool) -> list[str]:
+    """The run settings a cell's results depend on, by name in sorted order: those that shape
+    adaptation and, for a cell that trains or loads a model (``uses_model``), those that shape the
+    model; read from the fields' :data:`SHAPES_RESULTS` metadata (:func:`run_setting`)."""
+    wanted = {ADAPTATION, TRAINING} if uses_model else {ADAPTATION}
+    names = []
+    for item in dataclasses.fields(run_class):
+        if SHAPES_RESULTS not in item.metadata:
+            raise TypeError(f"run setting {item.name} does not say what it shapes (use run_setting)")
+        if wanted & set(item.metadata[SHAPES_RESULTS]):
+            names.append(item.name)
+    return sorted(names)
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """What a run computes: its grid and its budgets. Every cell's results depend only on these."""
 
-    suites: tuple[str, ...] = ("sim", "pegs14")
+    suites: tuple[str, ...] = run_setting(("sim", "pegs14"), shapes=())
     "Task suites to run (names in tasks.suites: sim, sim-tasknoise, pegs14, pegs14-loosegrasp); the pegs "
     "suites evaluate sim's models."
-    methods: tuple[str, ...] = ()
+    methods: tuple[str, ...] = run_setting((), shapes=())
     "Methods to run (names in agents.registry); empty means every registered method."
-    skip: tuple[str, ...] = ()
+    skip: tuple[str, ...] = run_setting((), shapes=())
     "Cells of the suites x methods grid to leave out, as suite/method (e.g. sim-tasknoise/maml)."
-    seeds: tuple[int, ...] = PUBLISHED_SEEDS[:3]
-    "Run seeds (non-negative integers); the published list is benchmark.seeds.PUBLISHED_SEEDS."
-    iterations: int = 20
+    seeds: tuple[int, ...] = run_setting(PUBLISHED_SEEDS[:3], shapes=())
+    "Run seeds (non-negative integers); the published list is benchmark.runner.seeds.PUBLISHED_SEEDS."
+    iterations: int = run_setting(20, shapes=(TRAINING,))
     "Meta-training iterations of each recipe (Algorithm 1's outer loop)."
-    train_tasks: int = 40
+    train_tasks: int = run_setting(40, shapes=(TRAINING,))
     "How many of the sim training tasks meta-training uses (the first ones; the suite has 40)."
-    eval_every: int = 5
+    eval_every: int = run_setting(5, shapes=(TRAINING,))
     "Evaluate the recipe on the sim test tasks every this many iterations (and at the first and last)."
-    eval_trials: int = 1
+    eval_trials: int = run_setting(1, shapes=(TRAINING,))
     "Adaptation trials per test task in a periodic evaluation; the last trial's return and success count"
-    eval_tasks: int = 5
+    eval_tasks: int = run_setting(5, shapes=(TRAINING,))
     "How many of the sim test tasks a periodic evaluation uses (the first ones)."
-    checkpoint_every: int = 5
+    checkpoint_every: int = run_setting(5, shapes=())
     "Save a resumable checkpoint every this many iterations (and after the last)."
-    adapt_trials: int = 10
+    adapt_trials: int = run_setting(10, shapes=(ADAPTATION,))
     "Adaptation trials per test task after training; trial 0 is the zero-trial."
-    test_tasks: int = 20
+    test_tasks: int = run_setting(20, shapes=(ADAPTATION,))
     "How many test tasks adaptation uses (the first ones of the suite's test split; pegs14 has 14)."
-    sessions: int = 3
+    sessions: int = run_setting(3, shapes=(ADAPTATION,))
     "Independent adaptation sessions per test task of every suite (the paper evaluates each peg three times)."
-    task_seed: int = 0
+    task_seed: int = run_setting(0, shapes=(ADAPTATION, TRAINING))
     "Seed that draws the suites' tasks; the same for every run seed, so all seeds see the same tasks."
-    torch_threads: int = DEFAULT_RUNTIME.torch_threads
+    torch_threads: int = run_setting(DEFAULT_RUNTIME.torch_threads, shapes=(ADAPTATION,))
     "Torch intra-op threads inside every cell, whatever the backend, so that results are bit-identical."
-    sim_threads: int = DEFAULT_RUNTIME.sim_threads
+    sim_threads: int = run_setting(DEFAULT_RUNTIME.sim_threads, shapes=())
     "MuJoCo threads of each cell's batched rollouts (results do not depend on it; the cores are shared)."
-    device: str = DEFAULT_RUNTIME.device
+    device: str = run_setting(DEFAULT_RUNTIME.device, shapes=(ADAPTATION,))
     "Torch device of the agents: cpu or cuda (cuda:N)."
-    imports: tuple[str, ...] = ()
+    imports: tuple[str, ...] = run_setting((), shapes=())
     "Python modules imported before the grid is built and in every worker (e.g. one registering a method)."
 
     def __post_init__(self) -> None:

@@ -137,6 +137,16 @@ def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElemen
     ``settings`` (default: those in force, :func:`physics`)."""
     ph = physics() if settings is None else settings
     root = mjcf.RootElement(model=f"peg_in_hole_{peg.name}")
+    _add_options(root, peg, ph)
+    _add_stage(root.worldbody)
+    _add_block(root, peg)
+    _add_wrist_and_peg(root, peg)
+    _add_drives(root)
+    return root
+
+
+def _add_options(root: mjcf.RootElement, peg: PegSpec, ph: Physics) -> None:
+    """The solver, the contact defaults and the light of the scene."""
     root.compiler.angle = "radian"
     opt = root.option
     opt.timestep = ph.timestep
@@ -161,7 +171,9 @@ def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElemen
     g.condim = 3
     g.friction = (FRICTION, 0.005, 0.0001)
 
-    wb = root.worldbody
+
+def _add_stage(wb: mjcf.Element) -> None:
+    """The light, the two cameras and the table."""
     wb.add("light", pos=(0.1, -0.1, 0.4), dir=(-0.25, 0.25, -1), diffuse=(0.7, 0.7, 0.7))
     side = (0.085, -0.085, 0.075)
     wb.add("camera", name="side", pos=side, xyaxes=_look_at(side, (0, 0, 0.025)))
@@ -171,6 +183,10 @@ def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElemen
         "geom", name="table", type="box", size=(0.2, 0.2, 0.01), pos=(0, 0, -0.01), rgba=(0.55, 0.45, 0.35, 1)
     )
 
+
+def _add_block(root: mjcf.RootElement, peg: PegSpec) -> None:
+    """The board with the peg's hole (see the comment below for how it is cut into pieces)."""
+    wb = root.worldbody
     # The block: a ring of convex pieces around the cavity out to a square of half size
     # ``ring``, then four boxes out to BLOCK_HALF. Short pieces have small bounding volumes, so
     # the broad phase hands few pairs to the (costly) convex narrow phase. A chamfer needs a
@@ -212,6 +228,10 @@ def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElemen
             rgba=blue,
         )
 
+
+def _add_wrist_and_peg(root: mjcf.RootElement, peg: PegSpec) -> None:
+    """The compliant wrist (three slides, three hinges about the pivot) and the peg it holds."""
+    wb = root.worldbody
     wrist = wb.add("body", name="wrist", pos=(0, 0, 0), gravcomp=1)
     wrist.add("inertial", pos=(0, 0, PIVOT_HEIGHT), mass=WRIST_MASS, diaginertia=(1e-3, 1e-3, 1e-3))
     for name, axis in zip(SLIDES, np.eye(3), strict=True):
@@ -244,6 +264,9 @@ def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElemen
             )
             pegb.add("geom", name=f"pegvis{i}", type="mesh", mesh=f"pegvis{i}", **vis)
 
+
+def _add_drives(root: mjcf.RootElement) -> None:
+    """The wrist's position actuators (critically damped) and the force-torque sensor."""
     kv = 2 * np.sqrt(STIFFNESS * (WRIST_MASS + PEG_MASS))
     for name in SLIDES:
         root.actuator.add("position", name=f"a{name}", joint=name, kp=STIFFNESS, kv=kv)
@@ -252,7 +275,6 @@ def build_mjcf(peg: PegSpec, settings: Physics | None = None) -> mjcf.RootElemen
         root.actuator.add("position", name=f"a{name}", joint=name, kp=ROT_STIFFNESS, kv=rot_kv)
     root.sensor.add("force", name="force", site="ft")
     root.sensor.add("torque", name="torque", site="ft")
-    return root
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ offset*: where the true goal lies relative to the assumed one in the state frame
 fixed per task (the hole-position error, minus the fixed state noise on ``sim-tasknoise``), and
 the part of a reset that a demonstration of the task cannot reveal (the per-reset state noise),
 and the expert's episodes (:meth:`TaskOracle.expert_rollouts`: pi_H aimed at each episode's true
-goal). Only methods registered as privileged are handed one (``benchmark.sessions.make_agent``):
+goal). Only methods registered as privileged are handed one (``benchmark.runner.sessions.make_agent``):
 it is the one door to privileged knowledge, since a rollout hands a policy its states only. The
 suite's own demonstrations aim the expert from the resets the suite draws itself.
 """

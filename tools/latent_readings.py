@@ -33,8 +33,8 @@ def zero_trials(
 ) -> list[bool]:
     """The zero-trial outcomes of one cell's sessions with z read as ``reading``."""
     from agents import registry
-    from benchmark import sessions
-    from benchmark.seeds import CellSeeds
+    from benchmark.runner import sessions
+    from benchmark.runner.seeds import CellSeeds
     from benchmark.store import CellId, cell_dir, load_trained_state, read_config
     from tasks import suites
 

@@ -3,7 +3,7 @@
 ``python -m tools.measure_baselines [--out results/baselines] [--suites sim,sim-authors,pegs14]
 [--methods he-probe,he-spiral,he-ng,he-dg] [--trials 100] [--seed 0]``
 
-Each method is built and adapted as the runner builds and adapts it (``benchmark.sessions``:
+Each method is built and adapted as the runner builds and adapts it (``benchmark.runner.sessions``:
 ``make_agent``, then a ``Session`` per trial whose adapter reads the suite's demonstration when the
 method uses one, and whose sampler draws the resets), and only its zero-trial is rolled out. Per
 suite (its test split, suite seed 0), every method meets the same resets: session k of task t
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmark import store
-from benchmark.sessions import Session, make_agent, run_together
+from benchmark.runner.sessions import Session, make_agent, run_together
 from tasks import suites
 
 COLUMNS = (

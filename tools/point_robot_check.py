@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import os
 import platform
@@ -33,8 +34,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from agents import registry
 from agents.mrpl import MRPLAgent, MRPLConfig, TCRPPolicy
 from agents.mrpl_learner import ToldLatents
+from benchmark import store
 from tasks import point_robot as pr
 
 OYSTER_REWARD_SCALE = 100.0
@@ -111,7 +114,9 @@ class ToldGoalAgent(MRPLAgent):
     """
 
     def __init__(self, config: MRPLConfig, goals: np.ndarray, seed: int) -> None:
-        super().__init__(config, variant="pearl", seed=seed)
+        pearl = registry.info("pearl")
+        super().__init__(config, variant=pearl.variant, seed=seed)
+        self.name, self.recipe, self.uses_demonstration = pearl.name, pearl.recipe, pearl.uses_demonstration
         self.goals = torch.as_tensor(np.asarray(goals), dtype=torch.float32)
 
     def _collect(self, sampler, task_ids, num_steps, posterior, to_context) -> None:
@@ -227,7 +232,7 @@ def train_and_evaluate(check: CheckConfig, log=print, on_row=None) -> list[dict[
     if check.told_goal:
         agent: MRPLAgent = ToldGoalAgent(config, goals, check.seed)
     else:
-        agent = MRPLAgent(config, variant="pearl", seed=check.seed)
+        agent = registry.make("pearl", seed=check.seed, settings=config)
     train_rng = np.random.default_rng(np.random.SeedSequence([check.seed, _TRAIN_STREAM]))
     sampler = pr.PointRobotSampler(goals, pr.TRAIN_IDS, train_rng)
     rows: list[dict[str, float]] = []
@@ -259,15 +264,13 @@ def train_and_evaluate(check: CheckConfig, log=print, on_row=None) -> list[dict[
 
 
 def write_results(rows: list[dict[str, float]], check: CheckConfig, out: Path) -> dict:
-    """curve.csv, summary.json and curve.png (each written to a temporary name, then renamed)."""
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / "curve.csv.tmp"
-    with tmp.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=FIELDS)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (f"{row[k]:.6g}" if isinstance(row[k], float) else row[k]) for k in FIELDS})
-    tmp.replace(out / "curve.csv")
+    """curve.csv, summary.json and curve.png (each written atomically: ``store.write_atomic``)."""
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=FIELDS)
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{row[k]:.6g}" if isinstance(row[k], float) else row[k]) for k in FIELDS})
+    store.write_atomic(out / "curve.csv", text.getvalue().encode())
     final = rows[-1]
     first_pass = next((r for r in rows if passes(r)), None)
     summary = {
@@ -281,9 +284,7 @@ def write_results(rows: list[dict[str, float]], check: CheckConfig, out: Path) -
         "threads": torch.get_num_threads(),
         "machine": platform.processor() or platform.machine(),
     }
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    tmp.replace(out / "summary.json")
+    store.write_atomic(out / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
     figure(rows, out / "curve.png")
     return summary
 
@@ -324,10 +325,10 @@ def figure(rows: list[dict[str, float]], path: Path) -> None:
     right.set_title("Encoder after the first trajectory")
     right.legend(fontsize=7)
     fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=150)
+    picture = io.BytesIO()
+    fig.savefig(picture, format="png", dpi=150)
     plt.close(fig)
-    tmp.replace(path)
+    store.write_atomic(path, picture.getvalue())
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -52,8 +52,8 @@ def cell_sessions(profile_dir: Path, suite_name: str, seed: int, sessions_n: int
     """One row per (policy, session, task, trial): success and each estimate's error (mm)."""
     from agents import registry
     from agents.privileged import end_estimate
-    from benchmark import sessions
-    from benchmark.seeds import CellSeeds
+    from benchmark.runner import sessions
+    from benchmark.runner.seeds import CellSeeds
     from benchmark.store import CellId, cell_dir, load_trained_state, read_config
     from tasks import suites
     from tasks.rollout import rollouts_together

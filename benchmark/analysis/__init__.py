@@ -17,15 +17,18 @@ it writes into the output folder:
 Modules: ``frames`` (store -> tidy frames, the reward reading of each cell), ``stats`` (t-intervals
 over seed scores, paired where models are shared; a seeded whole-seed bootstrap for the IQM),
 ``aggregate`` (score matrices, curves, paired or Welch comparisons), ``gains`` (gain over the start),
-``budgets`` (the plateau rule), ``figures``, ``table``, ``sensitivity``, ``claims``, ``methods``
-(names, colours, demonstrations used). Same results, same bytes: see ``figures``.
+``budgets`` (the plateau rule), ``figures``, ``table``, ``sensitivity``, ``claims`` (a package),
+``encoder_report`` (the encoder-information figure), ``methods`` (names, colours, demonstrations
+used), ``roles`` (which methods each figure and report shows, by the role each declares) and
+``paper`` (the methods the paper's figures show, for the captions' missing lists). Same results,
+same bytes: see ``figures``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from benchmark.analysis import budgets, claims, encoder_info, figures, sensitivity, table
+from benchmark.analysis import budgets, claims, encoder_report, figures, sensitivity, table
 from benchmark.analysis.frames import IncompleteCellWarning, Results, load_results
 
 __all__ = ["IncompleteCellWarning", "Results", "generate_all", "load_results"]
@@ -44,12 +47,12 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir)]
     drawn += [figures.fig7(results, out_dir, suite) for suite in figures.FIG7_READINGS]
-    _, table_paths = table.write(results, out_dir)
-    _, sensitivity_paths = sensitivity.write(results, out_dir)
+    table_i, table_paths = table.write(results, out_dir)
+    study, sensitivity_paths = sensitivity.write(results, out_dir)
     budget_paths = budgets.write(results, out_dir)
-    encoder_paths = encoder_info.figure(results, out_dir)
+    encoder_paths = encoder_report.figure(results, out_dir)
     _, claims_path = claims.write(results, out_dir)
-    index = _write_index(results, out_dir, drawn)
+    index = _write_index(results, out_dir, drawn, table_i.markdown, sensitivity.body(study))
     paths = (
         [p for d in drawn for p in d.paths]
         + table_paths
@@ -67,8 +70,12 @@ def _heading(stem: str) -> str:
     return f"Fig. {number} (pegs14-{reading})" if reading else f"Fig. {number}"
 
 
-def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) -> Path:
-    """``index.md``: every figure inline with its caption, Table I, and a link to the claims."""
+def _write_index(
+    results: Results, out_dir: Path, drawn: list[figures.Drawn], table_text: str, sensitivity_text: str
+) -> Path:
+    """``index.md``: every figure inline with its caption, Table I (``table_text``, as ``table1.md``),
+    the sensitivity study (``sensitivity_text``, ``sensitivity.md`` without its heading), and a link
+    to the claims."""
     lines = [
         f"# Figures and tables (profile `{results.profile}`)",
         "",
@@ -90,7 +97,7 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
     lines += [
         "## Table I",
         "",
-        (out_dir / "table1.md").read_text(encoding="utf-8"),
+        table_text,
         "Every method: [table1_extended.md](table1_extended.md) "
         "([CSV](table1_extended.csv), [LaTeX](table1_extended.tex)).",
         "",
@@ -98,7 +105,7 @@ def _write_index(results: Results, out_dir: Path, drawn: list[figures.Drawn]) ->
         "",
         "![sensitivity](sensitivity.png)",
         "",
-        (out_dir / "sensitivity.md").read_text(encoding="utf-8").split("\n", 2)[2],
+        sensitivity_text,
         "[PDF](sensitivity.pdf), [numbers](sensitivity.csv)",
         "",
         "Meta-training budgets and whether each curve reached its plateau: [budgets.md](budgets.md).",

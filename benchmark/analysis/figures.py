@@ -21,10 +21,10 @@ import seaborn as sns
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from benchmark.analysis import paper, roles
 from benchmark.analysis.aggregate import adaptation_curves, pooled, training_curves
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import (
-    METHODS,
     PEG_READINGS,
     PEGS14,
     color,
@@ -34,22 +34,6 @@ from benchmark.analysis.methods import (
     sort_methods,
 )
 from benchmark.analysis.stats import BOOTSTRAP_SEED, REPS
-
-FIG3A_METHODS = ("mrpl", "pearl", "maml")
-FIG3B_METHODS = ("mrpl", "pearl", "maml", "random-search", "he-ng", "he-dg")
-FIG4_METHODS = ("mrpl", "mrpl-nodemo", "mrpl-noresi", "mrpl-noresi-nodemo")
-REFERENCE_ROWS = ("mrpl-privileged", "oracle-demo", "oracle")
-"""Privileged reference rows drawn (dashed) beside the paper's methods in Fig. 3 and 4, where present."""
-FIG4_REFERENCE_ROWS = ("mrpl-privileged", "mrpl-privileged-nodemo")
-AUTHORS_PATH = ("mrpl-demo-aim",)
-"""The authors' evaluation path of MRPL (the same model, pi_H aimed at the demonstration's goal):
-drawn beside MRPL in Fig. 3 and 4 where present."""
-EXTENSION_ROWS = ("mrpl-demogoal",)
-"""Our non-privileged extension (a residual policy trained with z the demonstration's end state):
-drawn in Fig. 3 (a and b) and Fig. 4 where present."""
-EXTRA_BASELINES = ("he-spiral", "he-probe")
-"""Baselines beyond the paper's, drawn in Fig. 3b where present: the practitioner's spiral search
-around the demonstration's goal, and the leak detector that trilaterates the goal from rewards."""
 
 PNG_METADATA = {"Software": None}
 PDF_METADATA = {"Creator": None, "Producer": None, "CreationDate": None, "ModDate": None}
@@ -162,26 +146,18 @@ def _legend(ax) -> None:
 
 def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
-    references = _present_references(results, REFERENCE_ROWS)
-    authors = _present_references(results, AUTHORS_PATH)
-    ours = _present_references(results, EXTENSION_ROWS)
-    extra = _present_references(results, EXTRA_BASELINES)
-    train = training_curves(
-        results.train,
-        "sim",
-        list(FIG3A_METHODS) + authors + ours + [m for m in references if m in ("mrpl-privileged", "oracle")],
-    )
-    shown = list(FIG3B_METHODS) + authors + ours + extra + references + _user_methods(results, "sim")
+    train = training_curves(results.train, "sim", fig3a_methods(results))
+    shown = fig3b_methods(results)
     adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
     missing = sorted(
-        set(_missing(FIG3A_METHODS, train["method"])) | set(_missing(FIG3B_METHODS, adapt["method"])),
-        key=lambda m: sort_methods(FIG3B_METHODS).index(m),
+        set(_missing(paper.FIG3A, train["method"])) | set(_missing(paper.FIG3B, adapt["method"])),
+        key=lambda m: sort_methods(paper.FIG3B).index(m),
     )
     sim_trials = results.trials[results.trials["suite"] == "sim"]
     sim_train = results.train[(results.train["suite"] == "sim") & results.train["task"].notna()]
     caption = (
         f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
-        f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(FIG3A_METHODS))}). "
+        f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(paper.FIG3A))}). "
         f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
         "(MRPL, MRPL-DemoAim, HE-DG and every other method that reads it: 1) "
         f"({pooled(sim_trials, shown)}). "
@@ -218,16 +194,30 @@ _REFERENCE_NOTE = (
 )
 
 
-def _present_references(results: Results, candidates: tuple[str, ...]) -> list[str]:
-    """The rows among ``candidates`` (privileged references, the authors' path) the store holds on sim
-    (drawn only where present)."""
-    present = set(results.methods("sim"))
-    return [m for m in candidates if m in present]
+def fig3a_methods(results: Results) -> list[str]:
+    """Fig. 3a's curves: every learned method with meta-training evaluations on sim, and the brackets
+    that train a model of their own (one curve per privileged model, drawn dashed)."""
+    present = roles.trained_on_suite(results, "sim")
+    brackets = [m for m in roles.brackets(present) if roles.owns_model(m)]
+    return sort_methods(roles.learned(present) + brackets)
 
 
-def _user_methods(results: Results, suite: str) -> list[str]:
-    """Methods in the store that the paper does not have (a user's own), shown beside the baselines."""
-    return [m for m in sort_methods(results.methods(suite)) if m not in METHODS]
+def fig3b_methods(results: Results) -> list[str]:
+    """Fig. 3b's curves: every learned method, every baseline and the brackets (not their ablations)
+    adapting on sim."""
+    present = roles.on_suite(results, "sim")
+    return sort_methods(roles.learned(present) + roles.baselines(present) + roles.brackets(present))
+
+
+def fig4_methods(results: Results) -> list[str]:
+    """Fig. 4's curves: every ablation adapting on sim, the method each ablates, and the other
+    learned methods that evaluate that method's trained model (the authors' evaluation path of MRPL)."""
+    present = roles.on_suite(results, "sim")
+    targets = roles.ablated(present)
+    shown = set(targets) | set(roles.ablations(present))
+    for target in targets:
+        shown |= set(roles.same_model(target, present))
+    return sort_methods(shown)
 
 
 def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
@@ -236,15 +226,14 @@ def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
 
 def fig4(results: Results, out_dir: Path) -> Drawn:
     """Fig. 4: adaptation curves of MRPL and its three ablations on sim (unshifted: trial index)."""
-    references = _present_references(results, FIG4_REFERENCE_ROWS)
-    authors = _present_references(results, AUTHORS_PATH) + _present_references(results, EXTENSION_ROWS)
-    adapt = adaptation_curves(results.trials, "sim", list(FIG4_METHODS) + authors + references, shift=False)
-    missing = _missing(FIG4_METHODS, adapt["method"])
+    adapt = adaptation_curves(results.trials, "sim", fig4_methods(results), shift=False)
+    missing = _missing(paper.FIG4, adapt["method"])
+    references = [m for m in adapt["method"].unique() if roles.role(m) == "bracket"]
     sim_trials = results.trials[results.trials["suite"] == "sim"]
     caption = (
         f"Fig. 4 (sim suite, profile {results.profile}). Return per adaptation trial of MRPL and its "
         f"ablations; trial 0 is the zero-trial (only the demonstration, if any, precedes it) "
-        f"({pooled(sim_trials, list(FIG4_METHODS))}). {BAND}. {results.reward_caption(['sim'])} "
+        f"({pooled(sim_trials, list(paper.FIG4))}). {BAND}. {results.reward_caption(['sim'])} "
         f"{_missing_text(missing)}"
         f"{_REFERENCE_NOTE if references else ''}"
     )
@@ -279,7 +268,7 @@ def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
         )
         per_peg.append(curves.assign(label=label))
     per_peg_frame = pd.concat(per_peg, ignore_index=True) if per_peg else aggregate.assign(label="")
-    missing = _missing(FIG3B_METHODS + FIG4_METHODS[1:], present)
+    missing = _missing(paper.FIG7, present)
     pegs_missing = [p for p in PEGS14 if p not in set(trials["label"])]
     caption = (
         f"Fig. 7 ({suite} suite, simulated Table I pegs, {PEG_READINGS[suite]}; policy trained on sim "

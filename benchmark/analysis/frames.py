@@ -266,10 +266,3 @@ def pivot_trials(adapt: pd.DataFrame) -> pd.DataFrame:
             wide[metric] = np.nan
     wide.columns.name = None
     return wide[[*keys, "env_steps", *ADAPT_METRICS]].sort_values(keys, ignore_index=True)
-
-
-def eval_rows(results: Results, suite: str = "sim", metric: str = "eval_return") -> pd.DataFrame:
-    """The periodic evaluation rows of meta-training (one per seed, protocol, task and iteration)."""
-    train = results.train
-    rows = train[(train["suite"] == suite) & (train["metric"] == metric) & train["task"].notna()]
-    return rows.reset_index(drop=True)

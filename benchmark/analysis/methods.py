@@ -1,10 +1,11 @@
 """What the analysis needs to know about each method and suite: display names, colours, demonstrations.
 
-Everything about a method -- its display name (marked when privileged), colour, marker, line style,
-listing order, demonstration use and privileged flag -- comes from its one registration
-(``agents.registry``, filled by the modules that define the methods); suite names and peg labels
-come from ``tasks``. This module only adds what is the analysis's own: the fallbacks for a method
-that declares no colour or marker, and the peg groups.
+How a method is shown -- its display name (marked when privileged), colour, marker and line style
+-- is the presentation layer's own: ``STYLES`` for the built-in methods, what a user's
+``agents.register`` call passed of it (``agents.registry.presentation``) for theirs, and the
+defaults below for anything neither names. What a method *is* -- its listing order (the built-ins
+in ``agents.catalogue``'s row order), demonstration use and privileged flag -- comes from its
+registration (``agents.registry``); suite names and peg labels come from ``tasks``.
 """
 
 from __future__ import annotations
@@ -15,16 +16,14 @@ import seaborn as sns
 from matplotlib.colors import to_rgb
 
 from agents import registry
+from agents.registry import PRIVILEGED_MARK
 from tasks import pegs
-from tasks import suites as task_suites
 
 METHODS: tuple[str, ...] = tuple(registry.builtin_names())
 """Every built-in method, in the order legends and tables list them."""
 
 PRIVILEGED: tuple[str, ...] = tuple(m for m in METHODS if registry.info(m).privileged)
 """Methods that use simulator knowledge a real robot lacks: shown as reference rows, marked so."""
-
-SUITES: tuple[str, ...] = tuple(task_suites.names())
 
 PEGS14: tuple[str, ...] = tuple(pegs.PEGS14_LABELS)
 """The 14 pegs of the paper's Table I, in its column order."""
@@ -40,42 +39,89 @@ PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
 
 _DEFAULT_MARKER = "o"
 
+STYLES: dict[str, dict[str, str | tuple[float, float, float]]] = {
+    # The MRPL family (seaborn's colour-blind palette).
+    "mrpl": {"display_name": "MRPL", "color": "#0173b2", "marker": "o"},
+    "mrpl-noresi": {"display_name": "MRPL-NoResi", "color": "#029e73", "marker": "s"},
+    "mrpl-nodemo": {"display_name": "MRPL-NoDemo", "color": "#56b4e9", "marker": "D"},
+    "mrpl-demo-aim": {"display_name": "MRPL-DemoAim", "color": "#ca9161", "marker": "^"},
+    "mrpl-noresi-nodemo": {"display_name": "MRPL-NoResi-NoDemo", "color": "#fbafe4", "marker": "v"},
+    "pearl": {"display_name": "PEARL", "color": "#d55e00", "marker": "p"},
+    "mrpl-demogoal": {"display_name": "MRPL-DemoGoal", "color": "#00798c", "marker": "x"},
+    "mrpl-demogoal-ten": {"display_name": "MRPL-DemoGoal-TEN", "color": "#66c2a5", "marker": "2"},
+    # Our extension and the oracle brackets: all privileged, so their display names carry the
+    # privileged mark and their curves are dashed (purples and greys, apart from the palette of the
+    # paper's methods).
+    "mrpl-privileged": {"display_name": "MRPL-Privileged", "color": (0.46, 0.17, 0.60), "marker": "P"},
+    "mrpl-privileged-nodemo": {
+        "display_name": "MRPL-Privileged-NoDemo",
+        "color": (0.72, 0.56, 0.82),
+        "marker": "<",
+    },
+    "oracle": {"display_name": "Oracle", "color": (0.35, 0.35, 0.35), "marker": ">"},
+    "oracle-demo": {"display_name": "Oracle-Demo", "color": (0.62, 0.62, 0.62), "marker": "d"},
+    "oracle-trials": {"display_name": "Oracle-Trials", "color": (0.50, 0.50, 0.50), "marker": "X"},
+    # MAML and the baselines (seaborn's colour-blind palette, except random search, whose palette
+    # tan is too close to HE-DG's orange; true-aim among the privileged purples).
+    "maml": {"display_name": "MAML", "color": "#cc78bc", "marker": "*"},
+    "random-search": {"display_name": "Random search", "color": (0.15, 0.15, 0.15), "marker": "h"},
+    "he-ng": {"display_name": "HE-NG", "color": "#949494", "marker": "H"},
+    "he-dg": {"display_name": "HE-DG", "color": "#de8f05", "marker": "8"},
+    "he-spiral": {"display_name": "HE-Spiral", "color": "#808000", "marker": "$@$"},
+    "true-aim": {"display_name": "True-hole aim", "color": (0.27, 0.12, 0.38), "marker": "+"},
+    "he-probe": {"display_name": "HE-Probe", "color": "#a50026", "marker": "1"},
+}
+"""How figures and tables show each built-in method, by name: ``display_name`` (without the
+privileged mark, which ``display_name()`` appends), ``color`` (a matplotlib colour), ``marker`` and,
+where it is not the default (dashed if privileged, else solid), ``line_style``. A method not named
+here gets what its registration passed (``agents.registry.presentation``), else the defaults."""
 
-def _declared(method: str) -> registry.MethodInfo | None:
-    return registry.info(method) if method in registry.names() else None
+
+def __getattr__(name: str):
+    """``SUITES``: every suite's name (``tasks.suites``), imported when first asked for, so that
+    importing this module imports no simulator."""
+    if name == "SUITES":
+        from tasks import suites as task_suites
+
+        return tuple(task_suites.names())
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _style(method: str) -> dict:
+    """What is declared of how ``method`` is shown: a user's registration over ``STYLES``."""
+    return {**STYLES.get(method, {}), **registry.presentation(method)}
 
 
 def display_name(method: str) -> str:
-    """The name figures and tables show (the paper's, marked when privileged); unregistered: the name."""
-    declared = _declared(method)
-    return declared.display_name if declared else method
+    """The name figures and tables show (the paper's, marked when privileged); undeclared: the name."""
+    shown = _style(method).get("display_name") or method
+    if is_privileged(method) and not shown.endswith(PRIVILEGED_MARK):
+        shown += PRIVILEGED_MARK
+    return shown
 
 
 def is_privileged(method: str) -> bool:
-    declared = _declared(method)
-    return bool(declared and declared.privileged)
+    return method in registry.names() and registry.info(method).privileged
 
 
 def color(method: str) -> tuple[float, float, float]:
-    """The method's registered colour, so a method looks the same in every figure; a method that
-    declares none gets one of seaborn's dark palette, fixed by its name."""
-    declared = _declared(method)
-    if declared is not None and declared.color is not None:
-        return to_rgb(declared.color)
+    """The method's colour, so a method looks the same in every figure; a method that declares none
+    gets one of seaborn's dark palette, fixed by its name."""
+    declared = _style(method).get("color")
+    if declared is not None:
+        return to_rgb(declared)
     extra = sns.color_palette("dark", 10)
     return extra[sum(method.encode()) % len(extra)]
 
 
 def marker(method: str) -> str:
-    """The method's registered marker (curves stay apart in greyscale print), else a circle."""
-    declared = _declared(method)
-    return declared.marker if declared is not None and declared.marker is not None else _DEFAULT_MARKER
+    """The method's marker (curves stay apart in greyscale print), else a circle."""
+    return _style(method).get("marker") or _DEFAULT_MARKER
 
 
 def line_style(method: str) -> str:
-    """The method's registered line style (dashed for privileged methods); solid when unregistered."""
-    declared = _declared(method)
-    return declared.line_style if declared is not None else "-"
+    """The method's line style: as declared, else dashed for privileged methods, solid otherwise."""
+    return _style(method).get("line_style") or ("--" if is_privileged(method) else "-")
 
 
 def demonstrations_used(method: str) -> int:
@@ -91,6 +137,14 @@ def demonstrations_used(method: str) -> int:
 
 
 def sort_methods(methods) -> list[str]:
-    """Methods in their registered listing order (the paper's for the built-ins), the others after
-    them alphabetically."""
-    return registry.listing_order(methods)
+    """Methods in listing order: the built-ins in ``agents.catalogue``'s (the paper's), then those
+    whose registration passed an ``order`` (lowest first, then by name), then the others by name."""
+    unique = set(methods)
+    builtins = [m for m in registry.builtin_names() if m in unique]
+    rest = unique - set(builtins)
+    ordered = sorted((m for m in rest if "order" in registry.presentation(m)), key=lambda m: (_order(m), m))
+    return builtins + ordered + sorted(rest - set(ordered))
+
+
+def _order(method: str) -> int:
+    return registry.presentation(method)["order"]

@@ -3,18 +3,20 @@
 The paper's text draws the state noise anew at every reset (``sim``); the authors' released code
 keeps it fixed (``sim-tasknoise``). Under the first reading one demonstration reveals the hole only
 up to its own reset's noise, under the second exactly, so what a demonstration is worth differs.
-This module puts the zero-trial success of the methods that bracket the question side by side on
-both suites, each model trained on its own suite: the paper's MRPL and its no-demo twin, our
-privileged variant and its twin, the two oracle brackets and the two hand-engineered controllers.
+This module puts the zero-trial success of every method run under more than one reading side by
+side on the suites, each model trained on its own suite, whatever its role (a user's method
+included: ``study_methods``): in the default profile the paper's MRPL under both evaluation paths
+and its no-demo twin, our privileged variant and its twin, the oracle brackets and the
+hand-engineered controllers.
 
 Outputs ``sensitivity.csv`` (one row per suite and method: rate, 95 % CI, seeds, sessions, tasks,
 trials), ``sensitivity.md`` and ``sensitivity.png``/``.pdf``; and, since a zero-trial is only the
-start of adaptation, the success of the same methods (and of the per-trial bracket Oracle-Trials)
-at every adaptation trial on both suites: ``sensitivity_by_trial.csv`` and a table per suite in
-``sensitivity.md``. Intervals are the t-intervals of ``benchmark.analysis.stats`` over seed scores
-(trained models, each the mean of its sessions and the suite's tasks). ``sensitivity.md`` also holds
-every learned method's gain over its start (``benchmark.analysis.gains``, ``gains.csv``), and every
-caption says which reward reading the cells ran.
+start of adaptation, the success of the same methods at every adaptation trial on both suites:
+``sensitivity_by_trial.csv`` and a table per suite in ``sensitivity.md``. Intervals are the
+t-intervals of ``benchmark.analysis.stats`` over seed scores (trained models, each the mean of its
+sessions and the suite's tasks). ``sensitivity.md`` also holds every learned method's gain over its
+start (``benchmark.analysis.gains``, ``gains.csv``), and every caption says which reward reading
+the cells ran.
 """
 
 from __future__ import annotations
@@ -28,25 +30,12 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from benchmark.analysis import gains, stats
+from benchmark.analysis import gains, roles, stats
 from benchmark.analysis.aggregate import adaptation_curves, score_matrix
 from benchmark.analysis.figures import _caption, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
 
-LEARNED_ROWS: tuple[str, ...] = (
-    "mrpl", "mrpl-demo-aim", "mrpl-nodemo", "mrpl-demogoal", "mrpl-privileged", "mrpl-privileged-nodemo",
-)  # fmt: skip
-"""The learned rows: the paper's MRPL under both evaluation paths and its twin, our non-privileged
-extension (MRPL-DemoGoal: z the demonstration's end state), our privileged extension and its twin."""
-BRACKET_ROWS: tuple[str, ...] = ("oracle", "oracle-demo")
-BASELINE_ROWS: tuple[str, ...] = ("he-dg", "he-spiral", "he-ng", "he-probe")
-"""The controllers: aimed at the demonstration (HE-DG), a spiral search around it (HE-Spiral), pi_H
-alone (HE-NG) and the leak detector that trilaterates the goal from rewards (HE-Probe)."""
-SENSITIVITY_METHODS: tuple[str, ...] = (*LEARNED_ROWS, *BRACKET_ROWS, *BASELINE_ROWS)
-"""The methods of the study, in the order it lists them (each shown where its cells exist)."""
-BY_TRIAL_METHODS: tuple[str, ...] = (*LEARNED_ROWS, "oracle-trials", *BRACKET_ROWS, *BASELINE_ROWS)
-"""The methods of the per-trial tables: the study's, with the bracket of what the trials reveal."""
 READINGS: dict[str, str] = {
     "sim": "noise drawn at every reset (the paper's text)",
     "sim-tasknoise": "noise fixed per task (the authors' code)",
@@ -54,6 +43,16 @@ READINGS: dict[str, str] = {
 }
 """The suites of the study and the reading of the state noise each implements (each shown where it
 has cells; the first two are the default profile's)."""
+
+
+def study_methods(results: Results) -> list[str]:
+    """The methods of the study: every method, whatever its role, with cells under at least two of the
+    readings (all of the one reading when the results hold only one), in listing order."""
+    trials = results.trials
+    held = set(trials["suite"]) & set(READINGS) if not trials.empty else set()
+    return roles.on_suites(trials, READINGS, min(2, max(1, len(held))))
+
+
 COLUMNS = (
     "suite",
     "method",
@@ -80,6 +79,8 @@ class Sensitivity:
     """The suites of ``READINGS`` with data, in its order."""
     reward: str = ""
     """The reward reading those suites' cells ran, for captions (``Results.reward_caption``)."""
+    methods: tuple[str, ...] = ()
+    """The methods of the study (``study_methods``), in the order it lists them."""
 
     def rate(self, suite: str, method: str) -> stats.Interval | None:
         """The zero-trial success interval of ``method`` on ``suite`` (None when it has no data)."""
@@ -100,8 +101,9 @@ def compute(results: Results) -> Sensitivity:
     """Zero-trial success with its 95 % CI for every method of the study on both suites (where present)."""
     records = []
     trials = results.trials
+    study = study_methods(results)
     for suite in READINGS:
-        for method in SENSITIVITY_METHODS:
+        for method in study:
             rows = trials[(trials["suite"] == suite) & (trials["method"] == method) & (trials["trial"] == 0)]
             if rows.empty:
                 continue
@@ -123,13 +125,14 @@ def compute(results: Results) -> Sensitivity:
             )
     curves = []
     for suite in READINGS:
-        curve = adaptation_curves(trials, suite, list(BY_TRIAL_METHODS), "success", False, ("mean",))
+        curve = adaptation_curves(trials, suite, study, "success", False, ("mean",))
         if not curve.empty:
             curves.append(curve.assign(suite=suite))
     by_trial = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()
     rows = pd.DataFrame.from_records(records, columns=list(COLUMNS))
     suites = tuple(s for s in READINGS if s in set(rows["suite"]))
-    return Sensitivity(rows, by_trial, gains.compute(results), suites, results.reward_caption(suites))
+    reward = results.reward_caption(suites)
+    return Sensitivity(rows, by_trial, gains.compute(results), suites, reward, tuple(study))
 
 
 def by_trial_markdown(result: Sensitivity) -> list[str]:
@@ -159,7 +162,7 @@ def by_trial_markdown(result: Sensitivity) -> list[str]:
             "| method | " + " | ".join(f"trial {t}" for t in trials) + " |",
             "|---|" + "---|" * len(trials),
         ]
-        for method in BY_TRIAL_METHODS:
+        for method in result.methods:
             mine = own[own["method"] == method].set_index("trial")
             if mine.empty:
                 continue
@@ -180,9 +183,13 @@ def _percent(value: float) -> str:
 
 def markdown(result: Sensitivity, profile: str) -> str:
     """The study as a Markdown table, methods as rows and the two readings as columns."""
+    heading = f"# Sensitivity of the zero-trial claim to the noise reading (profile `{profile}`)"
+    return f"{heading}\n\n{body(result)}"
+
+
+def body(result: Sensitivity) -> str:
+    """``markdown`` without its heading: what the figures' index shows."""
     lines = [
-        f"# Sensitivity of the zero-trial claim to the noise reading (profile `{profile}`)",
-        "",
         "Zero-trial success (%) on the unseen test tasks, with its 95 % t-interval over seeds (each seed "
         "scored by its mean over the suite's tasks and its sessions: the trained model is the unit). Each "
         "model is trained on the suite it is evaluated on. Methods marked [privileged] use simulator "
@@ -192,7 +199,7 @@ def markdown(result: Sensitivity, profile: str) -> str:
         "| method | " + " | ".join(f"`{s}`: {READINGS[s]}" for s in result.suites) + " |",
         "|---|" + "---|" * len(result.suites),
     ]
-    for method in SENSITIVITY_METHODS:
+    for method in result.methods:
         cells = []
         for suite in result.suites:
             interval = result.rate(suite, method)
@@ -219,7 +226,7 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
         fig = Figure(figsize=(7.0, 3.4), layout="constrained")
         ax = fig.subplots()
         suites = list(result.suites)
-        methods = [m for m in SENSITIVITY_METHODS if m in set(result.rows["method"])]
+        methods = [m for m in result.methods if m in set(result.rows["method"])]
         width = 0.8 / max(1, len(methods))
         for i, method in enumerate(methods):
             for j, suite in enumerate(suites):

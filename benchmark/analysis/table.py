@@ -23,6 +23,7 @@ paper's numbers come from a real robot.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -101,6 +102,8 @@ class TableI:
     methods: list[str]
     missing_methods: list[str]
     missing_pegs: list[str]
+    markdown: str = ""
+    """What ``write`` wrote to ``table1.md`` (empty before it is written)."""
 
 
 def compute(results: Results, paper: pd.DataFrame | None = None, suite: str = "pegs14") -> TableI:
@@ -384,7 +387,8 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     note = stand_in + _note(table, results, methods)
     body = markdown(table, methods, True, title)
     md = out_dir / "table1.md"
-    md.write_text(body + "\n" + note + "\n", encoding="utf-8")
+    table = dataclasses.replace(table, markdown=body + "\n" + note + "\n")
+    md.write_text(table.markdown, encoding="utf-8")
     tex = out_dir / "table1.tex"
     tex.write_text(latex(table, methods, True, title) + _tex_note(note), encoding="utf-8")
     readings = [compute(results, suite=s) for s in PEG_READINGS]

@@ -9,7 +9,7 @@ Layout (``layout``; docs/ARCHITECTURE.md, "Results store", the contract with the
 One module a job: ``layout`` (cell ids, folder and file names, CSV columns), ``files`` (atomic
 writes, exact JSON and CSV bytes, hashes), ``validate`` (the one CSV validator), ``cells`` (a
 cell's state, its completion marker, the damage checks), ``checkpoints`` (save, load, the trained
-model), ``progress`` (progress files), ``runs`` (the run lock, ``.last-run``) and ``profiles`` (the
+model), ``progress_files`` (progress files), ``runs`` (the run lock, ``.last-run``) and ``profiles`` (the
 one resolver from a results path to a profile folder). The runner, the analysis, the CLI and the
 tools read and write through them; ``from benchmark import store`` gives the names below.
 """
@@ -84,7 +84,7 @@ from benchmark.store.layout import (
     seed_of_folder,
 )
 from benchmark.store.profiles import find_profile_dir, profile_or_last_run, profile_to_read
-from benchmark.store.progress import clear_progress, read_progress, write_progress
+from benchmark.store.progress_files import clear_progress, read_progress, write_progress
 from benchmark.store.runs import last_run, record_last_run, run_lock
 from benchmark.store.validate import CsvProblem, check_csv, read_rows
 

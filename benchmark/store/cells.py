@@ -141,7 +141,7 @@ def placement_problem(folder: Path) -> str | None:
     """Why a finished cell's recorded identity (config.json: suite, method, seed and cell seed)
     does not match the place it sits in, or None if it does: a cell copied or moved into another
     cell's place passes every checksum, and would be drawn as the wrong method."""
-    from benchmark.seeds import cell_seed
+    from benchmark.runner.seeds import cell_seed
 
     folder = Path(folder)
     place = place_of(folder)
@@ -249,7 +249,10 @@ def check_config(
 
     A cell whose completion marker vouches for its config.json (the hash matches) and whose
     config differs is an error: it holds finished work of another configuration, which is never
-    overwritten. A cell that never finished (or whose config.json is damaged) under another
+    overwritten. Which run settings a config records is the runner's to say (each ``RunConfig``
+    field declares whether it shapes results, ``benchmark.config.run_setting``): a new
+    results-shaping field makes every cell finished without it stale, and one that shapes nothing
+    leaves them valid. A cell that never finished (or whose config.json is damaged) under another
     config holds nothing worth keeping and would only block the corrected rerun (its
     checkpoints belong to the other config): with ``replace`` (the runner, about to compute the
     cell) it is removed and ``replace`` receives a one-line notice; without it (planning, which

@@ -10,6 +10,7 @@ import pytest
 import agents
 from agents import registry
 from agents.baselines import RandomSearchConfig, RandomSearchPolicy
+from benchmark.analysis import methods
 from tasks import episode, suites
 from tasks.controllers import ACTION_LIMIT, pi_h
 
@@ -43,7 +44,7 @@ def test_true_aim_aims_at_the_true_hole_without_the_grasp_error() -> None:
     pegs = suites.load("pegs14")
     agent = agents.make("true-aim")
     declared = registry.info("true-aim")
-    assert declared.privileged and not declared.trains and "[privileged]" in declared.display_name
+    assert declared.privileged and not declared.trains and "[privileged]" in methods.display_name("true-aim")
     with pytest.raises(RuntimeError, match="task oracle"):
         agent.adapter(0, None)
     agent.attach_oracle(pegs.oracle())

@@ -20,7 +20,8 @@ import agents
 from agents.demogoal import DemoGoalConfig, DemoGoalVariant, NotPrivilegedError, revealed_latent
 from agents.privileged import LATENT_UNIT
 from agents.replay import COLUMNS
-from benchmark.sessions import make_agent
+from benchmark.analysis import methods
+from benchmark.runner.sessions import make_agent
 from tasks import controllers, suites
 from tasks.suites import Suite, TaskOracle
 from tasks.trajectory import Trajectory
@@ -128,7 +129,7 @@ def _equal_states(a, b) -> bool:
 def test_registration_is_not_privileged_with_a_recipe_of_its_own():
     for name in ("mrpl-demogoal", "mrpl-demogoal-ten"):
         info = agents.registry.info(name)
-        assert not info.privileged and "[privileged]" not in info.display_name
+        assert not info.privileged and "[privileged]" not in methods.display_name(name)
         assert info.recipe == "mrpl-demogoal" and info.uses_demonstration and info.trains
     assert agents.registry.info("mrpl-demogoal").builtin
     recipes = {agents.recipe_of(n) for n in agents.names() if n not in ("mrpl-demogoal", "mrpl-demogoal-ten")}

@@ -37,11 +37,11 @@ def test_readout_r2_tells_a_linear_code_from_noise() -> None:
 
 
 def test_an_untrained_agent_fails_the_bar() -> None:
-    from agents.mrpl import MRPLAgent
+    from agents import registry
     from tasks.point_robot import draw_goals
 
     torch.set_num_threads(1)
-    agent = MRPLAgent(agent_config(CheckConfig()), variant="pearl", seed=0)
+    agent = registry.make("pearl", seed=0, settings=agent_config(CheckConfig()))
     row = evaluate(agent, draw_goals(), seed=0)
     assert row["goal_aware"] > row["goal_agnostic"] + 5.0  # oyster units, 20 steps
     assert row["last_return"] < row["goal_agnostic"] and row["progress"] < 0.0

@@ -11,6 +11,7 @@ import torch
 
 import agents
 from agents.privileged import LATENT_UNIT, OracleMissingError
+from benchmark.analysis import methods
 from tasks import suites
 
 TINY = {
@@ -54,7 +55,7 @@ def test_registry_marks_exactly_the_privileged_methods():
         "true-aim",
     }
     for name in privileged:
-        assert "[privileged]" in agents.registry.info(name).display_name
+        assert "[privileged]" in methods.display_name(name) and methods.line_style(name) == "--"
     for name in ("oracle-demo", "oracle-trials", "mrpl-privileged-nodemo"):
         assert agents.recipe_of(name) == "mrpl-privileged"
     assert not hasattr(agents.make("mrpl"), "attach_oracle")  # an ordinary method has no way to be told

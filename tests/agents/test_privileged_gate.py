@@ -15,7 +15,7 @@ from test_privileged import TINY
 
 import agents
 from agents.interface import Agent
-from benchmark.sessions import make_agent
+from benchmark.runner.sessions import make_agent
 from tasks import controllers, suites
 
 

@@ -23,7 +23,7 @@ import torch
 import agents
 import agents.precision
 from benchmark.config import load_profile, method_config
-from benchmark.sessions import Session
+from benchmark.runner.sessions import Session
 from tasks import suites
 
 FAST_ITERATIONS = 20
@@ -63,7 +63,7 @@ def zero_trials(agent, suite: suites.Suite, episodes: int, seed: int) -> float:
 
 def success_by_trial(agent, suite: suites.Suite, trials: int, seed: int) -> tuple[float, ...]:
     """Success at each trial of one adaptation session per task of ``suite``, every trial appended to
-    the context before the next (``benchmark.sessions.Session``, as the cells adapt)."""
+    the context before the next (``benchmark.runner.sessions.Session``, as the cells adapt)."""
     wins = np.array(
         [
             [

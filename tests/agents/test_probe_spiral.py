@@ -14,6 +14,7 @@ import pytest
 import agents
 from agents import registry
 from agents.probe_baselines import ProbeConfig, ProbePolicy, SpiralConfig, least_squares_goal, spiral_point
+from benchmark.analysis import methods
 from tasks import suites
 from tasks.controllers import HandEngineeredPolicy, pi_h
 from tasks.episode import EpisodeFrame
@@ -43,10 +44,13 @@ def test_registrations_learn_nothing_and_are_not_privileged() -> None:
     for name, display, demo in (("he-probe", "HE-Probe", False), ("he-spiral", "HE-Spiral", True)):
         info = registry.info(name)
         assert (info.trains, info.privileged, info.uses_demonstration) == (False, False, demo)
-        assert info.display_name == display and info.builtin and info.color and info.marker
+        assert info.builtin and methods.display_name(name) == display
+        assert name in methods.STYLES and methods.marker(name) != methods.marker("no-such-method")
         agent = agents.make(name)
         assert agent.train_iteration(None) == {} and agent.state_dict() == {}
-    assert registry.info("he-spiral").order != registry.info("he-probe").order
+    assert methods.color("he-spiral") != methods.color("he-probe")
+    assert methods.marker("he-spiral") != methods.marker("he-probe")
+    assert methods.sort_methods(["he-probe", "he-spiral"]) == ["he-spiral", "he-probe"]
     with pytest.raises(ValueError, match="demonstration"):
         agents.make("he-spiral").adapter(40, None)
     probe = agents.make("he-probe").adapter(40, None).policy()

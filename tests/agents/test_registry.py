@@ -1,5 +1,6 @@
 """The method registry: names, recipes, config validation, user registration, the docs example, and
-each built-in method declared in exactly one place (its registration, next to its class)."""
+each built-in method declared in exactly one place (its row of ``agents.catalogue``), with how
+figures show it in the presentation layer (``benchmark.analysis.methods``)."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ from pathlib import Path
 import pytest
 
 import agents
-from agents import registry
+from agents import catalogue, registry
 from agents.interface import Agent
+from agents.variants import MRPLVariant, PrivilegedVariant
+from benchmark.analysis import methods
 
 BUILTINS = [
     "he-dg",
@@ -181,7 +184,13 @@ def test_docs_page_has_the_same_example() -> None:
     assert re.search(r"recipe", text)
 
 
-def test_a_registration_declares_the_flags_and_how_figures_show_it() -> None:
+def _unregister(*names: str) -> None:
+    for name in names:
+        registry._REGISTRY.pop(name, None)
+        registry._PRESENTATION.pop(name, None)
+
+
+def test_a_registration_declares_the_flags_and_figures_read_how_to_show_it() -> None:
     name = "flags-test-method"
     agents.register(name, "agents.baselines:HENGAgent", "agents.baselines:HandEngineeredConfig")
     agents.register(
@@ -197,6 +206,9 @@ def test_a_registration_declares_the_flags_and_how_figures_show_it() -> None:
         marker="x",
         order=5,
     )
+    agents.register(
+        "flags-test-ordered", "agents.baselines:HENGAgent", "agents.baselines:HandEngineeredConfig", order=1
+    )
     try:
         plain, marked = registry.info(name), registry.info("flags-test-privileged")
         assert (plain.recipe, plain.trains, plain.uses_demonstration, plain.privileged) == (
@@ -205,10 +217,25 @@ def test_a_registration_declares_the_flags_and_how_figures_show_it() -> None:
             False,
             False,
         )
-        assert plain.display_name == name and plain.line_style == "-" and plain.color is None
-        assert not plain.builtin and plain.order is None
-        assert marked.display_name == "Shown" + registry.PRIVILEGED_MARK and marked.line_style == "--"
-        assert (marked.color, marked.marker, marked.order) == ("#123456", "x", 5)
+        assert not plain.builtin and plain.variant is None
+        assert (marked.recipe, marked.privileged, marked.builtin) == ("he-ng", True, False)
+        assert not {"display_name", "color", "marker", "line_style", "order"} & {
+            f.name for f in dataclasses.fields(registry.MethodInfo)
+        }
+        # what a registration passes of how figures show it is stored for the presentation layer
+        assert registry.presentation(name) == {}
+        assert registry.presentation("flags-test-privileged") == {
+            "display_name": "Shown",
+            "color": "#123456",
+            "marker": "x",
+            "order": 5,
+        }
+        assert methods.display_name(name) == name and methods.line_style(name) == "-"
+        assert methods.marker(name) == "o" and methods.color(name) == methods.color(name)
+        shown = "flags-test-privileged"
+        assert methods.display_name(shown) == "Shown" + registry.PRIVILEGED_MARK
+        assert methods.line_style(shown) == "--" and methods.marker(shown) == "x"
+        assert methods.color(shown) == pytest.approx((0x12 / 255, 0x34 / 255, 0x56 / 255))
         agent = agents.make("flags-test-privileged")
         assert (agent.name, agent.recipe, agent.trains, agent.uses_demonstration, agent.privileged) == (
             "flags-test-privileged",
@@ -217,17 +244,70 @@ def test_a_registration_declares_the_flags_and_how_figures_show_it() -> None:
             True,
             True,
         )
-        # listing order: ordered methods first (order 5 before mrpl's), the rest by name
-        assert registry.listing_order([name, "mrpl", "flags-test-privileged", "zz"]) == [
-            "flags-test-privileged",
+        # listing order: the built-ins in the catalogue's, then users' by their order, the rest by name
+        assert methods.sort_methods([name, "mrpl", "flags-test-privileged", "zz", "flags-test-ordered"]) == [
             "mrpl",
+            "flags-test-ordered",
+            "flags-test-privileged",
             name,
             "zz",
         ]
+        assert registry.listing_order([name, "zz", "pearl", "mrpl"]) == ["mrpl", "pearl", name, "zz"]
         assert name not in registry.builtin_names()
     finally:
-        registry._REGISTRY.pop(name, None)
-        registry._REGISTRY.pop("flags-test-privileged", None)
+        _unregister(name, "flags-test-privileged", "flags-test-ordered")
+
+
+def test_what_a_registration_passes_wins_over_the_builtin_styles_only_for_what_it_gives(monkeypatch) -> None:
+    assert registry.presentation("he-ng") == {} and methods.marker("he-ng") == "H"
+    monkeypatch.setitem(registry._PRESENTATION, "he-ng", {"marker": "v"})  # as an overwrite=True would
+    assert methods.marker("he-ng") == "v" and methods.display_name("he-ng") == "HE-NG"
+
+
+def test_make_hands_the_factory_its_variant_object() -> None:
+    seen = []
+
+    def factory(config, *, seed, device, variant):
+        seen.append(variant)
+        return agents.make("he-ng")
+
+    variant = MRPLVariant(residual=True, protocol="pearl")
+    agents.register(
+        "variant-test", factory, dataclasses.make_dataclass("V", [], frozen=True), variant=variant
+    )
+    try:
+        agent = agents.make("variant-test")
+        assert seen == [variant] and seen[0] is registry.info("variant-test").variant
+        assert (agent.name, agent.recipe) == ("variant-test", "variant-test")
+    finally:
+        _unregister("variant-test")
+
+
+def test_an_mrpl_agent_takes_only_a_variant_object_of_its_own_kind() -> None:
+    from agents.mrpl import MRPLAgent, MRPLConfig
+
+    small = MRPLConfig(policy_hidden=(8,), critic_hidden=(8,), encoder_hidden=(8,))
+    made = agents.make("pearl", seed=1, **dataclasses.asdict(small))
+    assert (made.name, made.recipe, made.uses_demonstration) == ("pearl", "mrpl-noresi", False)
+    assert made.variant == catalogue.row("pearl").variant
+    by_object = MRPLAgent(small, variant=MRPLVariant(residual=False, protocol="pearl"), seed=1)
+    assert by_object.variant == made.variant
+    with pytest.raises(TypeError, match="MRPLVariant"):
+        MRPLAgent(small, variant=PrivilegedVariant())
+    with pytest.raises(TypeError, match="MRPLVariant"):
+        MRPLAgent(small, variant="pearl")  # a name is the registry's business, not the class's
+
+
+def test_methods_of_one_recipe_must_agree_on_their_trained_model() -> None:
+    with pytest.raises(ValueError, match="share recipe 'mrpl' but not their trained model"):
+        agents.register(
+            "residual-clash",
+            "agents.mrpl:MRPLAgent",
+            "agents.mrpl:MRPLConfig",
+            recipe="mrpl",
+            variant=MRPLVariant(residual=False),
+        )
+    assert "residual-clash" not in agents.names()
 
 
 def test_a_class_that_declares_a_flag_against_its_registration_is_refused() -> None:
@@ -244,16 +324,14 @@ def test_a_class_that_declares_a_flag_against_its_registration_is_refused() -> N
         registry._REGISTRY.pop("claims-test", None)
 
 
-def test_a_variant_name_of_another_class_is_refused() -> None:
+def test_a_variant_of_another_class_is_refused() -> None:
     from agents.mrpl import MRPLAgent
     from agents.privileged import PrivilegedAgent
 
-    with pytest.raises(KeyError, match="not registered as a variant of MRPLAgent"):
-        MRPLAgent(variant="oracle")
-    with pytest.raises(KeyError, match="not registered as a variant of PrivilegedAgent"):
-        PrivilegedAgent(variant="pearl")
-    with pytest.raises(KeyError, match="unknown method"):
-        MRPLAgent(variant="nope")
+    with pytest.raises(TypeError, match="takes a MRPLVariant"):
+        MRPLAgent(variant=catalogue.row("oracle").variant)
+    with pytest.raises(TypeError, match="takes a PrivilegedVariant"):
+        PrivilegedAgent(variant=catalogue.row("pearl").variant)
 
 
 # --- each built-in method declared once --------------------------------------------------------------
@@ -276,31 +354,60 @@ def _register_calls(tree: ast.AST) -> list[ast.Call]:
     return [n for n in ast.walk(tree) if isinstance(n, ast.Call) and is_register(n.func)]
 
 
-def test_each_builtin_method_is_declared_in_exactly_one_registration_next_to_its_class() -> None:
+CATALOGUE = REPO / "agents" / "catalogue.py"
+STYLES = REPO / "benchmark" / "analysis" / "methods.py"
+
+
+def test_each_builtin_method_is_declared_in_exactly_one_catalogue_row() -> None:
+    import importlib
+
     builtins = registry.builtin_names()
     assert set(BUILTINS) | {"he-probe", "he-spiral"} <= set(builtins)
-    where: dict[str, list[str]] = {}
+    assert builtins == [row.name for row in catalogue.BUILTINS]  # listing order = row order
+    assert len(set(builtins)) == len(builtins)
+    for row in catalogue.BUILTINS:
+        declared = registry.info(row.name)
+        assert declared.builtin and (declared.recipe, declared.variant) == (
+            row.recipe or row.name,
+            row.variant,
+        )
+        assert tuple(getattr(declared, f) for f in registry.FLAGS) == tuple(
+            getattr(row, f) for f in registry.FLAGS
+        )
+        assert isinstance(registry._entry(row.name).factory, str)  # imported on first use
+        module, _, cls = row.factory.partition(":")
+        tree = ast.parse((REPO / (module.replace(".", "/") + ".py")).read_text())
+        assert cls in {n.name for n in tree.body if isinstance(n, ast.ClassDef)}, row.factory
+        assert registry.config_class(row.name) is getattr(
+            importlib.import_module(module), row.config.split(":")[1]
+        )
+    # no package module registers a built-in, and no method module asks the registry anything
     for path in _sources():
         tree = ast.parse(path.read_text())
-        classes = {n.name for n in ast.walk(tree) if isinstance(n, ast.ClassDef)}
         for call in _register_calls(tree):
             first = call.args[0] if call.args else None
-            if isinstance(first, ast.Constant) and first.value in builtins:
-                where.setdefault(first.value, []).append(str(path.relative_to(REPO)))
-                factory = call.args[1]
-                assert isinstance(factory, ast.Name) and factory.id in classes, (
-                    f"{first.value}: registered in {path.name}, which does not define its class"
-                )
-    for name in builtins:
-        assert len(where.get(name, [])) == 1, f"{name} is registered in {where.get(name)}"
-        module = where[name][0].removesuffix(".py").replace("/", ".")
-        assert module in registry.BUILTIN_MODULES
-        assert registry._entry(name).factory.__module__ == module
+            assert not (isinstance(first, ast.Constant) and first.value in builtins), (
+                f"{path.name} registers the built-in {first.value}; it belongs in agents/catalogue.py"
+            )
+    for module in {row.factory.partition(":")[0] for row in catalogue.BUILTINS}:
+        text = (REPO / (module.replace(".", "/") + ".py")).read_text()
+        assert "registry" not in text, f"{module} refers to the registry"
 
 
-def test_no_class_or_table_declares_a_methods_flags_outside_its_registration() -> None:
+def test_the_presentation_layer_styles_every_builtin_and_declares_nothing_else() -> None:
+    assert set(methods.STYLES) == set(registry.builtin_names())
+    for name, style in methods.STYLES.items():
+        assert set(style) <= set(registry.PRESENTATION) - {"order"}, name
+        assert registry.presentation(name) == {}, name
+    assert methods.METHODS == tuple(registry.builtin_names())
+    assert methods.sort_methods(reversed(methods.METHODS)) == list(methods.METHODS)
+
+
+def test_no_class_or_table_declares_a_methods_flags_outside_the_catalogue() -> None:
     builtins = set(registry.builtin_names())
     for path in _sources():
+        if path == CATALOGUE:  # the one declaration
+            continue
         tree = ast.parse(path.read_text())
         for cls in (n for n in ast.walk(tree) if isinstance(n, ast.ClassDef)):
             for node in cls.body:
@@ -314,6 +421,10 @@ def test_no_class_or_table_declares_a_methods_flags_outside_its_registration() -
                 )
         # A per-method table (names, colours, flags) covers many methods; a few named methods with
         # something of a figure's or a claim's own (the two readings of MRPL) are not declarations.
+        # The presentation layer's STYLES is the one table of how methods are shown (checked above
+        # to hold nothing else).
         for table in (n for n in ast.walk(tree) if isinstance(n, ast.Dict)):
             keyed = {k.value for k in table.keys if isinstance(k, ast.Constant) and k.value in builtins}
+            if path == STYLES and keyed == builtins:
+                continue
             assert len(keyed) < 4, f"{path.name}: a table keyed by method names {sorted(keyed)}"

@@ -20,16 +20,16 @@ def _matrix(values) -> Matrix:
 def test_a_comparison_holds_only_when_the_lower_bound_clears_zero():
     rng = np.random.default_rng(0)
     better, worse = _matrix(rng.normal(1.0, 0.1, (5, 4))), _matrix(rng.normal(0.0, 0.1, (5, 4)))
-    verdict = claims._pairs_hold([("mrpl", "pearl")], lambda x, y: (better, worse), "a score")
+    verdict = claims.pairs_hold([("mrpl", "pearl")], lambda x, y: (better, worse), "a score")
     assert (
         verdict.status == claims.HOLDS
         and "MRPL - PEARL on a score = 0.975 [0.892, 1.059]" in verdict.statistic
     )
     assert "Welch" in verdict.statistic  # different recipes: different models
-    reversed_ = claims._pairs_hold([("mrpl", "pearl")], lambda x, y: (worse, better), "a score")
+    reversed_ = claims.pairs_hold([("mrpl", "pearl")], lambda x, y: (worse, better), "a score")
     assert reversed_.status == claims.REFUTED  # the interval lies below one half: excluded
     noise = _matrix(rng.normal(0.0, 1.0, (5, 4)))
-    unresolved = claims._pairs_hold(
+    unresolved = claims.pairs_hold(
         [("mrpl", "pearl")], lambda x, y: (noise, _matrix(noise.values[::-1])), "s"
     )
     assert unresolved.status == claims.INCONCLUSIVE  # equal in distribution: the interval straddles 0
@@ -38,7 +38,7 @@ def test_a_comparison_holds_only_when_the_lower_bound_clears_zero():
 def test_every_pair_must_hold():
     better, worse = _matrix(np.ones((3, 2))), _matrix(np.zeros((3, 2)))
     pairs = {("mrpl", "pearl"): (better, worse), ("mrpl", "maml"): (worse, better)}
-    verdict = claims._pairs_hold(list(pairs), lambda x, y: pairs[(x, y)], "s")
+    verdict = claims.pairs_hold(list(pairs), lambda x, y: pairs[(x, y)], "s")
     assert verdict.status == claims.REFUTED and verdict.statistic.count("MRPL - ") == 2
 
 
@@ -68,18 +68,18 @@ def test_a_claim_of_several_parts():
 
 def test_too_few_seeds_is_not_enough_data():
     with pytest.raises(claims.NotEnoughData, match="2 seed"):
-        claims._checked(_matrix(np.zeros((2, 5))), "x")
-    assert claims._checked(_matrix(np.zeros((claims.MIN_SEEDS, 5))), "x").values.shape == (3, 5)
+        claims.checked(_matrix(np.zeros((2, 5))), "x")
+    assert claims.checked(_matrix(np.zeros((claims.MIN_SEEDS, 5))), "x").values.shape == (3, 5)
 
 
 def test_comparisons_use_the_tasks_both_methods_have():
     x = Matrix(np.array([[1.0, 2.0, 3.0]] * 3), [(i,) for i in range(3)], ["a", "b", "c"], 3)
     y = Matrix(np.array([[0.0, 5.0]] * 3), [(i,) for i in range(3)], ["c", "a"], 3)
-    left, right = claims._aligned(x, y)
+    left, right = claims.aligned(x, y)
     np.testing.assert_array_equal(left[0], [1.0, 3.0])
     np.testing.assert_array_equal(right[0], [5.0, 0.0])
     with pytest.raises(claims.NotEnoughData):
-        claims._aligned(x, Matrix(np.zeros((3, 1)), [(0,), (1,), (2,)], ["z"], 3))
+        claims.aligned(x, Matrix(np.zeros((3, 1)), [(0,), (1,), (2,)], ["z"], 3))
 
 
 def test_methods_of_one_recipe_are_compared_per_seed():
@@ -103,11 +103,11 @@ def _claim(key: str) -> claims.Claim:
 def test_real_robot_claims_are_judged_in_simulations_words():
     plateau = pd.DataFrame(columns=budgets.VERDICT_COLUMNS)
     held = claims.Verdict(claims.HOLDS, "s", (("pearl", 3),))
-    pegs = claims._qualified(held, _claim("pearl-0.6mm"), "pegs14", plateau, 3)
+    pegs = claims.qualified(held, _claim("pearl-0.6mm"), "pegs14", plateau, 3)
     assert pegs.status == claims.REPRODUCED and pegs.flags == ()
-    lost = claims._qualified(claims.Verdict(claims.REFUTED, "s"), _claim("pegs-curves"), "pegs14", plateau, 3)
+    lost = claims.qualified(claims.Verdict(claims.REFUTED, "s"), _claim("pegs-curves"), "pegs14", plateau, 3)
     assert lost.status == claims.NOT_REPRODUCED
-    sim = claims._qualified(held, _claim("zero-trial"), "sim", plateau, 3)
+    sim = claims.qualified(held, _claim("zero-trial"), "sim", plateau, 3)
     assert sim.status == claims.HOLDS  # a claim the paper makes in simulation keeps its words
 
 
@@ -118,13 +118,13 @@ def test_a_verdict_says_what_weakens_it():
         [["sim-tasknoise", "mrpl", 9, 40, 0.34, 0.54, False, 0.5, True]], columns=budgets.VERDICT_COLUMNS
     )
     verdict = claims.Verdict(claims.INCONCLUSIVE, "MRPL zero-trial", (("mrpl", 2), ("he-dg", 3)))
-    out = claims._qualified(verdict, _claim("zero-trial"), "sim-tasknoise", plateau, 3)
+    out = claims.qualified(verdict, _claim("zero-trial"), "sim-tasknoise", plateau, 3)
     assert "MRPL rests on 2 of the profile's 3 seeds" in out.flags
     assert any("off its plateau on sim-tasknoise" in f for f in out.flags)
     assert any("ends below its start on sim-tasknoise" in f for f in out.flags)
     assert out.statistic.startswith("MRPL zero-trial [**") and "HE-DG" not in out.statistic
     # the pegs' models are trained on sim: its plateau speaks for them, sim-tasknoise's does not
-    pegs = claims._qualified(verdict, _claim("pegs-success"), "pegs14", plateau, 3)
+    pegs = claims.qualified(verdict, _claim("pegs-success"), "pegs14", plateau, 3)
     assert not any("plateau" in f for f in pegs.flags)
 
 

@@ -246,9 +246,10 @@ def test_claims_need_the_methods_they_compare(generated):
     out, _, _ = generated
     text = (out / "claims.md").read_text()
     gain_rows = ("| suite ", "| sim ", "| sim-tasknoise ")  # the gain-over-start table
+    claims_part, by_role = text.split("## Every method at zero trial, by role", 1)
     lines = [
         line
-        for line in text.splitlines()
+        for line in claims_part.splitlines()
         if line.startswith("| ") and "verdict" not in line and not line.startswith(gain_rows)
     ]
     about_mrpl = [c for c in claims.CLAIMS if claims.about_mrpl(c)]  # again under the code's reading
@@ -257,6 +258,9 @@ def test_claims_need_the_methods_they_compare(generated):
     assert all("**not enough data**" in line or "n/a (a claim on the pegs" in line for line in lines)
     assert "`mrpl-demo-aim` on `sim`" in text
     assert "no finished sim cells of MRPL" in text
+    # every method of the store is listed by its declared role, set against the baselines it holds
+    assert "| role | method | zero-trial success | - Random search | - HE-DG |" in by_role
+    assert "| learned method | MAML | " in by_role and "| baseline | HE-NG | " in by_role
 
 
 def test_claim_statistics_on_real_matrices(smoke_store):

@@ -211,9 +211,9 @@ def test_training_cell_time_split(benchmark, tmp_path, monkeypatch) -> None:
     default profile's budgets), which is what bounds it.
     """
     from agents.mrpl import MRPLAgent, TCRPPolicy
-    from benchmark import cell as cell_module
     from benchmark import store
-    from benchmark.grid import plan
+    from benchmark.runner import cell as cell_module
+    from benchmark.runner.grid import plan
 
     full = load_profile("default").run
     cfg = default_mrpl_config()

@@ -1,4 +1,4 @@
-"""The encoder-information measures (benchmark.encoder_info) on the real sim suite and a real TEN."""
+"""The encoder-information measures (benchmark.runner.encoder_info) on the real sim suite and a real TEN."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 import torch
 
 import agents
-from benchmark import encoder_info
+from benchmark.runner import encoder_info
 from tasks import suites
 
 TINY = {

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from benchmark.config import ConfigError, load_profile
-from benchmark.grid import plan
+from benchmark.runner.grid import plan
 from benchmark.store import CellId
 from tasks import suites
 
@@ -57,8 +57,8 @@ def test_the_plan_carries_each_methods_config_object_built_once(tmp_path):
 
     from agents import registry
     from benchmark.config import load_profile, settings_dict
-    from benchmark.grid import plan
-    from benchmark.sessions import make_agent
+    from benchmark.runner.grid import plan
+    from benchmark.runner.sessions import make_agent
 
     for spec in plan(load_profile("smoke"), tmp_path):
         cls = registry.config_class(spec.cell.method)

@@ -143,7 +143,7 @@ def test_figures_killed_while_drawing_leave_the_previous_set_whole(finished, tmp
     import sys
     import time
 
-    from benchmark import outputs
+    from benchmark.runner import outputs
 
     root, out = tmp_path / "results", tmp_path / "figures"
     shutil.copytree(finished[0], root)
@@ -196,7 +196,7 @@ def test_figures_killed_while_drawing_leave_the_previous_set_whole(finished, tmp
 def test_a_table_rerun_keeps_the_figures_of_the_same_results_and_drops_those_of_others(
     finished, tmp_path, capsys
 ):
-    from benchmark import outputs
+    from benchmark.runner import outputs
 
     root, out = tmp_path / "results", tmp_path / "figures"
     shutil.copytree(finished[0], root)

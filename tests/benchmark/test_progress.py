@@ -6,9 +6,9 @@ import io
 import time
 
 from benchmark import store
-from benchmark.cellspec import CellSpec
 from benchmark.config import RunConfig
-from benchmark.progress import Display, format_duration
+from benchmark.runner.cellspec import CellSpec
+from benchmark.runner.display import Display, format_duration
 from benchmark.store import CellId
 
 

@@ -277,9 +277,9 @@ def test_the_rendered_episode_is_the_trial_the_cell_logged(finished, tmp_path, m
     import numpy as np
     import pandas as pd
 
-    from benchmark.render import EpisodeRecord, _trained_state, render_policy
-    from benchmark.seeds import CellSeeds
-    from benchmark.sessions import adaptation_agent, adaptation_session
+    from benchmark.runner.render_trial import EpisodeRecord, _trained_state, render_policy
+    from benchmark.runner.seeds import CellSeeds
+    from benchmark.runner.sessions import adaptation_agent, adaptation_session
     from tasks import suites
 
     root, _ = finished

@@ -5,9 +5,9 @@ import inspect
 
 from agents import registry
 from agents.baselines import HENGAgent
-from benchmark import render, sessions
 from benchmark.cli import build_parser
 from benchmark.config import RunConfig
+from benchmark.runner import render_trial, sessions
 from tasks import rollout, suites
 from tasks.runtime import DEFAULT_RUNTIME, Runtime
 
@@ -31,7 +31,7 @@ def test_every_caller_takes_the_one_default():
     assert threads == [DEFAULT_RUNTIME.sim_threads] * len(threads)
     devices = [
         _default(registry.make, "device"),
-        _default(render.render_policy, "device"),
+        _default(render_trial.render_policy, "device"),
         _default(HENGAgent, "device"),
     ]
     assert devices == [DEFAULT_RUNTIME.device] * len(devices)

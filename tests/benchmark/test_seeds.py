@@ -8,7 +8,14 @@ import sys
 
 import pytest
 
-from benchmark.seeds import PUBLISHED_SEEDS, cell_seed, derive_seed, session_seed, stable_hash, training_seed
+from benchmark.runner.seeds import (
+    PUBLISHED_SEEDS,
+    cell_seed,
+    derive_seed,
+    session_seed,
+    stable_hash,
+    training_seed,
+)
 
 
 def test_seeds_are_fixed_numbers():
@@ -32,7 +39,7 @@ def test_seeds_differ_by_identity():
 
 
 def test_seeds_are_the_same_in_another_process_with_another_hash_salt():
-    code = "from benchmark.seeds import cell_seed; print(cell_seed(7, 'pegs14', 'mrpl-nodemo'))"
+    code = "from benchmark.runner.seeds import cell_seed; print(cell_seed(7, 'pegs14', 'mrpl-nodemo'))"
     env = dict(os.environ, PYTHONHASHSEED="12345")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert int(out.stdout) == cell_seed(7, "pegs14", "mrpl-nodemo")
@@ -44,7 +51,7 @@ def test_bad_seed():
 
 
 def test_cell_seeds_are_the_tree_below_the_cell_and_training_seeds():
-    from benchmark.seeds import CellSeeds
+    from benchmark.runner.seeds import CellSeeds
 
     seeds = CellSeeds.of(2, "sim-tasknoise", "mrpl-nodemo", "mrpl")
     assert seeds.cell == cell_seed(2, "sim-tasknoise", "mrpl-nodemo")
@@ -64,8 +71,8 @@ def test_cell_seeds_are_the_tree_below_the_cell_and_training_seeds():
 
 def test_each_planned_cell_hands_out_the_seeds_of_its_identity(tmp_path):
     from benchmark.config import load_profile
-    from benchmark.grid import plan
-    from benchmark.seeds import CellSeeds
+    from benchmark.runner.grid import plan
+    from benchmark.runner.seeds import CellSeeds
 
     for spec in plan(load_profile("smoke"), tmp_path):
         assert spec.seeds == CellSeeds.of(spec.cell.seed, spec.cell.suite, spec.cell.method, spec.recipe)

@@ -1,6 +1,6 @@
 """Adaptation sessions stepped together give each session the trials it gets alone, bit for bit.
 
-The cell runs all of its sessions' trial k as one rollout (``benchmark.sessions.run_together``);
+The cell runs all of its sessions' trial k as one rollout (``benchmark.runner.sessions.run_together``);
 that is a speed choice only, so every method's trials must equal those of its sessions run one
 after another: same resets, same actions, same adapter updates (MAML's inner steps, MRPL's
 posterior, random search's points), same env-step counts.
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from benchmark.config import load_profile, method_config
-from benchmark.sessions import Session, make_agent, run_together
+from benchmark.runner.sessions import Session, make_agent, run_together
 from tasks import suites
 
 METHODS = ["mrpl", "mrpl-demo-aim", "maml", "random-search", "mrpl-privileged", "he-dg"]

@@ -1,6 +1,6 @@
 """The results store: atomic files and exact CSV (``store.files``), completion markers that catch
 damage (``store.cells``), safe checkpoints (``store.checkpoints``), progress files and the last-run
-record (``store.progress``, ``store.runs``). The layout, the validator and the profile resolver,
+record (``store.progress_files``, ``store.runs``). The layout, the validator and the profile resolver,
 which the analysis, the CLI and the tools share, are tested in test_results_contract.py."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from benchmark import store
-from benchmark.seeds import cell_seed
+from benchmark.runner.seeds import cell_seed
 from benchmark.store import CellId
 
 CELL = CellId("sim", "he-ng", 0)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from benchmark_helpers import cli_args, run_cli
 
-from benchmark.torch_first import triton_installed
+from benchmark.runner.torch_first import triton_installed
 
 
 @pytest.mark.skipif(

@@ -7,8 +7,9 @@ import pytest
 from benchmark_helpers import REPO
 
 import agents
-from benchmark import cli, progress
+from benchmark import cli
 from benchmark.cli import main
+from benchmark.runner import display
 
 REFERENCE = REPO / "results" / "reference"
 
@@ -17,7 +18,7 @@ def test_an_internal_error_keeps_its_traceback_and_is_called_a_bug(monkeypatch, 
     def broken(*args, **kwargs):
         return {}["phase"]  # an internal KeyError, as a bug in a command would raise
 
-    monkeypatch.setattr(progress, "print_status", broken)
+    monkeypatch.setattr(display, "print_status", broken)
     assert main(["status", "--results", str(REFERENCE), "--profile", "default"]) == 1
     err = capsys.readouterr().err
     assert err.startswith("Traceback (most recent call last):") and "KeyError: 'phase'" in err, err

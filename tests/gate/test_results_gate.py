@@ -32,7 +32,7 @@ import pytest
 import torch
 
 from agents.precision import cpu_has_native_bf16
-from benchmark.manifest import cpu_fields, cpu_model
+from benchmark.runner.manifest import cpu_fields, cpu_model
 
 REPO = Path(__file__).resolve().parents[2]
 EXPECTED = REPO / "tests" / "expected" / "smoke_metrics.csv"

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import TextIO
 
 from benchmark import store
-from benchmark.cellspec import CellSpec
+from benchmark.runner.cellspec import CellSpec
 
 
 def format_duration(seconds: float) -> str:

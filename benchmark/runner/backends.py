@@ -25,10 +25,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmark.cell import run_cell
-from benchmark.cellspec import CellSpec
 from benchmark.config import ConfigError
-from benchmark.progress import Display
+from benchmark.runner.cell import run_cell
+from benchmark.runner.cellspec import CellSpec
+from benchmark.runner.display import Display
 from benchmark.store import CellId
 
 BACKENDS = ("serial", "local", "ray")
@@ -186,7 +186,7 @@ class RayBackend:
         except ImportError:
             raise ConfigError("--backend ray needs Ray: install the 'ray' extra") from None
         self.ray = ray
-        repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout
         runtime_env = {
             "env_vars": {
                 "PYTHONPATH": os.pathsep.join(

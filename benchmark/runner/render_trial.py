@@ -3,7 +3,7 @@
 The policy is the one the method would use at a given adaptation trial: the trained model of the
 run (loaded by ``benchmark.store.load_trained_state`` from its recipe owner's final checkpoint, as
 the cell loads it; baselines need none), adapted on the chosen test task for ``trial`` trials by
-the agent and session of the cell's first session (``benchmark.sessions``). Trial ``trial`` is then
+the agent and session of the cell's first session (``benchmark.runner.sessions``). Trial ``trial`` is then
 rolled out in a dm_env of that task whose reset is drawn from the session's own sampler stream
 (a copy of its generator as the trial would draw it), with the session's policy and its random
 streams as the cell used them: the rendered episode is the trial the cell logged in ``adapt.csv``
@@ -22,8 +22,8 @@ import numpy as np
 
 from benchmark import store
 from benchmark.config import ConfigError, RunConfig, build_dataclass
-from benchmark.seeds import CellSeeds
-from benchmark.sessions import adaptation_agent, adaptation_session
+from benchmark.runner.seeds import CellSeeds
+from benchmark.runner.sessions import adaptation_agent, adaptation_session
 from benchmark.store import CellId
 from tasks.policy import reward_observer
 from tasks.runtime import DEFAULT_RUNTIME

@@ -112,8 +112,12 @@ def encoder_rows(
     test_suite: Any,
     test_ids: Sequence[int],
 ) -> list[tuple]:
-    """train.csv rows (iteration, env_steps, recipe, None, metric, value); none without a TEN."""
-    if not has_encoder(agent):
+    """train.csv rows (iteration, env_steps, recipe, None, metric, value); none without a TEN, nor
+    on a suite whose oracle cannot tell the true goal offsets (read here, in the logging only: the
+    agent is not handed them)."""
+    from tasks import suites
+
+    if not has_encoder(agent) or not suites.info(train_suite.name).knows_tasks:
         return []
     measured = encoder_information(agent, train_suite, train_ids, test_suite, test_ids)
     return [(iteration, env_steps, recipe, None, name, measured[name]) for name in METRICS]

@@ -1,7 +1,7 @@
 """What each task encoder knows about the goal during meta-training: ``encoder_info.{png,pdf,csv}``.
 
 The runner logs, at every periodic evaluation of a recipe with a TEN, the measures of
-``benchmark.encoder_info`` (train.csv rows with an empty task column): the R^2 and the error (mm)
+``benchmark.runner.encoder_info`` (train.csv rows with an empty task column): the R^2 and the error (mm)
 of a linear read-out of the posterior mean after the demonstration, the error of what the
 demonstration itself reveals, the mean KL and the posterior's mean std. This figure draws them
 against meta-training env steps, one curve per recipe and seed, one row of panels per training
@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from benchmark.analysis.figures import _caption, _no_data, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, marker, sort_methods
-from benchmark.encoder_info import METRICS
+from benchmark.runner.encoder_info import METRICS
 
 PANELS: tuple[tuple[str, str], ...] = (
     ("encoder_r2", "R\u00b2 of the goal read-out (test tasks)"),

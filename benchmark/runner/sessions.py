@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmark.seeds import CellSeeds
+from benchmark.runner.seeds import CellSeeds
 from tasks.runtime import DEFAULT_RUNTIME
 
 
@@ -145,3 +145,34 @@ def trial_rows(task_id: int, label: str, session: int, trial: int, env_steps: in
         (task_id, label, session, trial, env_steps, name, None if value is None else float(value))
         for name, value in metrics
     ]
+
+
+def adaptation_rows(
+    spec: Any, suite, trained_state: dict[str, Any] | None, on_trial: Callable[[int], None] | None = None
+) -> list[tuple]:
+    """The adapt.csv rows of a cell (a ``CellSpec``): ``run.sessions`` independent sessions on each
+    of the suite's first ``run.test_tasks`` test tasks, run trial by trial as one rollout
+    (:func:`run_together`; ``on_trial`` is told each trial's index as it starts)."""
+    run = spec.run
+    tasks = adaptation_tasks(suite, run.test_tasks)
+    agents = [
+        adaptation_agent(
+            spec.cell.method, spec.seeds, session, run.device, spec.settings, trained_state, suite
+        )
+        for session in range(run.sessions)
+    ]
+    sessions = [
+        adaptation_session(
+            agent, suite, task_id, spec.seeds, session, suite.demonstration(task_id), run.sim_threads
+        )
+        for task_id in tasks
+        for session, agent in enumerate(agents)
+    ]
+    results = iter(run_together(sessions, run.adapt_trials, on_trial))
+    rows = []
+    for task_id in tasks:
+        label = suite.label(task_id)
+        for session in range(run.sessions):
+            for trial, (trajectory, steps) in enumerate(next(results)):
+                rows += trial_rows(task_id, label, session, trial, steps, trajectory)
+    return rows

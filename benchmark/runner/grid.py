@@ -17,12 +17,13 @@ from pathlib import Path
 from typing import Any
 
 from benchmark import store
-from benchmark.cell import import_modules
-from benchmark.cellspec import CellSpec, cell_config
-from benchmark.config import ConfigError, Profile, check_names, method_settings, settings_dict
+from benchmark.config import ConfigError, Profile, RunConfig, check_names, method_settings, settings_dict
+from benchmark.runner.cellspec import CellSpec, cell_config
+from benchmark.runner.user_modules import import_modules
 from benchmark.store import CellId
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+REPO_ROOT = Path(__file__).resolve().parents[2]
+"""The checkout (benchmark/runner/ is two levels below it), whose git commit the manifests record."""
 
 
 @dataclass(frozen=True)
@@ -78,30 +79,17 @@ def check_results_root(results_root: Path) -> None:
         raise ConfigError(f"--results {results_root} is a file, not a folder")
 
 
-def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[CellSpec]:
-    """The cells of ``profile`` under ``results_root/<profile>/``, recipe owners first.
-
-    Every name and config is validated, and (with ``check_disk``) every existing cell folder is
-    compared with the config it would get; nothing is written.
-    """
-    results_root = Path(results_root)
+def _profile_dir(profile: Profile, results_root: Path) -> Path:
+    """The profile's folder below ``results_root``, which must be folders (or not exist yet)."""
     check_results_root(results_root)
     profile_dir = results_root / profile.name
     if profile_dir.exists() and not profile_dir.is_dir():
         raise ConfigError(f"results folder {profile_dir} is a file, not a folder")
-    try:
-        import_modules(profile.run.imports)
-    except ValueError as err:
-        raise ConfigError(str(err)) from None
-    suites, methods = check_names(profile)
-    run = profile.run
-    infos: dict[str, PlannedMethod] = {}
+    return profile_dir
 
-    def info(method: str) -> PlannedMethod:
-        if method not in infos:
-            infos[method] = planned_method(profile, method)
-        return infos[method]
 
+def _check_grid(run: RunConfig, suites: list[str], methods: list[str]) -> None:
+    """Privileged methods only on suites that can tell the task; every skip entry a known cell."""
     from agents import registry
     from tasks import suites as task_suites
 
@@ -116,57 +104,98 @@ def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[
         suite, sep, method = entry.partition("/")
         if not sep or suite not in task_suites.SUITES or method not in registry.names():
             raise ConfigError(f"run.skip entry {entry!r} is not suite/method with a known suite and method")
-    wanted: list[CellId] = [
-        CellId(s, m, seed)
-        for s in suites
-        for m in methods
-        for seed in run.seeds
-        if f"{s}/{m}" not in run.skip
-    ]
+
+
+class _Methods(dict):
+    """Each method's :class:`PlannedMethod`, resolved once on first use."""
+
+    def __init__(self, profile: Profile):
+        super().__init__()
+        self.profile = profile
+
+    def __missing__(self, method: str) -> PlannedMethod:
+        self[method] = planned_method(self.profile, method)
+        return self[method]
+
+
+def _cells(run: RunConfig, suites: list[str], methods: list[str], info: _Methods) -> list[CellId]:
+    """Every wanted cell, each preceded by its recipe owner's training cell (once)."""
+    from tasks import suites as task_suites
+
     cells: dict[CellId, None] = {}
-    for cell in wanted:
-        recipe = info(cell.method).recipe
+    for cell in [CellId(s, m, seed) for s in suites for m in methods for seed in run.seeds]:
+        if f"{cell.suite}/{cell.method}" in run.skip:
+            continue
+        recipe = info[cell.method].recipe
         if recipe is not None:
             cells.setdefault(CellId(task_suites.info(cell.suite).trained_on, recipe, cell.seed))
         cells.setdefault(cell)
+    return list(cells)
 
-    code = code_version()
-    specs = []
-    for cell in cells:
-        method = info(cell.method)
-        recipe = method.recipe
-        trained_on = task_suites.info(cell.suite).trained_on
-        trains = recipe is not None and trained_on == cell.suite and cell.method == recipe
-        if recipe is not None and not trains and info(recipe).recipe != recipe:
-            raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which no method trains")
-        evaluated = {}
-        if trains:  # every method of the recipe, evaluated periodically while it trains
-            evaluated = {m: info(m).settings for m in registry.names() if info(m).recipe == recipe}
-        config = cell_config(cell, run, method.config, recipe, info(recipe).config if recipe else None)
-        specs.append(
-            CellSpec(
-                cell=cell,
-                profile_dir=str(profile_dir),
-                run=run,
-                settings=method.settings,
-                recipe=recipe,
-                trains=trains,
-                evaluated=evaluated,
-                config=config,
-                code=code,
-                owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed),
-            )
-        )
+
+def _spec(cell: CellId, run: RunConfig, profile_dir: Path, info: _Methods, code: dict[str, Any]) -> CellSpec:
+    """The cell's spec: whether it trains, the model it loads, its config.json."""
+    from agents import registry
+    from tasks import suites as task_suites
+
+    method = info[cell.method]
+    recipe = method.recipe
+    trained_on = task_suites.info(cell.suite).trained_on
+    trains = recipe is not None and trained_on == cell.suite and cell.method == recipe
+    if recipe is not None and not trains and info[recipe].recipe != recipe:
+        raise ConfigError(f"method {cell.method} uses recipe {recipe!r}, which no method trains")
+    evaluated = {}
+    if trains:  # every method of the recipe, evaluated periodically while it trains
+        evaluated = {m: info[m].settings for m in registry.names() if info[m].recipe == recipe}
+    return CellSpec(
+        cell=cell,
+        profile_dir=str(profile_dir),
+        run=run,
+        settings=method.settings,
+        recipe=recipe,
+        trains=trains,
+        evaluated=evaluated,
+        config=cell_config(cell, run, method.config, recipe, info[recipe].config if recipe else None),
+        code=code,
+        owner=None if trains or recipe is None else CellId(trained_on, recipe, cell.seed),
+    )
+
+
+def _in_order(specs: list[CellSpec]) -> list[CellSpec]:
+    """Training cells first, then by the suites' and the registry's listing order, then seed."""
+    from agents import registry
+    from tasks import suites as task_suites
+
     suite_order = {s: i for i, s in enumerate(task_suites.names())}
     method_order = {m: i for i, m in enumerate(registry.names())}
-    specs.sort(
+    return sorted(
+        specs,
         key=lambda s: (
             not s.trains,
             suite_order.get(s.cell.suite, 9),
             method_order.get(s.cell.method, 99),
             s.cell.seed,
-        )
+        ),
     )
+
+
+def plan(profile: Profile, results_root: Path, check_disk: bool = True) -> list[CellSpec]:
+    """The cells of ``profile`` under ``results_root/<profile>/``, recipe owners first.
+
+    Every name and config is validated, and (with ``check_disk``) every existing cell folder is
+    compared with the config it would get; nothing is written.
+    """
+    profile_dir = _profile_dir(profile, Path(results_root))
+    try:
+        import_modules(profile.run.imports)
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
+    suites, methods = check_names(profile)
+    _check_grid(profile.run, suites, methods)
+    info = _Methods(profile)
+    cells = _cells(profile.run, suites, methods, info)
+    code = code_version()
+    specs = _in_order([_spec(cell, profile.run, profile_dir, info, code) for cell in cells])
     if check_disk:
         for spec in specs:
             store.check_config(spec.folder, spec.config, spec.cell)

@@ -2,7 +2,7 @@
 
 A cell is idempotent: run twice, it does its work once. It can run in any process (the backends
 pickle a :class:`CellSpec`), so everything it needs is in the spec and everything it produces is in
-its folder. The seeds of every draw come from the cell's identity (``benchmark.seeds``), and each
+its folder. The seeds of every draw come from the cell's identity (``benchmark.runner.seeds``), and each
 adaptation session rolls out through its own freshly seeded sampler, so no result depends on
 which process ran the cell, on what ran before it, or on whether it was interrupted.
 
@@ -15,34 +15,27 @@ that trains its models, and ``pegs14`` cells load the ``sim`` model without furt
 the paper deploys its simulated policy). Privileged methods (``agents.registry``) are handed the
 suites' ``TaskOracle``; no other method ever is.
 
-What a cell is lives in ``benchmark.cellspec``, its adaptation sessions and their seeds in
-``benchmark.sessions``, its manifest in ``benchmark.manifest``; this module orchestrates them.
+What a cell is lives in ``benchmark.runner.cellspec``, its adaptation sessions and their seeds in
+``benchmark.runner.sessions``, its manifest in ``benchmark.runner.manifest``; this module orchestrates them.
 """
 
 from __future__ import annotations
 
-import importlib
 import os
 import socket
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from benchmark import encoder_info, store
-from benchmark.cellspec import CellSpec
-from benchmark.manifest import manifest
-from benchmark.sessions import (
-    Session,
-    adaptation_agent,
-    adaptation_session,
-    adaptation_tasks,
-    make_agent,
-    run_together,
-    trial_rows,
-)
+from benchmark import store
+from benchmark.runner import encoder_info
+from benchmark.runner.cellspec import CellSpec
+from benchmark.runner.manifest import manifest
+from benchmark.runner.sessions import Session, adaptation_rows, make_agent, run_together
+from benchmark.runner.torch_first import load_torch_before_mujoco
+from benchmark.runner.user_modules import import_modules
 from benchmark.store import CHECKPOINT_KEYS
-from benchmark.torch_first import load_torch_before_mujoco
 
 
 class CellRunner:
@@ -72,16 +65,18 @@ class CellRunner:
             **self.phase_note,
         )
 
+    def write(self, name: str, data: bytes) -> None:
+        store.write_atomic(self.folder / name, data)
+
     # -- main ----------------------------------------------------------------------------------
 
-    def execute(self) -> Path:
-        import torch
-
-        torch.set_num_threads(self.run.torch_threads)
+    def prepare(self) -> bool:
+        """Whether the cell is still to compute: a finished cell is left alone, a stale unfinished
+        one removed, a corrupt or partial one cleared (its checkpoints kept) with a notice."""
         spec = self.spec
         state = store.inspect_cell(self.folder)
         if state.state == "done":
-            return self.folder
+            return False
         if store.check_config(self.folder, spec.config, spec.cell, replace=self.report):
             state = store.inspect_cell(self.folder)  # a stale unfinished cell was removed: afresh
         if state.state in ("corrupt", "partial"):
@@ -92,30 +87,36 @@ class CellRunner:
             )
             self.report(f"cell {spec.cell}: {state.reason}; recomputing from {start}")
             store.clear_results(self.folder)
+        return True
+
+    def execute(self) -> Path:
+        import torch
+
+        torch.set_num_threads(self.run.torch_threads)
+        if not self.prepare():
+            return self.folder
+        spec = self.spec
         self.progress(phase="starting")
-        store.write_atomic(self.folder / "config.json", store.canonical_json(spec.config))
+        self.write(store.CONFIG, store.canonical_json(spec.config))
 
         from tasks import suites
 
         trained_state = None
-        files = ["config.json"]
+        files = [store.CONFIG]
         if spec.trains:
             train_rows, trained_state = self.train(suites)
-            store.write_atomic(self.folder / "train.csv", store.csv_bytes(store.TRAIN_COLUMNS, train_rows))
+            self.write(store.TRAIN_CSV, store.csv_bytes(store.TRAIN_COLUMNS, train_rows))
             # the final checkpoint is the trained model other cells load: guarded by the marker too
             final = store.checkpoint_path(self.folder, self.run.iterations)
-            files += ["train.csv", str(final.relative_to(self.folder))]
+            files += [store.TRAIN_CSV, str(final.relative_to(self.folder))]
         elif spec.owner is not None:
             trained_state = store.load_trained_state(
                 self.profile_dir, spec.owner, self.run.iterations, f"cell {spec.cell}"
             )
         adapt_rows = self.adapt(suites, trained_state)
-        store.write_atomic(self.folder / "adapt.csv", store.csv_bytes(store.ADAPT_COLUMNS, adapt_rows))
-        files.append("adapt.csv")
-        store.write_atomic(
-            self.folder / store.MANIFEST,
-            store.canonical_json(manifest(spec, self.started, self.resumed_from)),
-        )
+        self.write(store.ADAPT_CSV, store.csv_bytes(store.ADAPT_COLUMNS, adapt_rows))
+        files.append(store.ADAPT_CSV)
+        self.write(store.MANIFEST, store.canonical_json(manifest(spec, self.started, self.resumed_from)))
         store.mark_done(self.folder, files)
         store.clear_progress(self.profile_dir, spec.cell)
         return self.folder
@@ -137,18 +138,9 @@ class CellRunner:
                 f"{len(sampler.task_ids)} training tasks"
             )
         sampler.task_ids = list(sampler.task_ids)[: run.train_tasks]
-        checkpoint = store.load_latest_checkpoint(self.folder, CHECKPOINT_KEYS, self.report)
-        if checkpoint is not None:
-            agent.load_state_dict(checkpoint["agent"])
-            sampler.load_state_dict(checkpoint["sampler"])
-            rows = [tuple(r) for r in checkpoint["rows"]]
-            start = int(checkpoint["iteration"])
-            self.resumed_from = start
-            if start > run.iterations:
-                raise store.StoreError(
-                    f"cell {spec.cell} has a checkpoint at iteration {start}, "
-                    f"beyond run.iterations={run.iterations}"
-                )
+        resumed = self.resume(agent, sampler)
+        if resumed is not None:
+            start, rows = resumed
         else:
             start = 0
             rows = self.evaluate(agent, test_suite, 0, int(sampler.env_steps))
@@ -182,6 +174,23 @@ class CellRunner:
                     },
                 )
         return rows, agent.state_dict()
+
+    def resume(self, agent, sampler) -> tuple[int, list[tuple]] | None:
+        """Agent and sampler restored from the newest good checkpoint: its iteration and the training
+        rows so far (None when there is none)."""
+        checkpoint = store.load_latest_checkpoint(self.folder, CHECKPOINT_KEYS, self.report)
+        if checkpoint is None:
+            return None
+        agent.load_state_dict(checkpoint["agent"])
+        sampler.load_state_dict(checkpoint["sampler"])
+        start = int(checkpoint["iteration"])
+        self.resumed_from = start
+        if start > self.run.iterations:
+            raise store.StoreError(
+                f"cell {self.spec.cell} has a checkpoint at iteration {start}, "
+                f"beyond run.iterations={self.run.iterations}"
+            )
+        return start, [tuple(r) for r in checkpoint["rows"]]
 
     def evaluate(self, agent, test_suite, iteration: int, env_steps: int) -> list[tuple]:
         """Periodic evaluation: every evaluated method of the recipe, a short adaptation per test task,
@@ -221,14 +230,7 @@ class CellRunner:
     def encoder_information(
         self, agent, train_suite, train_ids, test_suite, iteration: int, env_steps: int
     ) -> list[tuple]:
-        """What the agent's TEN knows about the goal (``benchmark.encoder_info``; train.csv rows).
-
-        The true goal offsets it compares with come from the suites' oracle, read here in the
-        logging only: the agent is not handed it."""
-        from tasks import suites
-
-        if not suites.info(train_suite.name).knows_tasks:
-            return []
+        """What the agent's TEN knows about the goal (``benchmark.runner.encoder_info``; train.csv rows)."""
         return encoder_info.encoder_rows(
             agent,
             self.spec.recipe,
@@ -243,37 +245,15 @@ class CellRunner:
     # -- adaptation ----------------------------------------------------------------------------
 
     def adapt(self, suites, trained_state: dict[str, Any] | None) -> list[tuple]:
-        """Adaptation on the cell's suite's test tasks, ``run.sessions`` independent sessions each."""
-        spec, run = self.spec, self.run
-        suite = suites.load(spec.cell.suite, "test", run.task_seed)
-        tasks = adaptation_tasks(suite, run.test_tasks)
-        agents = [
-            adaptation_agent(
-                spec.cell.method, spec.seeds, session, run.device, spec.settings, trained_state, suite
-            )
-            for session in range(run.sessions)
-        ]
-        sessions = [
-            adaptation_session(
-                agent, suite, task_id, spec.seeds, session, suite.demonstration(task_id), run.sim_threads
-            )
-            for task_id in tasks
-            for session, agent in enumerate(agents)
-        ]
-        results = iter(
-            run_together(
-                sessions,
-                run.adapt_trials,
-                lambda k: self.progress(phase="adapt", trial=k + 1, trials=run.adapt_trials),
-            )
+        """Adaptation on the cell's suite's test tasks (``sessions.adaptation_rows``): adapt.csv rows."""
+        suite = suites.load(self.spec.cell.suite, "test", self.run.task_seed)
+        trials = self.run.adapt_trials
+        return adaptation_rows(
+            self.spec,
+            suite,
+            trained_state,
+            lambda k: self.progress(phase="adapt", trial=k + 1, trials=trials),
         )
-        rows = []
-        for task_id in tasks:
-            label = suite.label(task_id)
-            for session in range(run.sessions):
-                for trial, (trajectory, steps) in enumerate(next(results)):
-                    rows += trial_rows(task_id, label, session, trial, steps, trajectory)
-        return rows
 
 
 def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str:
@@ -297,14 +277,3 @@ def run_cell(spec: CellSpec, report: Callable[[str], None] | None = None) -> str
             error=f"{type(err).__name__}: {err}".splitlines()[0],
         )
         raise
-
-
-def import_modules(names: Sequence[str]) -> None:
-    """Import the run's user modules (which register methods) in this process."""
-    for name in names:
-        try:
-            importlib.import_module(name)
-        except Exception as err:  # noqa: BLE001 - any failure of a user's module is reported as such
-            raise ValueError(
-                f"cannot import module {name!r} of run.imports: {type(err).__name__}: {err}"
-            ) from None

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmark.cellspec import CellSpec
+from benchmark.runner.cellspec import CellSpec
 
 PACKAGES = ("mrpl-bench", "numpy", "scipy", "torch", "mujoco", "dm-control", "pandas", "ray")
 """The distributions whose versions a manifest records."""

@@ -3,8 +3,9 @@
 A :class:`CellSpec` is everything a worker needs to run one cell, and picklable (the backends send
 it to other processes and hosts), so it holds no open resources. Its ``config`` is what the
 results depend on and nothing else: the run settings a cell's adaptation uses, and, for a cell
-that uses a trained model, those that trained it. Settings that cannot change a result (threads of
-the simulation, checkpoint spacing) stay out, so changing them never invalidates finished cells.
+that uses a trained model, those that trained it, as each ``RunConfig`` field declares
+(``benchmark.config.run_setting``). Settings that cannot change a result (threads of the
+simulation, checkpoint spacing) stay out, so changing them never invalidates finished cells.
 """
 
 from __future__ import annotations
@@ -14,14 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from benchmark import store
-from benchmark.config import RunConfig
-from benchmark.seeds import CellSeeds
+from benchmark.config import RunConfig, results_settings
+from benchmark.runner.seeds import CellSeeds
 from benchmark.store import CellId
-
-TRAINING_FIELDS = ("iterations", "train_tasks", "eval_every", "eval_trials", "eval_tasks", "task_seed")
-"""Run settings a trained model depends on (part of the config of every cell that uses one)."""
-ADAPTATION_FIELDS = ("adapt_trials", "test_tasks", "sessions", "task_seed", "torch_threads", "device")
-"""Run settings every cell's adaptation depends on."""
 
 
 @dataclass(frozen=True)
@@ -78,15 +74,12 @@ def cell_config(
     its method config and, for a method that loads a trained model, the config that trained it."""
     settings = asdict(run)
     seeds = CellSeeds.of(cell.seed, cell.suite, cell.method, recipe)
-    fields = list(ADAPTATION_FIELDS)
-    if recipe is not None:
-        fields += [f for f in TRAINING_FIELDS if f not in fields]
     config: dict[str, Any] = {
         "suite": cell.suite,
         "method": cell.method,
         "seed": cell.seed,
         "cell_seed": seeds.cell,
-        "run": {name: settings[name] for name in sorted(fields)},
+        "run": {name: settings[name] for name in results_settings(type(run), recipe is not None)},
         "method_config": method_config,
         "recipe": recipe,
     }

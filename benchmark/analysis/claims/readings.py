@@ -1,0 +1,166 @@
+"""Every claim under every reading: of its suite's noise or grasp error, and of the paper's MRPL.
+
+A claim about ``sim`` is checked on each of ``SIM_READINGS`` (each model trained on its own suite), a
+claim about the pegs on each of ``PEG_READINGS`` (the same ``sim``-trained models); a claim about
+MRPL also with each of ``data.METHOD_READINGS`` standing for MRPL. A verdict that rests on fewer
+seeds than the profile names, or on a training run the plateau rule flags, says so.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pandas as pd
+
+from agents import registry
+from benchmark.analysis import budgets, methods
+from benchmark.analysis.claims.data import CLAIMS, METHOD_READINGS
+from benchmark.analysis.claims.verdicts import (
+    IN_SIMULATION,
+    NO_DATA,
+    NOT_RUN,
+    VERDICTS,
+    Claim,
+    NotEnoughData,
+    Verdict,
+)
+from benchmark.analysis.frames import Results
+from benchmark.analysis.methods import display_name
+
+SIM_READINGS = ("sim", "sim-tasknoise")
+"""Suites that are readings of the paper's simulated suite: every sim claim is checked on each."""
+PEG_READINGS = tuple(methods.PEG_READINGS)
+"""Readings of the paper's pegs (the grasp error within the board's clearance, and +-1 mm / +-1 deg):
+every peg claim is checked on each, with the same sim-trained models."""
+READ_AS = next(iter(METHOD_READINGS))
+"""The method the method readings stand in for (the paper's MRPL, read as its text reads it)."""
+
+
+def uses_sim(claim: Claim) -> bool:
+    """Whether ``claim`` is about the simulated suite (not the pegs)."""
+    return claim.suite == "sim"
+
+
+def readings_of(claim: Claim) -> tuple[str, ...]:
+    """The suites a claim is checked on: the paper's reading first."""
+    return SIM_READINGS if uses_sim(claim) else PEG_READINGS
+
+
+def _swap(results: Results, column: str, base: str, other: str) -> Results:
+    """``results`` with the rows whose ``column`` is ``other`` standing in for ``base``'s (dropped)."""
+
+    def swap(frame: pd.DataFrame) -> pd.DataFrame:
+        if frame.empty or column not in frame:
+            return frame
+        kept = frame[frame[column] != base].copy()
+        kept.loc[kept[column] == other, column] = base
+        return kept
+
+    return dataclasses.replace(
+        results, train=swap(results.train), adapt=swap(results.adapt), trials=swap(results.trials)
+    )
+
+
+def as_reading(results: Results, suite: str, base: str = "sim") -> Results:
+    """``results`` with the cells of ``suite`` standing in for ``base`` (``sim`` or ``pegs14``), so that every
+    claim about ``base`` can be checked under another reading of its noise (or grasp error)."""
+    return results if suite == base else _swap(results, "suite", base, suite)
+
+
+def as_method_reading(results: Results, method: str) -> Results:
+    """``results`` with the rows of ``method`` standing in for MRPL's (train.csv evaluation rows and
+    adaptation rows), so that every claim about MRPL can be checked under the authors' evaluation path."""
+    return results if method == READ_AS else _swap(results, "method", READ_AS, method)
+
+
+def about_mrpl(claim: Claim) -> bool:
+    """Whether a claim of the paper is about MRPL (checked under both readings of the method)."""
+    return claim.about == READ_AS
+
+
+def on_real_robot(claim: Claim) -> bool:
+    """Whether the paper makes ``claim`` on its real robot (the pegs of Table I and Fig. 7)."""
+    return claim in CLAIMS and not uses_sim(claim)
+
+
+def evaluate(results: Results, claims: tuple[Claim, ...] | None = None) -> list[tuple[Claim, Verdict]]:
+    """Every claim's verdict on the paper's reading; a missing method or seed gives 'not enough data'."""
+    out = []
+    for claim in CLAIMS if claims is None else claims:
+        try:
+            verdict = claim.evaluate(results)
+        except NotEnoughData as reason:
+            verdict = Verdict(NO_DATA, str(reason))
+        out.append((claim, verdict))
+    return out
+
+
+def trained_on(suite: str) -> str:
+    """The suite whose models ``suite``'s cells use (``tasks.suites``; itself when unknown)."""
+    from tasks import suites as task_suites
+
+    try:
+        return task_suites.info(suite).trained_on
+    except Exception:  # noqa: BLE001 - a suite this checkout does not register
+        return suite
+
+
+def _trained_recipes(methods_used) -> list[str]:
+    recipes: list[str] = []
+    for method in methods_used:
+        if method in registry.names() and registry.info(method).trains:
+            recipe = registry.recipe_of(method)
+            if recipe not in recipes:
+                recipes.append(recipe)
+    return recipes
+
+
+def qualified(verdict: Verdict, claim: Claim, suite: str, plateau: pd.DataFrame, expected: int) -> Verdict:
+    """``verdict`` in simulation's words for a claim on the paper's real robot, with what weakens it:
+    fewer seeds than the profile names, a training run the plateau rule flags."""
+    status = verdict.status
+    if on_real_robot(claim):
+        status = IN_SIMULATION.get(status, status)
+    flags: list[str] = []
+    seeds = dict(sorted(set(verdict.seeds)))
+    for method, n in seeds.items():
+        if n < expected:
+            flags.append(f"{display_name(method)} rests on {n} of the profile's {expected} seeds")
+    for recipe in _trained_recipes(seeds):
+        flags += [
+            f"{display_name(recipe)}'s training {text}"
+            for text in budgets.flags(plateau, trained_on(suite), recipe)
+        ]
+    statistic = verdict.statistic + (f" [**{'; '.join(flags)}**]" if flags else "")
+    return dataclasses.replace(verdict, status=status, statistic=statistic, flags=tuple(flags))
+
+
+def evaluate_readings(
+    results: Results, claims: tuple[Claim, ...], plateau: pd.DataFrame | None = None
+) -> list[tuple[Claim, list[tuple[str, Verdict]]]]:
+    """Per claim, its verdict on each reading of its suite (``not run`` where the results hold none),
+    in simulation's words for a claim on the paper's real robot, flagged where it rests on fewer seeds
+    than the profile names or on a training run off its plateau (``plateau``: the plateau rule's table
+    of the results as trained, when ``results`` stand one method's rows in for another's)."""
+    present = set(results.trials["suite"]) if not results.trials.empty else set()
+    if plateau is None:
+        plateau = budgets.verdicts(budgets.curves(results))
+    expected = results.profile_seeds()
+    out = []
+    for claim in claims:
+        readings = readings_of(claim)
+        verdicts = []
+        for suite in readings:
+            if suite not in present:
+                verdicts.append((suite, Verdict(NOT_RUN, f"no finished `{suite}` cells in these results")))
+                continue
+            verdict = evaluate(as_reading(results, suite, readings[0]), (claim,))[0][1]
+            verdicts.append((suite, qualified(verdict, claim, suite, plateau, expected)))
+        out.append((claim, verdicts))
+    return out
+
+
+def counts(by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]], slot: int) -> str:
+    """'3 holds, 5 refuted, 4 inconclusive' over the claims' verdicts on reading ``slot`` (0: the paper's)."""
+    statuses = [verdicts[slot][1].status for _, verdicts in by_claim if slot < len(verdicts)]
+    return ", ".join(f"{statuses.count(v)} {v}" for v in VERDICTS if statuses.count(v))

@@ -1,0 +1,193 @@
+"""The sections of the claims report beside the verdict table: the paper's MRPL under both readings
+of the method, every method at zero trial by its role, MRPL between the privileged brackets."""
+
+from __future__ import annotations
+
+from benchmark.analysis import budgets, frames, roles, sensitivity, stats
+from benchmark.analysis.claims.data import CLAIMS, METHOD_READINGS, ZERO_TRIAL_REFERENCES
+from benchmark.analysis.claims.readings import (
+    SIM_READINGS,
+    about_mrpl,
+    as_method_reading,
+    evaluate_readings,
+    uses_sim,
+)
+from benchmark.analysis.claims.selectors import at_trial, zero_trial_difference
+from benchmark.analysis.claims.verdicts import HOLDS, NO_DATA, NOT_RUN, Claim, NotEnoughData, Verdict, judge
+from benchmark.analysis.frames import Results
+from benchmark.analysis.methods import display_name
+
+ROLE_WORDS = {
+    "method": "learned method",
+    "ablation": "ablation",
+    "baseline": "baseline",
+    "bracket": "bracket [privileged]",
+}
+"""How the by-role section names each role of ``agents.registry.ROLES``."""
+ABOVE = {HOLDS: "above", "refuted": "not above", "inconclusive": "unresolved"}
+"""The by-role section's words for the verdict on "the method's zero-trial success exceeds the baseline's"."""
+
+
+def _needs(text: Verdict, code: Verdict) -> str:
+    """Which reading of the method a verdict needs, from the two readings' verdicts."""
+    for missing in (NOT_RUN, NO_DATA):
+        if missing in (text.status, code.status):
+            return f"{missing} under " + " and ".join(
+                name for name, v in (("the text's", text), ("the code's", code)) if v.status == missing
+            )
+    holds = (text.status == HOLDS, code.status == HOLDS)
+    return {
+        (True, True): "holds under either reading",
+        (True, False): "holds only under the text's reading",
+        (False, True): "holds only under the code's reading (pi_H aimed at the demonstration)",
+        (False, False): "holds under neither reading",
+    }[holds]
+
+
+def method_readings(results: Results) -> list[str]:
+    """claims.md's section: every claim about MRPL under both readings of the method (and of the noise)."""
+    claims = tuple(c for c in CLAIMS if about_mrpl(c))
+    # Per method reading, per claim (by position): the verdict on each reading of its suite.
+    plateau = budgets.verdicts(budgets.curves(results))  # the recipes as trained, whichever method stands in
+    by_method = {
+        m: [
+            dict(verdicts)
+            for _, verdicts in evaluate_readings(as_method_reading(results, m), claims, plateau)
+        ]
+        for m in METHOD_READINGS
+    }
+    noise = list(SIM_READINGS)
+    columns = [(m, r) for r in noise for m in METHOD_READINGS]
+    lines = [
+        "## The paper's MRPL under both readings of the method",
+        "",
+        "The paper's text adapts MRPL with pi_H on the assumed goal, the demonstration reaching it only "
+        "through the task encoder (`mrpl`); the authors' released code (`useDemo`, set for MRPL) also aims "
+        "pi_H at the demonstration's goal, HE-DG's aim, and adds the same residual policy (`mrpl-demo-aim`, "
+        "the same trained model). Each claim about MRPL is checked with each standing for MRPL (in the "
+        "statistics, 'MRPL' is then the reading of the column); the last column says which reading the "
+        "`sim` verdict needs. " + " ".join(f"`{m}`: {text}." for m, text in METHOD_READINGS.items()),
+        "",
+        "| claim | " + "".join(f"`{m}` on `{r}` | " for m, r in columns) + "the `sim` verdict needs |",
+        "|---|" + "---|" * len(columns) + "---|",
+    ]
+    for index, claim in enumerate(claims):
+        cells = []
+        for method, reading in columns:
+            if not uses_sim(claim):
+                cells.append("n/a (a claim on the pegs: see above) | ")
+                continue
+            verdict = by_method[method][index][reading]
+            cells.append(f"**{verdict.status}**: {verdict.statistic} | ")
+        if uses_sim(claim):
+            text, code = (by_method[m][index]["sim"] for m in METHOD_READINGS)
+            needs = _needs(text, code)
+        else:
+            needs = "n/a (checked on the pegs above)"
+        lines.append(f"| {claim.text} | {''.join(cells)}{needs} |")
+    return lines
+
+
+def brackets(results: Results) -> list[str]:
+    """Generated sentences placing the paper's MRPL between the privileged brackets, per reading: the
+    zero-trial success of every method of the sensitivity study a real robot could run, then of the
+    brackets (``roles``)."""
+    table = sensitivity.compute(results)
+    lines = []
+    for suite in SIM_READINGS:
+        methods = roles.non_privileged(table.methods) + roles.brackets(table.methods)
+        shown = [(m, table.rate(suite, m)) for m in methods]
+        shown = [(m, i) for m, i in shown if i is not None]
+        if not shown:
+            continue
+        parts = ", ".join(f"{display_name(m)} {i.format(percent=True)}" for m, i in shown)
+        lines.append(f"- `{suite}` ({sensitivity.READINGS[suite]}), zero-trial success: {parts}.")
+    return lines
+
+
+def _zero_trial_cell(results: Results, suite: str, method: str) -> str:
+    try:
+        matrix = at_trial(results, suite, method, "first", metric="success")
+    except NotEnoughData:
+        return NO_DATA
+    interval = stats.mean_interval(matrix.values, bounds=(0.0, 1.0))
+    return f"{interval.format(percent=True)} ({matrix.n_seeds} seeds)"
+
+
+def _against_cell(results: Results, suite: str, method: str, reference: str) -> str:
+    if method == reference:
+        return "-"
+    try:
+        interval, _ = zero_trial_difference(results, method, reference, suite)
+    except NotEnoughData:
+        return NO_DATA
+    return f"{interval.format(percent=True)} ({ABOVE[judge(interval, 0.0)]})"
+
+
+def by_role(results: Results) -> list[str]:
+    """claims.md's section: every method the results hold on each reading of ``sim``, by its declared
+    role (a user's method included), its zero-trial success, and its difference from each baseline
+    of ``ZERO_TRIAL_REFERENCES`` the results hold there."""
+    lines = [
+        "## Every method at zero trial, by role",
+        "",
+        "Zero-trial success (%) on the unseen test tasks of every method these results hold, listed by the "
+        "role its registration declares (a method added with `--import` included), with its 95 % t-interval "
+        "over seeds, and its difference from each baseline the zero-trial claims set methods against (paired "
+        "where the two share their trained models, Welch's otherwise): **above** when the interval lies "
+        "above 0, **not above** when it lies at or below 0, **unresolved** when it straddles 0.",
+    ]
+    for suite in SIM_READINGS:
+        present = roles.on_suite(results, suite)
+        if not present:
+            continue
+        references = [r for r in ZERO_TRIAL_REFERENCES if r in present]
+        lines += [
+            "",
+            f"`{suite}` ({sensitivity.READINGS[suite]}):",
+            "",
+            "| "
+            + " | ".join(
+                ["role", "method", "zero-trial success"] + [f"- {display_name(r)}" for r in references]
+            )
+            + " |",
+            "|---|---|---|" + "---|" * len(references),
+        ]
+        for role, methods in roles.by_role(present):
+            for method in methods:
+                cells = [
+                    ROLE_WORDS.get(role, role),
+                    display_name(method),
+                    _zero_trial_cell(results, suite, method),
+                ]
+                cells += [_against_cell(results, suite, method, r) for r in references]
+                lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def relabelled_note(results: Results) -> str:
+    """Which cells were read under another suite than their folder's, and why (``frames.LEGACY_READINGS``)."""
+    folders = sorted(path.parent.parent.name for path in results.relabelled)
+    return " ".join(
+        f"{folders.count(folder)} `{folder}` cell(s) record no grasp reading in config.json: made before "
+        f"`{folder}`'s grasp error followed the board's clearance, with +-1 mm / +-1 deg, they are read as "
+        f"`{frames.LEGACY_READINGS[folder]}`."
+        for folder in sorted(set(folders))
+    )
+
+
+def _cell(suite: str, verdict: Verdict) -> str:
+    return f"`{suite}`: **{verdict.status}**: {verdict.statistic}"
+
+
+def verdict_table(
+    columns: list[str], by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]], figure: bool
+) -> list[str]:
+    """The claims as Markdown rows: the claim, a verdict and statistic per reading, the test (and figure)."""
+    header = ["claim", *columns, "test"] + (["figure"] if figure else [])
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for claim, verdicts in by_claim:
+        cells = [claim.text, *(_cell(suite, verdict) for suite, verdict in verdicts), claim.test]
+        cells += [f"[{claim.figure}]({claim.figure})"] if figure else []
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
