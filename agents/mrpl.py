@@ -355,7 +355,7 @@ class MRPLAgent(Agent):
 
     ``variant`` is the method's variant object: ``agents.make`` hands it the one its method declares
     (``agents.catalogue``) and then sets the method's name, recipe and flags on the agent, so build
-    agents with ``agents.make``; the class never asks the registry or the catalogue about itself.
+    agents with ``agents.make``; the class never looks itself up by name.
     """
 
     variant_type: type = MRPLVariant
