@@ -1,5 +1,20 @@
-"""Shared test set-up: headless rendering (must be set before MuJoCo picks a GL backend)."""
+"""Shared test set-up: headless rendering (must be set before MuJoCo picks a GL backend), and the
+one smoke run that the README flow and the results gate both read."""
 
 import os
+from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(scope="session")
+def smoke_checkout(tmp_path_factory) -> Path:
+    """A scratch checkout after the README's smoke run (``tests/readme_commands.py``), made once per
+    session: the README flow reads it as a user's checkout and the results gate compares its
+    metrics (the runner's logs are the same for any backend and worker count, so one run serves
+    both)."""
+    from tests.readme_commands import smoke_checkout as make
+
+    return make(tmp_path_factory.mktemp("checkout"))

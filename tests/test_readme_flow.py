@@ -11,25 +11,11 @@ committed ``paper_figures/``), ``status``, ``render``, ``fields``, and the expli
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-
-
-def readme(folder: Path, command: str, timeout: float = 900) -> subprocess.CompletedProcess:
-    """One README command line (``python -m benchmark ...``) run in ``folder``."""
-    args = command.split()
-    assert args[:3] == ["python", "-m", "benchmark"], command
-    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(REPO))
-    return subprocess.run(
-        [sys.executable, *args[1:]], cwd=folder, env=env, capture_output=True, text=True, timeout=timeout
-    )
+from tests.readme_commands import REPO, readme
 
 
 def files(folder: Path) -> dict[str, bytes]:
@@ -37,15 +23,9 @@ def files(folder: Path) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def checkout(tmp_path_factory) -> Path:
-    """A scratch folder laid out like the checkout, after the README's smoke run."""
-    folder = tmp_path_factory.mktemp("checkout")
-    shutil.copytree(REPO / "results" / "reference", folder / "results" / "reference")
-    shutil.copytree(REPO / "paper_figures", folder / "paper_figures")
-    out = readme(folder, "python -m benchmark run --profile smoke")
-    assert out.returncode == 0, out.stderr[-3000:]
-    assert "cells complete in results/smoke" in out.stderr
-    return folder
+def checkout(smoke_checkout: Path) -> Path:
+    """A scratch folder laid out like the checkout, after the README's smoke run (tests/conftest.py)."""
+    return smoke_checkout
 
 
 def test_smoke_run_writes_results_smoke(checkout):

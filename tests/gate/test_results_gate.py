@@ -21,8 +21,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
@@ -83,32 +81,10 @@ def cell_metrics(results: Path) -> pd.DataFrame:
 
 
 @pytest.fixture(scope="module")
-def smoke_results(tmp_path_factory) -> Path:
-    results = tmp_path_factory.mktemp("gate") / "results"
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONHASHSEED": "0"}
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "benchmark",
-            "run",
-            "--profile",
-            "smoke",
-            "--backend",
-            "local",
-            "--workers",
-            "2",
-            "--results",
-            str(results),
-        ],
-        cwd=REPO,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
-    assert done.returncode == 0, f"smoke profile failed (exit {done.returncode}): {done.stderr[-3000:]}"
-    return results
+def smoke_results(smoke_checkout: Path) -> Path:
+    """The results folder of the session's one smoke run (``tests/conftest.py``: the README's
+    command, local backend, ``PYTHONHASHSEED=0``)."""
+    return smoke_checkout / "results"
 
 
 def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None:
