@@ -102,26 +102,23 @@ def _output_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_run_and_status(commands: argparse._SubParsersAction) -> None:
-    run = commands.add_parser(
-        "run",
-        help="run a profile's grid of cells (resumes, skips finished cells)",
-        epilog=_run_fields_epilog(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+def _running_parser(commands: argparse._SubParsersAction, name: str, text: str) -> argparse.ArgumentParser:
+    """A command that runs cells (``run``, ``reproduce``): the run options, the run fields listed below."""
+    parser = commands.add_parser(
+        name, help=text, epilog=_run_fields_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    _run_options(run)
+    _run_options(parser)
+    return parser
+
+
+def _add_run_and_status(commands: argparse._SubParsersAction) -> None:
+    _running_parser(commands, "run", "run a profile's grid of cells (resumes, skips finished cells)")
     status = commands.add_parser("status", help="cells done, running, failed and remaining")
     _grid_options(status, profile_default=None)
 
 
 def _add_reproduce(commands: argparse._SubParsersAction) -> None:
-    reproduce = commands.add_parser(
-        "reproduce",
-        help="run a profile, then the figures, tables and claims",
-        epilog=_run_fields_epilog(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    _run_options(reproduce)
+    reproduce = _running_parser(commands, "reproduce", "run a profile, then the figures, tables and claims")
     _output_options(reproduce)
 
 
