@@ -52,6 +52,8 @@ EXPECTED = [
     "encoder_info.csv",
     "claims.md",
     "verdicts.md",
+    "verdicts.csv",
+    "zero_trial.csv",
     "index.md",
 ]
 

@@ -35,7 +35,7 @@ CITED = re.compile(r"`((?:results|paper_figures)/[^`\s]*)`")
 def _without_blocks(text: str) -> tuple[str, str]:
     """(the README without its generated blocks, the blocks' text)."""
     blocks = []
-    for name in readme.BLOCKS:
+    for name in (*readme.BLOCKS, *readme.SIDE_BY_SIDE):
         begin, end = readme.markers(name)
         head, rest = text.split(begin, 1)
         block, tail = rest.split(end, 1)

@@ -16,6 +16,13 @@ def test_readme_blocks_are_the_generated_files(name: str) -> None:
     assert shown == generated, f"README's {name} block differs: run python -m benchmark.analysis.readme"
 
 
+@pytest.mark.parametrize("name", readme.SIDE_BY_SIDE)
+def test_readme_side_by_side_blocks_are_generated(name: str) -> None:
+    generated = readme.side_by_side_body(REPO / "paper_figures", name)
+    shown = readme.embedded((REPO / "README.md").read_text(encoding="utf-8"), name).strip()
+    assert shown == generated, f"README's {name} block differs: run python -m benchmark.analysis.readme"
+
+
 def test_embed_replaces_only_the_block(tmp_path: Path) -> None:
     doc = tmp_path / "README.md"
     doc.write_text(f"intro\n{readme.BEGIN}\nold\n{readme.END}\noutro\n", encoding="utf-8")

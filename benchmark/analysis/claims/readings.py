@@ -1,8 +1,11 @@
 """Every claim under every reading: of its suite's noise or grasp error, and of the paper's MRPL.
 
-A claim about ``sim`` is checked on each of ``SIM_READINGS`` (each model trained on its own suite), a
-claim about the pegs on each of ``PEG_READINGS`` (the same ``sim``-trained models); a claim about
-MRPL also with each of ``data.METHOD_READINGS`` standing for MRPL. A verdict that rests on fewer
+A claim about ``sim`` is checked on each of ``SIM_READINGS`` the results hold (each model trained on
+its own suite), a claim about the pegs on each of ``PEG_READINGS`` they hold (the same ``sim``-trained
+models); a claim about MRPL also with each of ``data.METHOD_READINGS`` standing for MRPL. A profile
+holds its own readings (the default ``sim`` and ``pegs14``, the studies ``sim-tasknoise`` and
+``pegs14-loosegrasp``, the authors' profile ``sim-authors``), so the reading columns of a report are
+those its results hold (``reading_columns``), each named by its suites. A verdict that rests on fewer
 seeds than the profile names, or on a training run the plateau rule flags, says so.
 """
 
@@ -13,7 +16,7 @@ import dataclasses
 import pandas as pd
 
 from agents import registry
-from benchmark.analysis import budgets, methods
+from benchmark.analysis import budgets, methods, sensitivity
 from benchmark.analysis.claims.data import CLAIMS, METHOD_READINGS
 from benchmark.analysis.claims.verdicts import (
     IN_SIMULATION,
@@ -27,8 +30,9 @@ from benchmark.analysis.claims.verdicts import (
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import display_name
 
-SIM_READINGS = ("sim", "sim-tasknoise")
-"""Suites that are readings of the paper's simulated suite: every sim claim is checked on each."""
+SIM_READINGS = tuple(sensitivity.READINGS)
+"""Suites that are readings of the paper's simulated suite (the text's, the noise fixed per task, the
+authors' task): every sim claim is checked on each the results hold."""
 PEG_READINGS = tuple(methods.PEG_READINGS)
 """Readings of the paper's pegs (the grasp error within the board's clearance, and +-1 mm / +-1 deg):
 every peg claim is checked on each, with the same sim-trained models."""
@@ -42,8 +46,35 @@ def uses_sim(claim: Claim) -> bool:
 
 
 def readings_of(claim: Claim) -> tuple[str, ...]:
-    """The suites a claim is checked on: the paper's reading first."""
+    """The suites that are readings of a claim's suite: the paper's reading first."""
     return SIM_READINGS if uses_sim(claim) else PEG_READINGS
+
+
+def held_readings(claim: Claim, present: set[str]) -> tuple[str, ...]:
+    """The readings of ``claim``'s suite that ``present`` holds, in ``readings_of``'s order; the paper's
+    reading alone (to be reported as not run) when it holds none."""
+    readings = readings_of(claim)
+    held = tuple(suite for suite in readings if suite in present)
+    return held or readings[:1]
+
+
+def suites_present(results: Results) -> set[str]:
+    """The suites with finished adaptation rows in ``results``."""
+    return set(results.trials["suite"]) if not results.trials.empty else set()
+
+
+def reading_columns(by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]]) -> list[str]:
+    """One label per reading slot of ``evaluate_readings``' output: the suites that fill it, e.g.
+    '`sim` / `pegs14`' (slot 0 holds each claim's first reading the results hold)."""
+    width = max((len(verdicts) for _, verdicts in by_claim), default=0)
+    labels = []
+    for slot in range(width):
+        suites: list[str] = []
+        for _, verdicts in by_claim:
+            if slot < len(verdicts) and verdicts[slot][0] not in suites:
+                suites.append(verdicts[slot][0])
+        labels.append(" / ".join(f"`{suite}`" for suite in suites))
+    return labels
 
 
 def _swap(results: Results, column: str, base: str, other: str) -> Results:
@@ -138,29 +169,38 @@ def qualified(verdict: Verdict, claim: Claim, suite: str, plateau: pd.DataFrame,
 def evaluate_readings(
     results: Results, claims: tuple[Claim, ...], plateau: pd.DataFrame | None = None
 ) -> list[tuple[Claim, list[tuple[str, Verdict]]]]:
-    """Per claim, its verdict on each reading of its suite (``not run`` where the results hold none),
-    in simulation's words for a claim on the paper's real robot, flagged where it rests on fewer seeds
-    than the profile names or on a training run off its plateau (``plateau``: the plateau rule's table
-    of the results as trained, when ``results`` stand one method's rows in for another's)."""
-    present = set(results.trials["suite"]) if not results.trials.empty else set()
+    """Per claim, its verdict on each reading of its suite the results hold (the paper's reading, ``not
+    run``, where they hold none), in simulation's words for a claim on the paper's real robot, flagged
+    where it rests on fewer seeds than the profile names or on a training run off its plateau
+    (``plateau``: the plateau rule's table of the results as trained, when ``results`` stand one
+    method's rows in for another's)."""
+    present = suites_present(results)
     if plateau is None:
         plateau = budgets.verdicts(budgets.curves(results))
     expected = results.profile_seeds()
     out = []
     for claim in claims:
-        readings = readings_of(claim)
+        base = readings_of(claim)[0]
         verdicts = []
-        for suite in readings:
+        for suite in held_readings(claim, present):
             if suite not in present:
                 verdicts.append((suite, Verdict(NOT_RUN, f"no finished `{suite}` cells in these results")))
                 continue
-            verdict = evaluate(as_reading(results, suite, readings[0]), (claim,))[0][1]
+            verdict = evaluate(as_reading(results, suite, base), (claim,))[0][1]
             verdicts.append((suite, qualified(verdict, claim, suite, plateau, expected)))
         out.append((claim, verdicts))
     return out
 
 
 def counts(by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]], slot: int) -> str:
-    """'3 holds, 5 refuted, 4 inconclusive' over the claims' verdicts on reading ``slot`` (0: the paper's)."""
+    """'3 holds, 5 refuted, 4 inconclusive' over the claims' verdicts on reading ``slot`` (0: each
+    claim's first reading the results hold)."""
     statuses = [verdicts[slot][1].status for _, verdicts in by_claim if slot < len(verdicts)]
     return ", ".join(f"{statuses.count(v)} {v}" for v in VERDICTS if statuses.count(v))
+
+
+def counts_by_column(by_claim: list[tuple[Claim, list[tuple[str, Verdict]]]]) -> str:
+    """'on `sim` / `pegs14`: 3 holds, ...; on `sim-tasknoise`: ...', one clause per reading column."""
+    return "; ".join(
+        f"on {label}: {counts(by_claim, slot)}" for slot, label in enumerate(reading_columns(by_claim))
+    )

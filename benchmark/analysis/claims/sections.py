@@ -10,6 +10,7 @@ from benchmark.analysis.claims.readings import (
     about_mrpl,
     as_method_reading,
     evaluate_readings,
+    suites_present,
     uses_sim,
 )
 from benchmark.analysis.claims.selectors import at_trial, zero_trial_difference
@@ -56,8 +57,10 @@ def method_readings(results: Results) -> list[str]:
         ]
         for m in METHOD_READINGS
     }
-    noise = list(SIM_READINGS)
+    noise = [r for r in SIM_READINGS if r in suites_present(results)] or list(SIM_READINGS[:1])
+    first = noise[0]
     columns = [(m, r) for r in noise for m in METHOD_READINGS]
+    not_run = Verdict(NOT_RUN, "no finished cells of this reading in these results")
     lines = [
         "## The paper's MRPL under both readings of the method",
         "",
@@ -66,9 +69,9 @@ def method_readings(results: Results) -> list[str]:
         "pi_H at the demonstration's goal, HE-DG's aim, and adds the same residual policy (`mrpl-demo-aim`, "
         "the same trained model). Each claim about MRPL is checked with each standing for MRPL (in the "
         "statistics, 'MRPL' is then the reading of the column); the last column says which reading the "
-        "`sim` verdict needs. " + " ".join(f"`{m}`: {text}." for m, text in METHOD_READINGS.items()),
+        f"`{first}` verdict needs. " + " ".join(f"`{m}`: {text}." for m, text in METHOD_READINGS.items()),
         "",
-        "| claim | " + "".join(f"`{m}` on `{r}` | " for m, r in columns) + "the `sim` verdict needs |",
+        "| claim | " + "".join(f"`{m}` on `{r}` | " for m, r in columns) + f"the `{first}` verdict needs |",
         "|---|" + "---|" * len(columns) + "---|",
     ]
     for index, claim in enumerate(claims):
@@ -77,10 +80,10 @@ def method_readings(results: Results) -> list[str]:
             if not uses_sim(claim):
                 cells.append("n/a (a claim on the pegs: see above) | ")
                 continue
-            verdict = by_method[method][index][reading]
+            verdict = by_method[method][index].get(reading, not_run)
             cells.append(f"**{verdict.status}**: {verdict.statistic} | ")
         if uses_sim(claim):
-            text, code = (by_method[m][index]["sim"] for m in METHOD_READINGS)
+            text, code = (by_method[m][index].get(first, not_run) for m in METHOD_READINGS)
             needs = _needs(text, code)
         else:
             needs = "n/a (checked on the pegs above)"
@@ -105,13 +108,59 @@ def brackets(results: Results) -> list[str]:
     return lines
 
 
-def _zero_trial_cell(results: Results, suite: str, method: str) -> str:
+def zero_trial(results: Results, suite: str, method: str) -> tuple[stats.Interval, int] | None:
+    """``method``'s zero-trial success on ``suite``: its t-interval over seeds and the seed count (None
+    without enough data)."""
     try:
         matrix = at_trial(results, suite, method, "first", metric="success")
     except NotEnoughData:
+        return None
+    return stats.mean_interval(matrix.values, bounds=(0.0, 1.0)), matrix.n_seeds
+
+
+def _zero_trial_cell(results: Results, suite: str, method: str) -> str:
+    found = zero_trial(results, suite, method)
+    if found is None:
         return NO_DATA
-    interval = stats.mean_interval(matrix.values, bounds=(0.0, 1.0))
-    return f"{interval.format(percent=True)} ({matrix.n_seeds} seeds)"
+    interval, seeds = found
+    return f"{interval.format(percent=True)} ({seeds} seeds)"
+
+
+ZERO_TRIAL_COLUMNS = ("suite", "reward", "role", "method", "display_name", "success", "low", "high", "seeds")
+"""The columns of ``zero_trial.csv`` (success and bounds as fractions; ``reward``: the reading(s) the
+suite's cells ran, ``+``-joined)."""
+
+
+def suite_reward(results: Results, suite: str) -> str:
+    """The reward reading(s) ``suite``'s cells ran ('estimated', or 'estimated+true-distance' when mixed)."""
+    return "+".join(results.rewards([suite]))
+
+
+def zero_trial_rows(results: Results) -> list[dict[str, object]]:
+    """``zero_trial.csv``: the by-role section's zero-trial success of every method on every reading of
+    ``sim``, with its seed-level interval, for the README's side-by-side of two profiles."""
+    rows: list[dict[str, object]] = []
+    for suite in SIM_READINGS:
+        for role, methods in roles.by_role(roles.on_suite(results, suite)):
+            for method in methods:
+                found = zero_trial(results, suite, method)
+                if found is None:
+                    continue
+                interval, seeds = found
+                rows.append(
+                    {
+                        "suite": suite,
+                        "reward": suite_reward(results, suite),
+                        "role": role,
+                        "method": method,
+                        "display_name": display_name(method),
+                        "success": interval.point,
+                        "low": interval.low,
+                        "high": interval.high,
+                        "seeds": seeds,
+                    }
+                )
+    return rows
 
 
 def _against_cell(results: Results, suite: str, method: str, reference: str) -> str:
@@ -187,7 +236,8 @@ def verdict_table(
     header = ["claim", *columns, "test"] + (["figure"] if figure else [])
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for claim, verdicts in by_claim:
-        cells = [claim.text, *(_cell(suite, verdict) for suite, verdict in verdicts), claim.test]
+        shown = [_cell(suite, verdict) for suite, verdict in verdicts]
+        cells = [claim.text, *shown, *["-"] * (len(columns) - len(shown)), claim.test]
         cells += [f"[{claim.figure}]({claim.figure})"] if figure else []
         lines.append("| " + " | ".join(cells) + " |")
     return lines

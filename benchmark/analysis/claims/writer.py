@@ -1,26 +1,31 @@
 """The claims report: ``claims.md`` (every claim's verdict and statistic on each reading, its test and
-figure, and the sections beside it) and ``verdicts.md`` (the counts and one line per claim, for the
-README)."""
+figure, and the sections beside it), ``verdicts.md`` (the counts and one line per claim, for the
+README), and the same verdicts and every method's zero-trial success as CSV (``verdicts.csv``,
+``zero_trial.csv``) for the README's side-by-side of two profiles."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
+
 from benchmark.analysis import gains
 from benchmark.analysis.claims import sections
 from benchmark.analysis.claims.data import CLAIMS, EXTENSION_CLAIMS
-from benchmark.analysis.claims.readings import counts, evaluate_readings
+from benchmark.analysis.claims.readings import counts_by_column, evaluate_readings, reading_columns
 from benchmark.analysis.claims.verdicts import NO_DATA, NOT_REPRODUCED, NOT_RUN, REPRODUCED, Claim, Verdict
 from benchmark.analysis.frames import Results
 
 ByClaim = list[tuple[Claim, list[tuple[str, Verdict]]]]
+VERDICT_COLUMNS = ("claim", "text", "suite", "reward", "verdict", "flags")
+"""The columns of ``verdicts.csv`` (``reward``: the reading(s) the suite's cells ran)."""
 
 
 def summary(results: Results, by_claim: ByClaim) -> list[str]:
     """The counts of each verdict and one line per claim (``verdicts.md``, embedded in the README)."""
+    columns = reading_columns(by_claim)
     lines = [
-        f"Verdicts on the paper's readings (`sim`, `pegs14`): {counts(by_claim, 0)}; on the other readings "
-        f"(`sim-tasknoise`, `pegs14-loosegrasp`): {counts(by_claim, 1)} (of {len(by_claim)} claims; "
+        f"Verdicts {counts_by_column(by_claim)} (of {len(by_claim)} claims; "
         "holds: the 95 % interval supports the claim, refuted: it excludes it, inconclusive: neither; a "
         "claim the paper makes on its real robot, judged on simulated pegs, is reproduced or not reproduced "
         "in simulation instead; the unit of every interval is the trained model: a t-interval over seed "
@@ -28,16 +33,34 @@ def summary(results: Results, by_claim: ByClaim) -> list[str]:
         "profile names or on a training run the plateau rule flags says so in brackets; statistics and tests "
         f"in `claims.md`). {results.reward_caption()}",
         "",
-        "| claim | paper's reading | other reading |",
-        "|---|---|---|",
+        "| claim | " + " | ".join(columns) + " |",
+        "|---|" + "---|" * len(columns),
     ]
     for claim, verdicts in by_claim:
-        cells = " | ".join(
+        cells = [
             f"`{suite}`: {verdict.status}" + (f" ({'; '.join(verdict.flags)})" if verdict.flags else "")
             for suite, verdict in verdicts
-        )
-        lines.append(f"| {claim.text} | {cells} |")
+        ]
+        cells += ["-"] * (len(columns) - len(cells))
+        lines.append(f"| {claim.text} | {' | '.join(cells)} |")
     return lines
+
+
+def rows(results: Results, by_claim: ByClaim) -> list[dict[str, str]]:
+    """``verdicts.csv``: one row per claim and reading (its position, text, suite, verdict, flags), what
+    the README's side-by-side of two profiles reads (``benchmark.analysis.side_by_side``)."""
+    return [
+        {
+            "claim": str(index),
+            "text": claim.text,
+            "suite": suite,
+            "reward": sections.suite_reward(results, suite),
+            "verdict": verdict.status,
+            "flags": "; ".join(verdict.flags),
+        }
+        for index, (claim, verdicts) in enumerate(by_claim)
+        for suite, verdict in verdicts
+    ]
 
 
 def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]], Path]:
@@ -53,6 +76,11 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
     (out_dir / "verdicts.md").write_text(
         "\n".join(head + summary(results, by_claim)) + "\n", encoding="utf-8"
     )
+    pd.DataFrame(rows(results, by_claim), columns=VERDICT_COLUMNS).to_csv(
+        out_dir / "verdicts.csv", index=False
+    )
+    zero = pd.DataFrame(sections.zero_trial_rows(results), columns=sections.ZERO_TRIAL_COLUMNS)
+    zero.to_csv(out_dir / "zero_trial.csv", index=False, float_format="%.6g")
     return [(claim, verdicts[0][1]) for claim, verdicts in by_claim], path
 
 
@@ -76,17 +104,17 @@ def _intro(results: Results, by_claim: ByClaim) -> list[str]:
         "its start), says so in brackets in its line. `pegs14` is a simulated version of the paper's "
         f"real-world pegs. {results.reward_caption()}",
         "",
-        f"Counts on the paper's readings (`sim`, `pegs14`): {counts(by_claim, 0)}. On the other readings "
-        f"(`sim-tasknoise`, `pegs14-loosegrasp`): {counts(by_claim, 1)}.",
+        f"Counts {counts_by_column(by_claim)}.",
         "",
-        "Each claim about `sim` is also checked under the other reading of the paper's state noise "
-        "(`sim-tasknoise`: the noise drawn once per task; each model trained on its own suite), see "
-        "[sensitivity.md](sensitivity.md); each claim about the pegs under both grasp errors (`pegs14`: "
-        "within the clearance of the board the peg is picked from; `pegs14-loosegrasp`: +-1 mm and "
-        "+-1 deg for every peg), with the same `sim`-trained models.",
+        "Each claim about `sim` is checked on every reading of the paper's simulated task these results "
+        "hold (`sim`: the paper's text, noise drawn at every reset; `sim-tasknoise`: the noise drawn once "
+        "per task; `sim-authors`: the authors' code's task, with its true-distance reward; each model "
+        "trained on its own suite), see [sensitivity.md](sensitivity.md); each claim about the pegs under "
+        "each grasp error they hold (`pegs14`: within the clearance of the board the peg is picked from; "
+        "`pegs14-loosegrasp`: +-1 mm and +-1 deg for every peg), with the same `sim`-trained models.",
         "",
         *sections.verdict_table(
-            ["verdict on the paper's reading", "verdict on the other reading"], by_claim, True
+            [f"verdict on {label}" for label in reading_columns(by_claim)], by_claim, True
         ),
     ]
 
@@ -111,9 +139,11 @@ def _body(results: Results, extension: ByClaim) -> list[str]:
         "",
         "## Claims about our extension (not the paper's)",
         "",
-        f"Counts on `sim`: {counts(extension, 0)}; on `sim-tasknoise`: {counts(extension, 1)}.",
+        f"Counts {counts_by_column(extension)}.",
         "",
-        *sections.verdict_table(["verdict on `sim`", "verdict on `sim-tasknoise`"], extension, False),
+        *sections.verdict_table(
+            [f"verdict on {label}" for label in reading_columns(extension)], extension, False
+        ),
         "",
         *sections.by_role(results),
     ]
