@@ -180,12 +180,10 @@ def _describe(spec: CellSpec, now: float) -> tuple[str, str]:
     state = store.inspect_cell(spec.folder)
     info = store.read_progress(Path(spec.profile_dir), spec.cell)
     if state.state == "done":
-        detail = ""
-        try:
-            wall = json.loads((spec.folder / store.MANIFEST).read_text())["wall_s"]
-            detail = f"took {format_duration(wall)}"
-        except (OSError, ValueError, KeyError, TypeError):
-            pass
+        wall, resumed = cell_time(spec.folder)
+        detail = "" if wall is None else f"took {format_duration(wall)}"
+        if resumed is not None:
+            detail += f" (its last run, resumed from iteration {resumed})"
         return "done", detail
     if info and info.get("state") == "running" and alive(info):
         detail = f"{info.get('phase', '')} elapsed {format_duration(now - info.get('started', now))}"
@@ -211,9 +209,34 @@ def _describe(spec: CellSpec, now: float) -> tuple[str, str]:
     return "remaining", detail
 
 
+def cell_time(folder: Path) -> tuple[float | None, int | None]:
+    """A finished cell's wall time from its manifest (None when unreadable) and the iteration its last
+    run resumed from (None when it ran from the start): a resumed cell's time is its last run's only."""
+    try:
+        manifest = json.loads((Path(folder) / store.MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None, None
+    wall = manifest.get("wall_s") if isinstance(manifest, dict) else None
+    resumed = manifest.get("resumed_from_iteration") if isinstance(manifest, dict) else None
+    wall = float(wall) if isinstance(wall, (int, float)) else None
+    return wall, resumed if isinstance(resumed, int) else None
+
+
+def summed_time(specs: Sequence[CellSpec]) -> str:
+    """'summed cell time 2:31:07 over 9 finished cells (2 resumed: their last runs only)', or ''."""
+    walls = [cell_time(spec.folder) for spec in specs if store.inspect_cell(spec.folder).state == "done"]
+    known = [wall for wall, _ in walls if wall is not None]
+    if not known:
+        return ""
+    resumed = sum(r is not None for _, r in walls)
+    note = f" ({resumed} resumed: their last runs only)" if resumed else ""
+    return f"summed cell time {format_duration(sum(known))} over {len(known)} finished cells{note}"
+
+
 def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None = None) -> int:
     """``status``: one line per cell of the grid (done and how long it took, running and for how
-    long, failed and why, remaining), then the counts; returns the exit status (0)."""
+    long, failed and why, remaining), then the counts and the finished cells' summed time (what the
+    grid costs a machine, whatever ran in parallel); returns the exit status (0)."""
     stream = stream or sys.stdout
     counts = {"done": 0, "running": 0, "failed": 0, "remaining": 0}
     now = time.time()
@@ -224,4 +247,7 @@ def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None =
     print(
         ", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells in {where}", file=stream
     )
+    total = summed_time(specs)
+    if total:
+        print(total, file=stream)
     return 0

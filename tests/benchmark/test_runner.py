@@ -234,6 +234,16 @@ def test_status_reports_done_and_remaining(finished, capsys):
     out = capsys.readouterr().out
     assert "done      sim/mrpl/seed=0  took 0:" in out and "remaining sim/he-dg/seed=0" in out
     assert "4 done, 0 running, 0 failed, 2 remaining of 6 cells" in out
+    # the finished cells' summed time, from their manifests (what the grid cost, whatever ran in parallel)
+    from benchmark.runner.display import format_duration
+
+    done = [
+        root / "smoke" / suite / method / "seed=0"
+        for suite in ("sim", "pegs14")
+        for method in ("mrpl", "he-ng")
+    ]
+    walls = [json.loads((cell / "manifest.json").read_text())["wall_s"] for cell in done]
+    assert f"summed cell time {format_duration(sum(walls))} over 4 finished cells\n" in out
 
 
 def test_run_help_lists_every_run_field(capsys):
