@@ -235,8 +235,8 @@ def summed_time(specs: Sequence[CellSpec]) -> str:
 
 def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None = None) -> int:
     """``status``: one line per cell of the grid (done and how long it took, running and for how
-    long, failed and why, remaining), then the counts and the finished cells' summed time (what the
-    grid costs a machine, whatever ran in parallel); returns the exit status (0)."""
+    long, failed and why, remaining), the finished cells' summed time (what the grid costs a machine,
+    whatever ran in parallel), then the counts; returns the exit status (0)."""
     stream = stream or sys.stdout
     counts = {"done": 0, "running": 0, "failed": 0, "remaining": 0}
     now = time.time()
@@ -244,10 +244,10 @@ def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None =
         kind, detail = describe_cell(spec, now)
         counts[kind] += 1
         print(f"{kind:9s} {spec.cell}  {detail}".rstrip(), file=stream)
-    print(
-        ", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells in {where}", file=stream
-    )
     total = summed_time(specs)
     if total:
         print(total, file=stream)
+    print(  # last, as the summary
+        ", ".join(f"{n} {k}" for k, n in counts.items()) + f" of {len(specs)} cells in {where}", file=stream
+    )
     return 0
