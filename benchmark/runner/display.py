@@ -222,9 +222,9 @@ def cell_time(folder: Path) -> tuple[float | None, int | None]:
     return wall, resumed if isinstance(resumed, int) else None
 
 
-def summed_time(specs: Sequence[CellSpec]) -> str:
-    """'summed cell time 2:31:07 over 9 finished cells (2 resumed: their last runs only)', or ''."""
-    walls = [cell_time(spec.folder) for spec in specs if store.inspect_cell(spec.folder).state == "done"]
+def summed_time(walls: Sequence[tuple[float | None, int | None]]) -> str:
+    """'summed cell time 2:31:07 over 9 finished cells (2 resumed: their last runs only)' from the
+    finished cells' ``cell_time``, or '' when none has a readable time."""
     known = [wall for wall, _ in walls if wall is not None]
     if not known:
         return ""
@@ -240,11 +240,14 @@ def print_status(specs: Sequence[CellSpec], where: Path, stream: TextIO | None =
     stream = stream or sys.stdout
     counts = {"done": 0, "running": 0, "failed": 0, "remaining": 0}
     now = time.time()
+    walls = []
     for spec in specs:
         kind, detail = describe_cell(spec, now)
         counts[kind] += 1
+        if kind == "done":
+            walls.append(cell_time(spec.folder))
         print(f"{kind:9s} {spec.cell}  {detail}".rstrip(), file=stream)
-    total = summed_time(specs)
+    total = summed_time(walls)
     if total:
         print(total, file=stream)
     print(  # last, as the summary
