@@ -65,7 +65,7 @@ def _missing(side: Side, name: str) -> str:
     return f"not shipped (no {side.shown}/{name})"
 
 
-def _verdict_cells(frame: pd.DataFrame | None, side: Side) -> dict[str, str]:
+def _verdict_cells(frame: pd.DataFrame | None) -> dict[str, str]:
     """Claim text -> that side's verdicts, one per reading it holds ("`sim`: refuted")."""
     if frame is None:
         return {}
@@ -83,7 +83,7 @@ def verdicts(figures: Path) -> list[str]:
     for frame in frames:
         if frame is not None:
             claims += [c for c in dict.fromkeys(frame["text"]) if c not in claims]
-    cells = [_verdict_cells(frame, side) for frame, side in zip(frames, sides, strict=True)]
+    cells = [_verdict_cells(frame) for frame in frames]
     lines = [
         "| claim | " + " | ".join(s.label(f) for s, f in zip(sides, frames, strict=True)) + " |",
         "|---|" + "---|" * len(sides),
@@ -115,9 +115,7 @@ def zero_trial(figures: Path) -> list[str]:
         if frame is None:
             continue
         for row in frame[frame["suite"] == side.sim_suite].itertuples(index=False):
-            role, name, cells = rows.setdefault(
-                row.method, (row.role, row.display_name, ["not run"] * len(sides))
-            )
+            _, _, cells = rows.setdefault(row.method, (row.role, row.display_name, ["not run"] * len(sides)))
             cells[index] = _percent(row)
     for index, (frame, side) in enumerate(zip(frames, sides, strict=True)):
         if frame is None:
