@@ -243,7 +243,8 @@ def test_status_reports_done_and_remaining(finished, capsys):
         for method in ("mrpl", "he-ng")
     ]
     walls = [json.loads((cell / "manifest.json").read_text())["wall_s"] for cell in done]
-    assert out.splitlines()[-2] == f"summed cell time {format_duration(sum(walls))} over 4 finished cells"
+    summed = out.splitlines()[-2]  # "(n resumed: ...)" follows when an earlier test resumed a cell
+    assert summed.startswith(f"summed cell time {format_duration(sum(walls))} over 4 finished cells"), summed
 
 
 def test_run_help_lists_every_run_field(capsys):
