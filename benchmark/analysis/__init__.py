@@ -11,9 +11,10 @@ it writes into the output folder:
 - ``sensitivity.{csv,md,png,pdf}``, ``sensitivity_by_trial.csv`` and ``gains.csv`` (zero-trial
   success under each noise reading; every learned method's gain over its own iteration 0);
 - ``claims.md`` (each claim of the paper: verdict, statistic, test, figure), ``verdicts.md`` (the
-  count of each verdict and one line per claim, embedded in the README), ``verdicts.csv`` and
-  ``zero_trial.csv`` (the verdicts per reading and every method's zero-trial success with its
-  seed-level interval, which the README's side-by-side of two profiles reads) and ``index.md``
+  count of each verdict and one line per claim, embedded in the README), ``verdicts.csv``,
+  ``zero_trial.csv`` and ``zero_trial_against.csv`` (the verdicts per reading, every method's
+  zero-trial success with its seed-level interval and its difference from each baseline, which the
+  README's side-by-side of two profiles reads) and ``index.md``
   (every figure with its caption, and Table I).
 
 Modules: ``frames`` (store -> tidy frames, the reward reading of each cell), ``stats`` (t-intervals
@@ -61,7 +62,9 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
         + sensitivity_paths
         + budget_paths
         + encoder_paths
-        + [claims_path, out_dir / "verdicts.md", out_dir / "verdicts.csv", out_dir / "zero_trial.csv", index]
+        + [claims_path]
+        + [out_dir / name for name in claims.WRITTEN if out_dir / name != claims_path]
+        + [index]
     )
     return paths
 

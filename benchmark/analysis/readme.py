@@ -18,7 +18,7 @@ from benchmark.store import write_atomic
 
 BLOCKS: tuple[str, ...] = ("verdicts", "table1", "sensitivity", "budgets")
 """The generated files the README embeds, by stem (``paper_figures/<stem>.md``)."""
-SIDE_BY_SIDE: tuple[str, ...] = ("side-by-side-verdicts", "side-by-side-zero-trial")
+SIDE_BY_SIDE: tuple[str, ...] = ("side-by-side-verdicts", "side-by-side-zero-trial", "side-by-side-findings")
 """The blocks generated from two figures folders (``paper_figures`` and ``paper_figures/authors``) by
 ``benchmark.analysis.side_by_side`` (its ``BLOCKS``), not copied from one file."""
 BEGIN, END = "<!-- table1:begin -->", "<!-- table1:end -->"

@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from benchmark.analysis.claims.sections import ROLE_WORDS
+from benchmark.analysis.methods import display_name
 
 ROLE_ORDER = tuple(ROLE_WORDS)
 """Rows of the zero-trial table by role, in the order the claims report lists them."""
@@ -137,5 +138,121 @@ def zero_trial(figures: Path) -> list[str]:
     return lines
 
 
-BLOCKS = {"side-by-side-verdicts": verdicts, "side-by-side-zero-trial": zero_trial}
+def _points(value: float) -> str:
+    """A difference in percentage points, signed ('+14', '-3')."""
+    return f"{100 * value:+.0f}"
+
+
+def _difference(row) -> str:
+    """'+14 [+6, +23] (above)': a difference of zero-trial success with its interval and reading."""
+    return f"{_points(row.difference)} [{_points(row.low)}, {_points(row.high)}] ({row.reading})"
+
+
+def _gain(row) -> str:
+    """'MRPL -14 [-33, +5]'; a gain on too few seeds for an interval says so."""
+    name, gain = display_name(row.method), _points(row.gain)
+    if pd.isna(row.gain_low):
+        return f"{name} {gain} (no interval: {row.n_seeds} seed)"
+    return f"{name} {gain} [{_points(row.gain_low)}, {_points(row.gain_high)}]"
+
+
+FINDINGS_METHODS = ("mrpl", "mrpl-demogoal")
+"""The learned methods whose zero-trial success the verdict table sets against each baseline: the
+paper's MRPL and our extension that fuses one demonstration without simulator knowledge."""
+PROBE = "he-probe"
+"""The probe that learns nothing and reads the goal off the reward where the reward carries it."""
+FINDINGS_FILES = ("zero_trial.csv", "zero_trial_against.csv", "gains.csv")
+"""What the verdict table reads of each side's figures folder, in the order it reads them."""
+FINDINGS_ROWS = {
+    "learn": "Learned methods that gain over their own start (eval success, iteration 0 to the last two "
+    "evaluations, in points; the interval over seeds lies above 0)",
+    "flat": "Learned methods with no gain shown (the interval reaches 0 or below)",
+    "probe": "HE-Probe (learns nothing: four probing steps, then the goal solved from the rewards), "
+    "zero-trial success",
+    "real": "The best three at zero trial that a real robot could run",
+    "bracket": "What simulator knowledge reaches: the best three privileged brackets at zero trial",
+}
+"""The verdict table's questions, by key; each method of ``FINDINGS_METHODS`` gets its row after "flat"."""
+METHOD_NOTES = {"mrpl": " (the paper's)", "mrpl-demogoal": " (our extension, no simulator knowledge)"}
+
+
+def _method_question(method: str) -> str:
+    return f"{display_name(method)}{METHOD_NOTES.get(method, '')} at zero trial minus each baseline (points)"
+
+
+def _gain_cells(gains: pd.DataFrame) -> dict[str, str]:
+    """'learn' and 'flat': the learned methods whose gain interval lies above 0, and the others."""
+    gains = gains.copy()
+    for column in ("gain", "gain_low", "gain_high"):
+        gains[column] = pd.to_numeric(gains[column], errors="coerce")
+    gains = gains[gains["gain"].notna()]
+    rising = gains["gain_low"] > 0
+    return {
+        key: ", ".join(_gain(r) for r in gains[keep].itertuples(index=False)) or "none"
+        for key, keep in (("learn", rising), ("flat", ~rising))
+    }
+
+
+def _against_cell(against: pd.DataFrame, method: str) -> str:
+    """'Random search: +25 [+17, +34] (above); HE-DG: ...': ``method`` minus each baseline."""
+    rows = against[against["method"] == method].itertuples(index=False)
+    return "; ".join(f"{display_name(r.reference)}: {_difference(r)}" for r in rows) or "not run"
+
+
+def _probe_cell(zero: pd.DataFrame, against: pd.DataFrame) -> str:
+    probe = zero[zero["method"] == PROBE]
+    if probe.empty:
+        return "not run"
+    versus = against[(against["method"] == PROBE) & (against["reference"] == "random-search")]
+    return _percent(next(probe.itertuples(index=False))) + "".join(
+        f"; minus random search {_difference(r)}" for r in versus.itertuples(index=False)
+    )
+
+
+def _best(zero: pd.DataFrame, privileged: bool) -> str:
+    """The three highest zero-trial successes among the brackets (``privileged``) or the others."""
+    shown = zero[(zero["role"] == "bracket") == privileged]
+    shown = shown.sort_values("success", ascending=False, kind="stable").head(3)
+    return ", ".join(f"{r.display_name} {_percent(r)}" for r in shown.itertuples(index=False)) or "not run"
+
+
+def _findings_cells(side: Side, methods: tuple[str, ...]) -> dict[str, str]:
+    """One side's answers to ``findings``' questions, each drawn from its figures folder's CSVs."""
+    frames = [side.read(name) for name in FINDINGS_FILES]
+    for name, frame in zip(FINDINGS_FILES, frames, strict=True):
+        if frame is None:
+            return dict.fromkeys([*FINDINGS_ROWS, *methods], _missing(side, name))
+    zero, against, gains = (frame[frame["suite"] == side.sim_suite] for frame in frames)
+    return {
+        **_gain_cells(gains),
+        **{method: _against_cell(against, method) for method in methods},
+        "probe": _probe_cell(zero, against),
+        "real": _best(zero, privileged=False),
+        "bracket": _best(zero, privileged=True),
+    }
+
+
+def findings(figures: Path, methods: tuple[str, ...] = FINDINGS_METHODS) -> list[str]:
+    """The README's verdict table: on each side, which methods learn at all, where ``methods`` (MRPL
+    and our extension) stand against random search, HE-DG and the spiral, what the probe shows and
+    what the privileged brackets reach, every number from that side's figures folder."""
+    sides = list(compared(figures))
+    answers = [_findings_cells(side, methods) for side in sides]
+    questions = list(FINDINGS_ROWS.items())
+    at = [key for key, _ in questions].index("flat") + 1
+    questions[at:at] = [(method, _method_question(method)) for method in methods]
+    lines = [
+        "| question | " + " | ".join(f"{s.name}: `{s.sim_suite}`" for s in sides) + " |",
+        "|---|" + "---|" * len(sides),
+    ]
+    for key, question in questions:
+        lines.append(f"| {question} | " + " | ".join(a[key] for a in answers) + " |")
+    return lines
+
+
+BLOCKS = {
+    "side-by-side-verdicts": verdicts,
+    "side-by-side-zero-trial": zero_trial,
+    "side-by-side-findings": findings,
+}
 """The README blocks this module generates, by marker name."""

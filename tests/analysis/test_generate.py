@@ -54,6 +54,7 @@ EXPECTED = [
     "verdicts.md",
     "verdicts.csv",
     "zero_trial.csv",
+    "zero_trial_against.csv",
     "index.md",
 ]
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from benchmark.analysis import claims, load_results, side_by_side
+from benchmark.analysis import claims, load_results, sensitivity, side_by_side
 
 AUTHORS_GRID = ["--suites", "sim-authors", "--methods", "he-dg", "random-search", "--seeds", "0", "1", "2"]
 
@@ -22,10 +22,12 @@ def figures(smoke_store, grid_runner, tmp_path_factory) -> Path:
     """``<tmp>/figures`` (the smoke store's claims CSVs) with ``authors/`` (the sim-authors run's)."""
     out = tmp_path_factory.mktemp("side_by_side") / "figures"
     claims.write(load_results(smoke_store), out)
+    sensitivity.write(load_results(smoke_store), out)
     authors_results = tmp_path_factory.mktemp("authors") / "results"
     done = grid_runner(authors_results, AUTHORS_GRID)
     assert done.returncode == 0, done.stderr[-2000:]
     claims.write(load_results(authors_results), out / side_by_side.AUTHORS_FOLDER)
+    sensitivity.write(load_results(authors_results), out / side_by_side.AUTHORS_FOLDER)
     return out
 
 
@@ -53,13 +55,48 @@ def test_verdicts_name_each_sides_reading(figures: Path) -> None:
     assert len(lines) - 2 == len(pd.read_csv(figures / "verdicts.csv")["claim"].unique())
 
 
+def _findings(figures: Path, methods: tuple[str, ...]) -> dict[str, list[str]]:
+    """The verdict table's rows by question, each its cells (one per side)."""
+    rows = {}
+    for line in side_by_side.findings(figures, methods)[2:]:
+        question, *cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[question] = cells
+    return rows
+
+
+def test_the_verdict_table_reads_each_sides_differences(figures: Path) -> None:
+    # The smoke store's learned methods with enough seeds stand for MRPL: MAML (3 seeds)
+    rows = _findings(figures, ("maml",))
+    assert len(rows) == len(side_by_side.FINDINGS_ROWS) + 1
+    against = pd.read_csv(figures / "zero_trial_against.csv")
+    maml = against[(against["suite"] == "sim") & (against["method"] == "maml")]
+    assert set(maml["reference"]) >= {"random-search", "he-dg"}
+    question = next(q for q in rows if q.startswith("MAML"))
+    text, authors = rows[question]
+    for row in maml.itertuples(index=False):
+        low, high = f"{100 * row.low:+.0f}", f"{100 * row.high:+.0f}"
+        assert f"{100 * row.difference:+.0f} [{low}, {high}] ({row.reading})" in text
+    assert authors == "not run"  # the authors' stand-in ran two baselines, no learned method
+    # The best a real robot could run on each side is that side's top zero-trial row
+    best = rows[side_by_side.FINDINGS_ROWS["real"]]
+    for cell, folder in zip(best, (figures, figures / "authors"), strict=True):
+        table = pd.read_csv(folder / "zero_trial.csv")
+        table = table[(table["role"] != "bracket") & table["suite"].isin(["sim", "sim-authors"])]
+        top = table.sort_values("success", ascending=False, kind="stable").iloc[0]
+        assert cell.startswith(f"{top.display_name} {100 * top.success:.0f} %")
+
+
 def test_a_missing_authors_folder_says_so(figures: Path, tmp_path: Path) -> None:
     alone = tmp_path / "figures"
     alone.mkdir()
-    for name in ("verdicts.csv", "zero_trial.csv"):
+    for name in ("verdicts.csv", "zero_trial.csv", "zero_trial_against.csv", "gains.csv"):
         (alone / name).write_bytes((figures / name).read_bytes())
-    tables = {"verdicts.csv": side_by_side.verdicts(alone), "zero_trial.csv": side_by_side.zero_trial(alone)}
-    for name, table in tables.items():
+    tables = [
+        ("verdicts.csv", side_by_side.verdicts(alone)),
+        ("zero_trial.csv", side_by_side.zero_trial(alone)),
+        ("zero_trial.csv", side_by_side.findings(alone)),  # the first file it reads
+    ]
+    for name, table in tables:
         assert all(
             line.rstrip(" |").endswith(f"not shipped (no figures/authors/{name})") for line in table[2:]
         )

@@ -81,7 +81,7 @@ from benchmark.analysis.claims.verdicts import (
     combine,
     judge,
 )
-from benchmark.analysis.claims.writer import summary, write
+from benchmark.analysis.claims.writer import WRITTEN, summary, write
 
 __all__ = [
     "ALMOST_ALL_PEGS",
@@ -101,6 +101,7 @@ __all__ = [
     "REPRODUCED",
     "SIM_READINGS",
     "VERDICTS",
+    "WRITTEN",
     "ZERO_TRIAL_REFERENCES",
     "Claim",
     "NotEnoughData",

@@ -163,6 +163,43 @@ def zero_trial_rows(results: Results) -> list[dict[str, object]]:
     return rows
 
 
+AGAINST_COLUMNS = ("suite", "reward", "method", "reference", "difference", "low", "high", "how", "reading")
+"""The columns of ``zero_trial_against.csv``: each method's zero-trial success minus each baseline of
+``ZERO_TRIAL_REFERENCES`` on every reading of ``sim`` (fractions; ``how``: paired or Welch's t;
+``reading``: the by-role section's word, ``ABOVE``)."""
+
+
+def against_rows(results: Results) -> list[dict[str, object]]:
+    """``zero_trial_against.csv``: the by-role section's differences, for the README's verdict table."""
+    rows: list[dict[str, object]] = []
+    for suite in SIM_READINGS:
+        present = roles.on_suite(results, suite)
+        references = [r for r in ZERO_TRIAL_REFERENCES if r in present]
+        for _, methods in roles.by_role(present):
+            for method in methods:
+                for reference in references:
+                    if method == reference:
+                        continue
+                    try:
+                        interval, _ = zero_trial_difference(results, method, reference, suite)
+                    except NotEnoughData:
+                        continue
+                    rows.append(
+                        {
+                            "suite": suite,
+                            "reward": suite_reward(results, suite),
+                            "method": method,
+                            "reference": reference,
+                            "difference": interval.point,
+                            "low": interval.low,
+                            "high": interval.high,
+                            "how": interval.how,
+                            "reading": ABOVE[judge(interval, 0.0)],
+                        }
+                    )
+    return rows
+
+
 def _against_cell(results: Results, suite: str, method: str, reference: str) -> str:
     if method == reference:
         return "-"

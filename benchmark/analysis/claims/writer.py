@@ -1,7 +1,8 @@
 """The claims report: ``claims.md`` (every claim's verdict and statistic on each reading, its test and
 figure, and the sections beside it), ``verdicts.md`` (the counts and one line per claim, for the
-README), and the same verdicts and every method's zero-trial success as CSV (``verdicts.csv``,
-``zero_trial.csv``) for the README's side-by-side of two profiles."""
+README), and the same verdicts, every method's zero-trial success and its difference from each
+baseline as CSV (``verdicts.csv``, ``zero_trial.csv``, ``zero_trial_against.csv``) for the README's
+side-by-side of two profiles."""
 
 from __future__ import annotations
 
@@ -63,6 +64,10 @@ def rows(results: Results, by_claim: ByClaim) -> list[dict[str, str]]:
     ]
 
 
+WRITTEN = ("claims.md", "verdicts.md", "verdicts.csv", "zero_trial.csv", "zero_trial_against.csv")
+"""The files ``write`` puts in its folder."""
+
+
 def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]], Path]:
     """``claims.md`` (one line per claim: its verdict and statistic on each reading, its test and figure)
     and ``verdicts.md`` (the counts and one verdict line per claim, for the README)."""
@@ -81,6 +86,8 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
     )
     zero = pd.DataFrame(sections.zero_trial_rows(results), columns=sections.ZERO_TRIAL_COLUMNS)
     zero.to_csv(out_dir / "zero_trial.csv", index=False, float_format="%.6g")
+    against = pd.DataFrame(sections.against_rows(results), columns=sections.AGAINST_COLUMNS)
+    against.to_csv(out_dir / "zero_trial_against.csv", index=False, float_format="%.6g")
     return [(claim, verdicts[0][1]) for claim, verdicts in by_claim], path
 
 
