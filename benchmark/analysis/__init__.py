@@ -3,8 +3,9 @@
 Reads results only and never trains. ``generate_all`` is what ``python -m benchmark figures`` calls;
 it writes into the output folder:
 
-- ``fig3``, ``fig4``, ``fig7`` (``pegs14``) and ``fig7-loosegrasp`` as PNG and PDF, with the
-  numbers behind each curve as CSV (mean and IQM per point, their 95 % CIs, runs, seeds and tasks pooled);
+- ``fig3``, ``fig4``, ``fig7`` (``pegs14``) and, where the results hold it, ``fig7-loosegrasp`` as
+  PNG and PDF, with the numbers behind each curve as CSV (mean and IQM per point, their 95 % CIs,
+  runs, seeds and tasks pooled);
 - ``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper's published Table I and the difference)
   and ``table1_extended.{csv,md,tex}`` (every method);
 - ``encoder_info.{png,pdf,csv}`` (what each task encoder knows about the goal during training);
@@ -49,7 +50,7 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir)]
-    drawn += [figures.fig7(results, out_dir, suite) for suite in figures.FIG7_READINGS]
+    drawn += [figures.fig7(results, out_dir, suite) for suite in figures.fig7_readings(results)]
     table_i, table_paths = table.write(results, out_dir)
     study, sensitivity_paths = sensitivity.write(results, out_dir)
     budget_paths = budgets.write(results, out_dir)

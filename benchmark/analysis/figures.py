@@ -255,6 +255,15 @@ FIG7_READINGS = {"pegs14": "fig7", "pegs14-loosegrasp": "fig7-loosegrasp"}
 """Fig. 7 once per reading of the pegs' grasp error (the paper's first), and the file stem of each."""
 
 
+def fig7_readings(results: Results) -> list[str]:
+    """The readings Fig. 7 is drawn for: the paper's always (its panels say "not run" when the results
+    lack it), every other one only where the results hold it (the `studies` profile's
+    `pegs14-loosegrasp`), so a profile that does not run a reading ships no empty figure of it."""
+    held = set(results.trials["suite"])
+    paper_reading = next(iter(FIG7_READINGS))
+    return [suite for suite in FIG7_READINGS if suite == paper_reading or suite in held]
+
+
 def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
     """Fig. 7 (a pegs suite): adaptation curves aggregated over the 14 pegs, and one small panel per peg."""
     stem = FIG7_READINGS[suite]

@@ -43,7 +43,9 @@ class Side:
         """The column's heading: the side's name, and the suites (reward readings) its file holds."""
         if frame is None or frame.empty:
             return self.name
-        held = dict.fromkeys(f"`{row.suite}` ({row.reward})" for row in frame.itertuples(index=False))
+        held = dict.fromkeys(
+            f"`{row.suite}` ({row.reward or 'not run'})" for row in frame.itertuples(index=False)
+        )
         return f"{self.name}: " + ", ".join(held)
 
 
@@ -156,9 +158,10 @@ def _gain(row) -> str:
     return f"{name} {gain} [{_points(row.gain_low)}, {_points(row.gain_high)}]"
 
 
-FINDINGS_METHODS = ("mrpl", "mrpl-demogoal")
+FINDINGS_METHODS = ("mrpl", "mrpl-demogoal", "mrpl-demogoal-ten")
 """The learned methods whose zero-trial success the verdict table sets against each baseline: the
-paper's MRPL and our extension that fuses one demonstration without simulator knowledge."""
+paper's MRPL and our extension that fuses one demonstration without simulator knowledge (reading
+the demonstration's end state, or its TEN's reading of the demonstration)."""
 PROBE = "he-probe"
 """The probe that learns nothing and reads the goal off the reward where the reward carries it."""
 FINDINGS_FILES = ("zero_trial.csv", "zero_trial_against.csv", "gains.csv")
@@ -173,7 +176,11 @@ FINDINGS_ROWS = {
     "bracket": "What simulator knowledge reaches: the best three privileged brackets at zero trial",
 }
 """The verdict table's questions, by key; each method of ``FINDINGS_METHODS`` gets its row after "flat"."""
-METHOD_NOTES = {"mrpl": " (the paper's)", "mrpl-demogoal": " (our extension, no simulator knowledge)"}
+METHOD_NOTES = {
+    "mrpl": " (the paper's)",
+    "mrpl-demogoal": " (our extension, no simulator knowledge)",
+    "mrpl-demogoal-ten": " (the same model, z from its TEN)",
+}
 
 
 def _method_question(method: str) -> str:
@@ -186,6 +193,8 @@ def _gain_cells(gains: pd.DataFrame) -> dict[str, str]:
     for column in ("gain", "gain_low", "gain_high"):
         gains[column] = pd.to_numeric(gains[column], errors="coerce")
     gains = gains[gains["gain"].notna()]
+    if gains.empty:
+        return dict.fromkeys(("learn", "flat"), "no learned method run")
     rising = gains["gain_low"] > 0
     return {
         key: ", ".join(_gain(r) for r in gains[keep].itertuples(index=False)) or "none"

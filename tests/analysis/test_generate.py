@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmark.analysis import claims, frames, generate_all, load_results, stats, table
+from benchmark.analysis import claims, figures, frames, generate_all, load_results, stats, table
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.methods import PEGS14
 from tasks import suites
@@ -30,9 +30,6 @@ EXPECTED = [
     "fig7.png",
     "fig7.pdf",
     "fig7.csv",
-    "fig7-loosegrasp.png",
-    "fig7-loosegrasp.pdf",
-    "fig7-loosegrasp.csv",
     "table1.csv",
     "table1.md",
     "table1.tex",
@@ -305,6 +302,13 @@ def test_pegs14_cells_without_a_grasp_record_are_the_loose_reading(smoke_store, 
     results = load_results(copy)
     assert results.relabelled == [cell]
     assert results.seeds("pegs14-loosegrasp", "he-dg") == [0] and results.seeds("pegs14", "he-dg") == [1]
+    assert figures.fig7_readings(results) == [
+        "pegs14",
+        "pegs14-loosegrasp",
+    ]  # drawn once it holds the reading
+    assert figures.fig7_readings(load_results(smoke_store)) == [
+        "pegs14"
+    ]  # the smoke profile runs no loose grasp
     out = tmp_path / "out"
     _, report = claims.write(results, out)
     assert "1 `pegs14` cell(s) record no grasp reading" in report.read_text()
