@@ -55,7 +55,7 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     study, sensitivity_paths = sensitivity.write(results, out_dir)
     budget_paths = budgets.write(results, out_dir)
     encoder_paths = encoder_report.figure(results, out_dir)
-    _, claims_path = claims.write(results, out_dir)
+    claims.write(results, out_dir)
     index = _write_index(results, out_dir, drawn, table_i.markdown, sensitivity.body(study))
     paths = (
         [p for d in drawn for p in d.paths]
@@ -63,8 +63,7 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
         + sensitivity_paths
         + budget_paths
         + encoder_paths
-        + [claims_path]
-        + [out_dir / name for name in claims.WRITTEN if out_dir / name != claims_path]
+        + [out_dir / name for name in claims.WRITTEN]
         + [index]
     )
     return paths

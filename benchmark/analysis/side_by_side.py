@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from benchmark.analysis.claims.sections import ROLE_WORDS
+from benchmark.analysis.gains import BASELINE
 from benchmark.analysis.methods import display_name
 
 ROLE_ORDER = tuple(ROLE_WORDS)
@@ -212,7 +213,7 @@ def _probe_cell(zero: pd.DataFrame, against: pd.DataFrame) -> str:
     probe = zero[zero["method"] == PROBE]
     if probe.empty:
         return "not run"
-    versus = against[(against["method"] == PROBE) & (against["reference"] == "random-search")]
+    versus = against[(against["method"] == PROBE) & (against["reference"] == BASELINE)]
     return _percent(next(probe.itertuples(index=False))) + "".join(
         f"; minus random search {_difference(r)}" for r in versus.itertuples(index=False)
     )

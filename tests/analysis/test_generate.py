@@ -302,13 +302,9 @@ def test_pegs14_cells_without_a_grasp_record_are_the_loose_reading(smoke_store, 
     results = load_results(copy)
     assert results.relabelled == [cell]
     assert results.seeds("pegs14-loosegrasp", "he-dg") == [0] and results.seeds("pegs14", "he-dg") == [1]
-    assert figures.fig7_readings(results) == [
-        "pegs14",
-        "pegs14-loosegrasp",
-    ]  # drawn once it holds the reading
-    assert figures.fig7_readings(load_results(smoke_store)) == [
-        "pegs14"
-    ]  # the smoke profile runs no loose grasp
+    # Fig. 7 is drawn for the loose grasp once the results hold it; the smoke profile runs none
+    assert figures.fig7_readings(results) == ["pegs14", "pegs14-loosegrasp"]
+    assert figures.fig7_readings(load_results(smoke_store)) == ["pegs14"]
     out = tmp_path / "out"
     _, report = claims.write(results, out)
     assert "1 `pegs14` cell(s) record no grasp reading" in report.read_text()

@@ -178,11 +178,8 @@ def against_rows(results: Results) -> list[dict[str, object]]:
         for _, methods in roles.by_role(present):
             for method in methods:
                 for reference in references:
-                    if method == reference:
-                        continue
-                    try:
-                        interval, _ = zero_trial_difference(results, method, reference, suite)
-                    except NotEnoughData:
+                    interval = against(results, suite, method, reference)
+                    if interval is None:
                         continue
                     rows.append(
                         {
@@ -200,12 +197,23 @@ def against_rows(results: Results) -> list[dict[str, object]]:
     return rows
 
 
-def _against_cell(results: Results, suite: str, method: str, reference: str) -> str:
+def against(results: Results, suite: str, method: str, reference: str) -> stats.Interval | None:
+    """``method``'s zero-trial success minus ``reference``'s on ``suite`` (paired or Welch's), or None
+    for a method against itself or without enough data: the by-role section's and the CSV's one source."""
     if method == reference:
-        return "-"
+        return None
     try:
         interval, _ = zero_trial_difference(results, method, reference, suite)
     except NotEnoughData:
+        return None
+    return interval
+
+
+def _against_cell(results: Results, suite: str, method: str, reference: str) -> str:
+    if method == reference:
+        return "-"
+    interval = against(results, suite, method, reference)
+    if interval is None:
         return NO_DATA
     return f"{interval.format(percent=True)} ({ABOVE[judge(interval, 0.0)]})"
 
