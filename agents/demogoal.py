@@ -16,7 +16,8 @@ uses exactly that and nothing else a real robot would lack:
    the convention of ``agents.privileged``). Each update (and each posterior-z exploration rollout)
    draws one of the task's recorded demonstrations at random.
 3. At adaptation (``mrpl-demogoal``) z is the test demonstration's end state, read the same way;
-   every trial is rolled out with it (the TCRP searches for what the demonstration cannot tell).
+   every trial is rolled out with it (the TCRP searches for what the demonstration cannot tell),
+   its action noise widened by ``adaptation_noise_scale`` (set on the ``train`` tasks).
 
 No true goal, no task parameter and no blur derived from them enters training or test: the agent
 is never handed a ``tasks.suites.TaskOracle`` (it is declared not privileged, so the runner
@@ -53,6 +54,7 @@ name                        recipe           z in training                  z at
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,8 +75,22 @@ class DemoGoalConfig(PrivilegedConfig):
     pool each training task's z is drawn from. ``blur`` must stay unset: z is never blurred here,
     its spread is the demonstrations' own."""
 
+    adaptation_noise_scale: float = 1.0
+    """The spread of the adaptation trials' action noise in units of the trained pi_phi's own (the
+    standard normal noise before tanh is multiplied by it; 1: sampled as Algorithm 2 reads). The
+    demonstration leaves the goal uncertain by its reset noise, and the stochastic residual is
+    what searches that spread at test; SAC's learned temperature narrows the policy for the
+    training z it is told, so a wider search can pay. Periodic evaluations use it too (they are
+    adaptations). The default profile sets it from the ``train`` tasks only
+    (``tools/tune_demogoal_noise.py``, ``results/demogoal_tuning``)."""
+
     def __post_init__(self) -> None:
         super().__post_init__()
+        scale = self.adaptation_noise_scale
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise ValueError(
+                f"DemoGoalConfig.adaptation_noise_scale must be a finite number above 0, got {scale!r}"
+            )
         if self.blur is not None:
             raise ValueError(
                 "DemoGoalConfig.blur must be None: mrpl-demogoal's z is what a demonstration reveals, "
@@ -121,6 +137,9 @@ class DemoGoalAgent(PrivilegedAgent):
         raise NotPrivilegedError(
             f"method '{self.name}' reads z from demonstrations; nothing of it may ask a task oracle"
         )
+
+    def adaptation_noise_scale(self) -> float:
+        return float(self.config.adaptation_noise_scale)
 
     # --- z from the recorded demonstrations ---------------------------------------------------------
 

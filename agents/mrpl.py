@@ -233,8 +233,10 @@ class TCRPPolicy:
 
     Each row's z is fixed for its episode: either given per task (``z_by_task``), or drawn from
     the prior for every row at ``reset`` (``z_by_task=None``). Actions are sampled with
-    ``generator``, or the mean action when ``deterministic``. ``aim`` (3,) moves pi_H's goal from
-    the origin of the state frame to that point (``mrpl-demo-aim``'s adaptation).
+    ``generator``, or the mean action when ``deterministic``; ``noise_scale`` multiplies the standard
+    normal noise of a sampled action (1: pi_phi as trained; a method that widens its search at test
+    sets it, ``agents.demogoal``). ``aim`` (3,) moves pi_H's goal from the origin of the state frame
+    to that point (``mrpl-demo-aim``'s adaptation).
     """
 
     def __init__(
@@ -244,8 +246,10 @@ class TCRPPolicy:
         generator: torch.Generator,
         deterministic: bool,
         aim: np.ndarray | None = None,
+        noise_scale: float = 1.0,
     ) -> None:
         self._agent = agent
+        self._noise_scale = float(noise_scale)
         self._aim = None if aim is None else np.asarray(aim, dtype=float).reshape(3)
         self._z_by_task = z_by_task
         self._generator = generator
@@ -274,6 +278,8 @@ class TCRPPolicy:
             if self._deterministic
             else torch.randn(len(obs), 3, generator=self._generator).to(agent.device)
         )
+        if noise is not None and self._noise_scale != 1.0:
+            noise = noise * self._noise_scale
         with torch.no_grad():
             u = agent.learner.act(x, self._z, noise).cpu().double().numpy() * ACTION_LIMIT
         return u + pi_h(obs, step, self._aim) if agent.variant.residual else u
@@ -341,6 +347,7 @@ class MRPLAdapter(Adapter):
             self._action_generator,
             deterministic=self._agent.config.deterministic_adaptation,
             aim=self.aim,
+            noise_scale=self._agent.adaptation_noise_scale(),
         )
 
     def observe(self, trial: Trajectory) -> None:
@@ -519,6 +526,11 @@ class MRPLAgent(Agent):
 
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
         return MRPLAdapter(self, task_id, demonstration if self.uses_demonstration else None)
+
+    def adaptation_noise_scale(self) -> float:
+        """The multiplier of the adaptation trials' action noise (``TCRPPolicy``): 1, the trained
+        pi_phi as Algorithm 2 samples it; ``agents.demogoal`` makes it a setting of its own."""
+        return 1.0
 
     # --- state -----------------------------------------------------------------------------------
 

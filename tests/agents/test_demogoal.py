@@ -265,3 +265,37 @@ def test_resume_is_bit_identical(sim):
     second.train_iteration(s2)
     assert _equal_states(whole.state_dict(), second.state_dict())
     assert sampler.env_steps == s2.env_steps
+
+
+def test_adaptation_noise_scale_widens_only_the_adaptation_noise(sim):
+    """The scale is checked, reaches the adaptation trials' policy, and multiplies only the noise:
+    scale 1 acts as MRPL's sampling does, bit for bit, and deterministic actions ignore it."""
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="adaptation_noise_scale must be a finite number above 0"):
+            DemoGoalConfig(adaptation_noise_scale=bad)
+    train, test = sim
+    task = test.task_ids[0]
+    demo = test.demonstration(task)
+    obs = np.tile(demo.obs[:1], (4, 1))
+    base = agents.make("mrpl-demogoal", seed=2, **TINY)
+    actions = {}
+    for scale in (1.0, 2.0):
+        agent = agents.make("mrpl-demogoal", seed=2, adaptation_noise_scale=scale, **TINY)
+        agent.load_state_dict(base.state_dict())
+        assert agent.adaptation_noise_scale() == scale
+        policy = agent.adapter(task, demo).policy()
+        policy.reset([task] * len(obs))
+        actions[scale] = policy.act(obs, 0)
+    plain = base.adapter(task, demo).policy()
+    plain.reset([task] * len(obs))
+    assert np.array_equal(plain.act(obs, 0), actions[1.0])
+    assert not np.allclose(actions[1.0], actions[2.0])
+    for scale in (1.0, 3.0):
+        agent = agents.make(
+            "mrpl-demogoal", seed=2, adaptation_noise_scale=scale, deterministic_adaptation=True, **TINY
+        )
+        agent.load_state_dict(base.state_dict())
+        policy = agent.adapter(task, demo).policy()
+        policy.reset([task] * len(obs))
+        actions[("det", scale)] = policy.act(obs, 0)
+    assert np.array_equal(actions[("det", 1.0)], actions[("det", 3.0)])
