@@ -24,10 +24,11 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-MEASURED = {"mrpl-demogoal": 0.74, "he-dg": 0.58, "iteration0": 0.45, "final": 0.85}
+MEASURED = {"mrpl-demogoal": 0.87, "he-dg": 0.58, "iteration0": 0.25, "final": 0.95}
 """The seed-0 cell's zero-trial success (adapt.csv, 100 sessions) of MRPL-DemoGoal and of HE-DG, and
 MRPL-DemoGoal's periodic evaluation (train.csv, test tasks) at iteration 0 and 40, measured with the
-command of the module docstring (see the report of issue 32)."""
+command of the module docstring at commit 6c3104e (adaptation noise scale 2.5; see the report of
+issue 32)."""
 
 
 def _zero_trial(cell: Path) -> float:
@@ -75,5 +76,5 @@ def test_mrpl_demogoal_beats_hedg_at_zero_trial_on_sim(tmp_path: Path) -> None:
     evaluations = _evaluations(sim / "mrpl-demogoal" / "seed=0", "mrpl-demogoal")
     print(f"zero-trial: mrpl-demogoal {demogoal}, he-dg {hedg}; periodic evaluation {evaluations}")
     assert demogoal >= MEASURED["mrpl-demogoal"] - 0.04, (demogoal, hedg)
-    assert demogoal >= hedg + 0.12, (demogoal, hedg)  # measured: + 0.16
-    assert evaluations[max(evaluations)] >= evaluations[0] + 0.25, evaluations  # measured: + 0.40
+    assert demogoal >= hedg + 0.20, (demogoal, hedg)  # measured: + 0.29
+    assert evaluations[max(evaluations)] >= evaluations[0] + 0.50, evaluations  # measured: + 0.70
