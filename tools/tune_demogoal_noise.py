@@ -1,6 +1,8 @@
 """The sweep that chose ``mrpl-demogoal``'s ``adaptation_noise_scale``, on sim train tasks only.
 
-``python -m tools.tune_demogoal_noise --results results/reference [--scales 1 1.5 2 3] [--sessions 3]``
+``python -m tools.tune_demogoal_noise --results results/reference [--scales 1 1.5 2 2.5 3] [--sessions 5]``
+
+(the defaults are the arguments of the run that wrote ``results/demogoal_tuning/sim-train.csv``)
 
 Adaptation does not change how the recipe trains, so the sweep reads trained models: the final
 checkpoints of the ``sim/mrpl-demogoal`` cells under ``<results>/default`` (checkpoints are not
@@ -87,12 +89,13 @@ def row(seed: int | None, scale: float, successes: list[bool], steps: list[int])
 
 
 def sweep(results: Path, seeds: list[int], scales: list[float], sessions: int, iterations: int) -> list[dict]:
+    models = {seed: trained_model(results, seed, iterations) for seed in seeds}  # all found first
     rows, pooled = [], []
     for scale in scales:
         all_successes, all_steps = [], []
         for seed in seeds:
             start = time.perf_counter()
-            config, state = trained_model(results, seed, iterations)
+            config, state = models[seed]
             successes, steps = score(config, state, seed, scale, sessions)
             rows.append(row(seed, scale, successes, steps))
             all_successes += successes
@@ -113,8 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         "--results", type=Path, required=True, help="results root whose default profile holds the models"
     )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    parser.add_argument("--scales", type=float, nargs="+", default=[1.0, 1.5, 2.0, 3.0])
-    parser.add_argument("--sessions", type=int, default=3)
+    parser.add_argument("--scales", type=float, nargs="+", default=[1.0, 1.5, 2.0, 2.5, 3.0])
+    parser.add_argument("--sessions", type=int, default=5)
     parser.add_argument("--iterations", type=int, default=40, help="the checkpoint to read (run.iterations)")
     parser.add_argument("--out", type=Path, default=Path("results/demogoal_tuning"))
     args = parser.parse_args(argv)
