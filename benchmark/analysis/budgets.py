@@ -19,6 +19,7 @@ import pandas as pd
 
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import display_name
+from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 
 PLATEAU_TOLERANCE = 0.08
 MIN_EVALUATIONS = 6
@@ -97,7 +98,7 @@ def write(results: Results, out_dir: Path) -> list[Path]:
     table = verdicts(curve)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = out_dir / "budgets.csv"
-    curve.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
+    curve.to_csv(csv, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
     lines = [
         f"# Meta-training budgets and the plateau rule (profile `{results.profile}`)",
         "",

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from benchmark.analysis.figures import _caption, _no_data, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, marker, sort_methods
+from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 from benchmark.runner.encoder_info import METRICS
 
 PANELS: tuple[tuple[str, str], ...] = (
@@ -82,7 +83,7 @@ def figure(results: Results, out_dir: Path) -> list[Path]:
         _caption(fig, caption, width=230)
         paths = save(fig, out_dir, "encoder_info")
     csv = out_dir / "encoder_info.csv"
-    frame.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
+    frame.to_csv(csv, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
     return [*paths, csv]
 
 

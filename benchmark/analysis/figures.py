@@ -33,6 +33,7 @@ from benchmark.analysis.methods import (
     marker,
     sort_methods,
 )
+from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 from benchmark.analysis.stats import BOOTSTRAP_SEED, REPS
 
 PNG_METADATA = {"Software": None}
@@ -324,4 +325,4 @@ def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
 def _write_csv(frame: pd.DataFrame, path: Path) -> None:
     """The numbers behind a figure, so a reader can check a curve without re-running the bootstrap."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    frame.to_csv(path, index=False, float_format="%.6g", lineterminator="\n")
+    frame.to_csv(path, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")

@@ -25,6 +25,7 @@ from benchmark.analysis import stats
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, compare, score_matrix
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import display_name, sort_methods
+from benchmark.analysis.percent import percent
 
 LAST_EVALUATIONS = 2
 """The end of a curve: the mean of its last two evaluations (the plateau rule's 'last two')."""
@@ -140,10 +141,9 @@ def compute(results: Results) -> pd.DataFrame:
     return pd.DataFrame.from_records(records, columns=list(COLUMNS))
 
 
-def _pct(value: float, signed: bool = False) -> str:
-    if not np.isfinite(value):
-        return "-"
-    return f"{100 * value:+.0f}" if signed else f"{100 * value:.0f}"
+def _signed(point: float, low: float, high: float) -> str:
+    """'+14 [+6, +23]': a difference in points with its interval."""
+    return f"{percent(point, True)} [{percent(low, True)}, {percent(high, True)}]"
 
 
 def _excluded(low: float, high: float) -> str:
@@ -167,8 +167,8 @@ def plain_words(table: pd.DataFrame) -> list[str]:
             parts.append(
                 "end below their own start (eval success, last two evaluations against iteration 0): "
                 + ", ".join(
-                    f"{display_name(r.method)} {_pct(r.end)} % from {_pct(r.start)} % "
-                    f"({_pct(r.gain, True)} [{_pct(r.gain_low, True)}, {_pct(r.gain_high, True)}]"
+                    f"{display_name(r.method)} {percent(r.end)} % from {percent(r.start)} % "
+                    f"({_signed(r.gain, r.gain_low, r.gain_high)}"
                     f"{_excluded(r.gain_low, r.gain_high)})"
                     for r in below.itertuples()
                 )
@@ -176,11 +176,11 @@ def plain_words(table: pd.DataFrame) -> list[str]:
         under = own[own["below_random_search"]]
         if not under.empty:
             parts.append(
-                f"start adaptation below random search's {_pct(float(under['random_search'].iloc[0]))} % "
+                f"start adaptation below random search's {percent(float(under['random_search'].iloc[0]))} % "
                 "zero-trial success: "
                 + ", ".join(
-                    f"{display_name(r.method)} {_pct(r.zero_trial)} % "
-                    f"({_pct(r.vs_random_search, True)} [{_pct(r.vs_low, True)}, {_pct(r.vs_high, True)}]"
+                    f"{display_name(r.method)} {percent(r.zero_trial)} % "
+                    f"({_signed(r.vs_random_search, r.vs_low, r.vs_high)}"
                     f"{_excluded(r.vs_low, r.vs_high)})"
                     for r in under.itertuples()
                 )
@@ -211,19 +211,19 @@ def markdown(table: pd.DataFrame, heading: str = "##") -> list[str]:
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in table.itertuples():
-        gain = f"{_pct(r.gain, True)} [{_pct(r.gain_low, True)}, {_pct(r.gain_high, True)}]"
+        gain = _signed(r.gain, r.gain_low, r.gain_high)
         if r.ends_below_start:
             gain = f"**{gain}**"
         versus = (
-            f"{_pct(r.vs_random_search, True)} [{_pct(r.vs_low, True)}, {_pct(r.vs_high, True)}]"
+            _signed(r.vs_random_search, r.vs_low, r.vs_high)
             if np.isfinite(r.vs_random_search)
             else "no random search here"
         )
         if r.below_random_search:
             versus = f"**{versus}**"
         lines.append(
-            f"| {r.suite} | {display_name(r.method)} | {_pct(r.start)} | {_pct(r.end)} | {gain} | "
-            f"{int(r.n_seeds)} | {_pct(r.zero_trial)} | {versus} |"
+            f"| {r.suite} | {display_name(r.method)} | {percent(r.start)} | {percent(r.end)} | {gain} | "
+            f"{int(r.n_seeds)} | {percent(r.zero_trial)} | {versus} |"
         )
     lines += ["", *plain_words(table)]
     return lines

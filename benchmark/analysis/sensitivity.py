@@ -25,7 +25,6 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
@@ -35,6 +34,7 @@ from benchmark.analysis.aggregate import adaptation_curves, score_matrix
 from benchmark.analysis.figures import _caption, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
+from benchmark.analysis.percent import CSV_FLOAT_FORMAT, percent
 
 READINGS: dict[str, str] = {
     "sim": "noise drawn at every reset (the paper's text)",
@@ -172,13 +172,9 @@ def by_trial_markdown(result: Sensitivity) -> list[str]:
                     cells.append("-")
                     continue
                 row = mine.loc[t]
-                cells.append(f"{_percent(row.point)} [{_percent(row.low)}, {_percent(row.high)}]")
+                cells.append(f"{percent(row.point)} [{percent(row.low)}, {percent(row.high)}]")
             lines.append(f"| {display_name(method)} | " + " | ".join(cells) + " |")
     return lines
-
-
-def _percent(value: float) -> str:
-    return "-" if not np.isfinite(value) else f"{100 * value:.0f}"
 
 
 def markdown(result: Sensitivity, profile: str) -> str:
@@ -208,7 +204,7 @@ def body(result: Sensitivity) -> str:
             else:
                 own = result.rows[(result.rows["suite"] == suite) & (result.rows["method"] == method)].iloc[0]
                 cells.append(
-                    f"{_percent(interval.point)} [{_percent(interval.low)}, {_percent(interval.high)}] "
+                    f"{percent(interval.point)} [{percent(interval.low)}, {percent(interval.high)}] "
                     f"({int(own.n_seeds)} seeds, {int(own.n_trials)} zero-trials)"
                 )
         if any(c != "no data" for c in cells):
@@ -267,11 +263,11 @@ def write(results: Results, out_dir: Path) -> tuple[Sensitivity, list[Path]]:
     result = compute(results)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = out_dir / "sensitivity.csv"
-    result.rows.to_csv(csv, index=False, float_format="%.6g", lineterminator="\n")
+    result.rows.to_csv(csv, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
     by_trial = out_dir / "sensitivity_by_trial.csv"
-    result.by_trial.to_csv(by_trial, index=False, float_format="%.6g", lineterminator="\n")
+    result.by_trial.to_csv(by_trial, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
     gain_csv = out_dir / "gains.csv"
-    result.gains.to_csv(gain_csv, index=False, float_format="%.6g", lineterminator="\n")
+    result.gains.to_csv(gain_csv, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
     md = out_dir / "sensitivity.md"
     md.write_text(markdown(result, results.profile), encoding="utf-8")
     return result, [csv, by_trial, gain_csv, md, *figure(result, out_dir, results.profile)]

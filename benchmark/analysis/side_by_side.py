@@ -19,6 +19,7 @@ import pandas as pd
 from benchmark.analysis.claims.sections import ROLE_WORDS
 from benchmark.analysis.gains import BASELINE
 from benchmark.analysis.methods import display_name
+from benchmark.analysis.percent import percent
 
 ROLE_ORDER = tuple(ROLE_WORDS)
 """Rows of the zero-trial table by role, in the order the claims report lists them."""
@@ -106,7 +107,7 @@ def verdicts(figures: Path) -> list[str]:
 
 
 def _percent(row) -> str:
-    return f"{100 * row.success:.0f} % [{100 * row.low:.0f}, {100 * row.high:.0f}] ({row.seeds} seeds)"
+    return f"{percent(row.success)} % [{percent(row.low)}, {percent(row.high)}] ({row.seeds} seeds)"
 
 
 def zero_trial(figures: Path) -> list[str]:
@@ -143,7 +144,7 @@ def zero_trial(figures: Path) -> list[str]:
 
 def _points(value: float) -> str:
     """A difference in percentage points, signed ('+14', '-3')."""
-    return f"{100 * value:+.0f}"
+    return percent(value, signed=True)
 
 
 def _difference(row) -> str:

@@ -35,6 +35,7 @@ from benchmark.analysis import stats
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.frames import LEGACY_READINGS, Results
 from benchmark.analysis.methods import PEG_READINGS, PEGS14, display_name, sort_methods
+from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 
 ZERO_TRIAL_MARK = 0.5
 """A peg gets the zero-trial check mark when at least this share of its zero-trials succeed."""
@@ -382,7 +383,7 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     )
     csv = out_dir / "table1.csv"
     table.rows[table.rows["method"].isin(methods)].to_csv(
-        csv, index=False, float_format="%.6g", lineterminator="\n"
+        csv, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n"
     )
     note = stand_in + _note(table, results, methods)
     body = markdown(table, methods, True, title)
@@ -405,7 +406,7 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
         texs.append(latex(reading, reading.methods, False, title) + _tex_note(note))
     csv_ext = out_dir / "table1_extended.csv"
     pd.concat(frames, ignore_index=True).to_csv(
-        csv_ext, index=False, float_format="%.6g", lineterminator="\n"
+        csv_ext, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n"
     )
     md_ext = out_dir / "table1_extended.md"
     md_ext.write_text("\n".join(mds), encoding="utf-8")

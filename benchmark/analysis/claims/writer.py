@@ -16,6 +16,7 @@ from benchmark.analysis.claims.data import CLAIMS, EXTENSION_CLAIMS
 from benchmark.analysis.claims.readings import counts_by_column, evaluate_readings, reading_columns
 from benchmark.analysis.claims.verdicts import NO_DATA, NOT_REPRODUCED, NOT_RUN, REPRODUCED, Claim, Verdict
 from benchmark.analysis.frames import Results
+from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 
 ByClaim = list[tuple[Claim, list[tuple[str, Verdict]]]]
 VERDICT_COLUMNS = ("claim", "text", "suite", "reward", "verdict", "flags")
@@ -85,9 +86,9 @@ def write(results: Results, out_dir: Path) -> tuple[list[tuple[Claim, Verdict]],
         out_dir / "verdicts.csv", index=False
     )
     zero = pd.DataFrame(sections.zero_trial_rows(results), columns=sections.ZERO_TRIAL_COLUMNS)
-    zero.to_csv(out_dir / "zero_trial.csv", index=False, float_format="%.6g")
+    zero.to_csv(out_dir / "zero_trial.csv", index=False, float_format=CSV_FLOAT_FORMAT)
     against = pd.DataFrame(sections.against_rows(results), columns=sections.AGAINST_COLUMNS)
-    against.to_csv(out_dir / "zero_trial_against.csv", index=False, float_format="%.6g")
+    against.to_csv(out_dir / "zero_trial_against.csv", index=False, float_format=CSV_FLOAT_FORMAT)
     return [(claim, verdicts[0][1]) for claim, verdicts in by_claim], path
 
 
