@@ -5,15 +5,18 @@ budgets), adapts on both suites and writes its logs through the real runner; the
 aggregates below are compared with ``tests/expected/smoke_metrics.csv``, which a real run of the
 same command wrote.
 
-Exactness: CI runs on a machine of the same kind as the one that wrote the file, where the runner
-is bit-deterministic (one torch thread per cell, seeded everything), so the comparison is exact.
-On another platform (a different CPU model or kernel set, or other library versions, recorded in
-``tests/expected/smoke_platform.json``) floating-point kernels may differ; then the physics-only
-methods (he-ng, he-dg, random-search, he-probe, he-spiral) must still agree within 1e-9 and the
-learners, whose training amplifies any last-bit difference, are reported but not compared.
+Exactness: the runner is bit-deterministic on one machine (one torch thread per cell, seeded
+everything), so on a platform known to reproduce the file the comparison is exact.
+``tests/expected/smoke_platform.json`` lists those platforms: the one that wrote the file and any
+other that has since reproduced every metric of it exactly. On another platform floating-point
+kernels may differ; then the physics-only methods (he-ng, he-dg, random-search, he-probe,
+he-spiral) must still agree within 1e-9 and the learners, whose training amplifies any last-bit
+difference, are reported but not compared.
 
 After an intended change of results, rewrite the expected files with
-``MRPL_UPDATE_EXPECTED=1 pytest tests/gate`` and commit them with the change that caused them.
+``MRPL_UPDATE_EXPECTED=1 pytest tests/gate`` and commit them with the change that caused them. On
+a new platform, ``MRPL_ADD_PLATFORM=1 pytest tests/gate`` compares every metric exactly and, only
+if all agree, adds the platform to the list.
 """
 
 from __future__ import annotations
@@ -58,6 +61,16 @@ def platform_fingerprint() -> dict[str, str]:
     }
 
 
+def read_platforms() -> list[dict[str, str]]:
+    """The platforms known to reproduce the expected metrics bit for bit."""
+    platforms = json.loads(PLATFORM.read_text())
+    return platforms if isinstance(platforms, list) else [platforms]
+
+
+def write_platforms(platforms: list[dict[str, str]]) -> None:
+    PLATFORM.write_text(json.dumps(platforms, indent=1, sort_keys=True) + "\n")
+
+
 def cell_metrics(results: Path) -> pd.DataFrame:
     """One row per (suite, method, seed, metric): aggregates of the cell's adapt.csv and train.csv."""
     rows = []
@@ -94,7 +107,7 @@ def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None
     if os.environ.get("MRPL_UPDATE_EXPECTED") == "1":
         EXPECTED.parent.mkdir(parents=True, exist_ok=True)
         measured.to_csv(EXPECTED, index=False, float_format="%.17g")
-        PLATFORM.write_text(json.dumps(platform_fingerprint(), indent=1, sort_keys=True) + "\n")
+        write_platforms([platform_fingerprint()])
         pytest.skip("expected metrics rewritten; commit tests/expected/")
     expected = pd.read_csv(EXPECTED)
     key = ["suite", "method", "seed", "metric"]
@@ -103,7 +116,8 @@ def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None
     )
     missing = merged[merged._merge != "both"]
     assert missing.empty, f"cells or metrics differ from the expected set:\n{missing[key + ['_merge']]}"
-    same_platform = json.loads(PLATFORM.read_text()) == platform_fingerprint()
+    adding = os.environ.get("MRPL_ADD_PLATFORM") == "1"
+    same_platform = adding or platform_fingerprint() in read_platforms()
     compared = merged if same_platform else merged[merged.method.isin(PHYSICS_ONLY)]
     tol = 0.0 if same_platform else 1e-9
     diff = (compared.value_expected - compared.value_measured).abs()
@@ -113,3 +127,6 @@ def test_smoke_profile_reproduces_committed_metrics(smoke_results: Path) -> None
         f"{len(bad)} smoke metrics moved (tolerance {tol}, same platform: {same_platform}):\n"
         f"{bad[key + ['value_expected', 'value_measured']].to_string()}"
     )
+    if adding and platform_fingerprint() not in read_platforms():
+        write_platforms([*read_platforms(), platform_fingerprint()])
+        pytest.skip("every smoke metric matched exactly; platform added, commit tests/expected/")
