@@ -63,8 +63,7 @@ def platform_fingerprint() -> dict[str, str]:
 
 def read_platforms() -> list[dict[str, str]]:
     """The platforms known to reproduce the expected metrics bit for bit."""
-    platforms = json.loads(PLATFORM.read_text())
-    return platforms if isinstance(platforms, list) else [platforms]
+    return json.loads(PLATFORM.read_text())
 
 
 def write_platforms(platforms: list[dict[str, str]]) -> None:
