@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from agents.variants import DemoGoalVariant, MRPLVariant, PrivilegedVariant
+from agents.variants import DemoGoalVariant, MRPLVariant, PrivilegedVariant, SpiralResidualVariant
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,10 @@ class Row:
 _MRPL = ("agents.mrpl:MRPLAgent", "agents.mrpl:MRPLConfig")
 _PRIVILEGED = ("agents.privileged:PrivilegedAgent", "agents.privileged:PrivilegedConfig")
 _DEMOGOAL = ("agents.demogoal:DemoGoalAgent", "agents.demogoal:DemoGoalConfig")
+_SPIRAL_RESIDUAL = (
+    "agents.spiral_residual:SpiralResidualAgent",
+    "agents.spiral_residual:SpiralResidualConfig",
+)
 _HAND_ENGINEERED = "agents.baselines:HandEngineeredConfig"
 
 BUILTINS: tuple[Row, ...] = (
@@ -102,6 +106,20 @@ BUILTINS: tuple[Row, ...] = (
         recipe="mrpl-demogoal",
         uses_demonstration=True,
         variant=DemoGoalVariant(adaptation="encoder"),
+    ),
+    Row(
+        "mrpl-spiral",
+        *_SPIRAL_RESIDUAL,
+        recipe="mrpl-spiral",
+        uses_demonstration=True,
+        variant=SpiralResidualVariant(),
+    ),
+    Row(
+        "mrpl-spiral-trials",
+        *_SPIRAL_RESIDUAL,
+        recipe="mrpl-spiral",
+        uses_demonstration=True,
+        variant=SpiralResidualVariant(trials=True),
     ),
     Row(
         "mrpl-privileged",
@@ -169,6 +187,14 @@ BUILTINS: tuple[Row, ...] = (
     Row(
         "he-spiral",
         "agents.probe_baselines:SpiralAgent",
+        "agents.probe_baselines:SpiralConfig",
+        trains=False,
+        uses_demonstration=True,
+        role="baseline",
+    ),
+    Row(
+        "he-spiral-trials",
+        "agents.probe_baselines:SpiralTrialsAgent",
         "agents.probe_baselines:SpiralConfig",
         trains=False,
         uses_demonstration=True,

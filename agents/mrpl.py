@@ -62,7 +62,7 @@ it is; 10 is one override away.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -198,9 +198,14 @@ def base_actions(trajectory: Trajectory) -> np.ndarray:
     )
 
 
-def transition_rows(trajectory: Trajectory, residual: bool) -> np.ndarray:
-    """Replay rows (obs, u, r, s', done, base) in metres; u = u' - pi_H(s, t) when residual."""
-    base = base_actions(trajectory) if residual else np.zeros_like(trajectory.actions)
+def transition_rows(trajectory: Trajectory, residual: bool, base: np.ndarray | None = None) -> np.ndarray:
+    """Replay rows (obs, u, r, s', done, base) in metres; u = u' - base when residual, the base being
+    pi_H(s, t) unless the rollout's own base actions (T, 3) are given (a residual on another
+    controller, ``TCRPPolicy.row_bases``)."""
+    if not residual:
+        base = np.zeros_like(trajectory.actions)
+    elif base is None:
+        base = base_actions(trajectory)
     done = trajectory.success.astype(float)[:, None]
     rows = np.concatenate(
         [
@@ -236,7 +241,11 @@ class TCRPPolicy:
     ``generator``, or the mean action when ``deterministic``; ``noise_scale`` multiplies the standard
     normal noise of a sampled action (1: pi_phi as trained; a method that widens its search at test
     sets it, ``agents.demogoal``). ``aim`` (3,) moves pi_H's goal from the origin of the state frame
-    to that point (``mrpl-demo-aim``'s adaptation).
+    to that point (``mrpl-demo-aim``'s adaptation). A residual acts on pi_H unless ``base`` (the
+    batch's z rows -> a ``Policy``), or else the agent's ``base_policy``, gives another controller;
+    then the base actions are kept per step, so that ``row_bases`` hands each trajectory its own. A
+    base with a ``gate`` (N,) bool attribute, set by each ``act``, opens only those rows to the
+    residual.
     """
 
     def __init__(
@@ -247,8 +256,12 @@ class TCRPPolicy:
         deterministic: bool,
         aim: np.ndarray | None = None,
         noise_scale: float = 1.0,
+        base: Callable[[torch.Tensor], Policy] | None = None,
     ) -> None:
         self._agent = agent
+        self._base_factory = base
+        self._base: Policy | None = None
+        self._bases: list[np.ndarray] = []
         self._noise_scale = float(noise_scale)
         self._aim = None if aim is None else np.asarray(aim, dtype=float).reshape(3)
         self._z_by_task = z_by_task
@@ -266,6 +279,11 @@ class TCRPPolicy:
                 raise KeyError(f"TCRPPolicy has no latent for tasks {missing}")
             z = torch.stack([self._z_by_task[int(t)].cpu() for t in task_ids])
         self._z = z.to(self._agent.device)
+        factory = self._base_factory or self._agent.base_policy
+        self._base = factory(z) if self._agent.variant.residual else None
+        self._bases = []
+        if self._base is not None:
+            self._base.reset(task_ids)
 
     def act(self, obs: np.ndarray, step: int) -> np.ndarray:
         if self._z is None:
@@ -282,7 +300,29 @@ class TCRPPolicy:
             noise = noise * self._noise_scale
         with torch.no_grad():
             u = agent.learner.act(x, self._z, noise).cpu().double().numpy() * ACTION_LIMIT
-        return u + pi_h(obs, step, self._aim) if agent.variant.residual else u
+        if not agent.variant.residual:
+            return u
+        if self._base is None:
+            return u + pi_h(obs, step, self._aim)
+        base = np.asarray(self._base.act(obs, step), dtype=np.float64)
+        gate = getattr(self._base, "gate", None)
+        if gate is None:
+            self._bases.append(base)
+            return u + base
+        # The residual acts only on the rows the base opens to it; on the others the base acts alone,
+        # and the row is stored with the residual that was drawn (base column base - u), so that the
+        # critic learns that there the residual changes nothing.
+        acts = np.asarray(gate, dtype=bool)[:, None]
+        self._bases.append(np.where(acts, base, base - u))
+        return base + np.where(acts, u, 0.0)
+
+    def row_bases(self, trajectories: Sequence[Trajectory]) -> list[np.ndarray] | None:
+        """Each trajectory's base actions (T, 3), row i of the last batch being ``trajectories[i]``;
+        None when the base is pi_H (``transition_rows`` recomputes it)."""
+        if self._base is None:
+            return None
+        bases = np.stack(self._bases) if self._bases else np.zeros((0, len(trajectories), 3))
+        return [bases[: len(t), i].copy() for i, t in enumerate(trajectories)]
 
 
 class MRPLAdapter(Adapter):
@@ -429,10 +469,21 @@ class MRPLAgent(Agent):
                 latents[t] = mu_t + var_t.sqrt() * latents[t]
         return latents
 
-    def _store(self, trajectories: list[Trajectory], to_context: bool) -> dict[int, int]:
+    def base_policy(self, z: torch.Tensor) -> Policy | None:
+        """The controller a residual acts on for a batch with latents ``z`` (N, latent): None, pi_H
+        (``TCRPPolicy``); ``agents.spiral_residual`` puts its spiral search here."""
+        return None
+
+    def _store(
+        self,
+        trajectories: list[Trajectory],
+        to_context: bool,
+        bases: list[np.ndarray] | None = None,
+    ) -> dict[int, int]:
         steps: dict[int, int] = {}
-        for traj in trajectories:
-            rows = transition_rows(traj, self.variant.residual)
+        for i, traj in enumerate(trajectories):
+            base = None if bases is None else bases[i]
+            rows = transition_rows(traj, self.variant.residual, base)
             self.rl_buffer.add(traj.task_id, rows)
             if to_context:
                 self.context_buffer.add(traj.task_id, rows)
@@ -463,7 +514,8 @@ class MRPLAgent(Agent):
             else:
                 policy = TCRPPolicy(self, None, self._generator, deterministic=False)
                 episodes = math.ceil(max(num_steps - collected[t] for t in pending) / self.config.horizon)
-            for t, n in self._store(sampler.rollouts(pending, policy, episodes), to_context).items():
+            trajectories = sampler.rollouts(pending, policy, episodes)
+            for t, n in self._store(trajectories, to_context, policy.row_bases(trajectories)).items():
                 collected[t] += n
 
     def _initial_collection(self, sampler: Sampler, train_ids: list[int]) -> None:

@@ -311,9 +311,11 @@ class PrivilegedAgent(MRPLAgent):
             latents = {t: self._posterior_mean(np.concatenate(contexts[t])) for t in sampled}
             policy = TCRPPolicy(self, latents, self._generator, deterministic=cfg.deterministic_adaptation)
             episodes = sampler.rollouts(sampled, policy, 1)
-            self._store(episodes, to_context=False)
-            for episode in episodes:
-                rows = transition_rows(episode, residual=True).astype(np.float32)
+            bases = policy.row_bases(episodes)
+            self._store(episodes, to_context=False, bases=bases)
+            for i, episode in enumerate(episodes):
+                base = None if bases is None else bases[i]
+                rows = transition_rows(episode, residual=True, base=base).astype(np.float32)
                 contexts[episode.task_id].append(rows)
                 trials[episode.task_id].append(rows)
         for t in sampled:

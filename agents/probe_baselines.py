@@ -30,6 +30,7 @@ import numpy as np
 from agents.baselines import _FixedPolicyAdapter, _NonLearningAgent
 from agents.interface import Adapter
 from tasks.controllers import ACTION_LIMIT, demonstration_goal, pi_h
+from tasks.policy import Policy
 from tasks.scene import HOLE_DEPTH
 from tasks.trajectory import Trajectory
 
@@ -221,9 +222,18 @@ class SpiralPolicy:
         missing = [t for t in task_ids if int(t) not in self.goals]
         if missing:
             raise KeyError(f"SpiralPolicy has no goal for tasks {missing}")
-        n = len(task_ids)
-        self._goal = np.array([self.goals[int(t)] for t in task_ids])
-        self._arc = np.zeros(n)  # arc length of the spiral searched so far (m)
+        self.start(np.array([self.goals[int(t)] for t in task_ids]))
+
+    def start(self, goals: np.ndarray, plan: SearchPlan | None = None) -> None:
+        """Start a batch with one goal (N, 3) per row, every row's search laid out by ``plan``
+        (None: from the spiral's centre, unrotated); ``reset`` is this with each task's goal."""
+        goals = np.asarray(goals, dtype=float).reshape(-1, 3)
+        n = len(goals)
+        plan = plan or SearchPlan()
+        self._goal = goals.copy()
+        self._arc = np.full(n, plan.arc)
+        """Arc length of the spiral searched so far (m)."""
+        self._turn = plan.rotation
         self._last_z = np.full(n, np.nan)
         self._guarded = np.zeros(n, dtype=bool)  # the last step was a guarded descent of ``press``
         self.surface = np.full(n, np.nan)
@@ -246,6 +256,8 @@ class SpiralPolicy:
         )
         search = known & ~in_hole
         approach = ~known & ~in_hole
+        self.approaching = approach
+        """Which rows the last ``act`` approached the board in (neither searching nor in the hole)."""
         out = pi_h(obs, step, self._goal)
         # approach: fast down to the hover height, then down by ``press`` per step
         hover = nominal + cfg.surface_uncertainty
@@ -256,6 +268,9 @@ class SpiralPolicy:
         if search.any():
             arc = self._arc[search] + cfg.arc_step
             target = spiral_point(arc, cfg.pitch)
+            if self._turn:
+                c, s_ = np.cos(self._turn), np.sin(self._turn)
+                target = target @ np.array([[c, s_], [-s_, c]])
             past = np.hypot(target[:, 0], target[:, 1]) > cfg.max_radius
             arc = np.where(past, 0.0, arc)  # past the largest radius: again from the centre
             target[past] = 0.0
@@ -267,6 +282,74 @@ class SpiralPolicy:
         out[in_hole, 2] = -ACTION_LIMIT
         self._last_z = z.copy()
         return np.clip(out, -ACTION_LIMIT, ACTION_LIMIT)
+
+
+GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
+"""The turn (rad) between successive passes of a search resumed across trials: the spiral's turns
+(and points) of each new pass fall between all earlier ones, as the golden angle spaces seeds."""
+
+
+@dataclass(frozen=True)
+class SearchPlan:
+    """Where a trial's spiral search begins: ``arc`` metres along the spiral, the whole spiral
+    turned by ``rotation`` radians about its centre."""
+
+    arc: float = 0.0
+    rotation: float = 0.0
+
+    def after(self, config: SpiralConfig, goal: np.ndarray, trial: Trajectory) -> SearchPlan:
+        """The plan of the next trial after ``trial`` (searched with this plan around ``goal``): after
+        a success the search starts afresh; after a failure it resumes where the trial's own states
+        say it stopped (``arc_reached``), on a spiral turned by the golden angle, so that the next
+        trial covers what the ones before it left unsearched. The frame moves between resets by
+        the state noise, so "unsearched" holds up to that noise."""
+        if trial.succeeded:
+            return SearchPlan()
+        return SearchPlan(arc_reached(config, goal, trial, self), self.rotation + GOLDEN_ANGLE)
+
+
+def arc_reached(config: SpiralConfig, goal: np.ndarray, trial: Trajectory, plan: SearchPlan) -> float:
+    """How far along the spiral (m) a search around ``goal`` (3,) laid out by ``plan`` had come by the
+    end of ``trial``: the spiral replayed on the trial's own states (the policy is a function of the
+    states it saw, so the replay retraces it exactly)."""
+    policy = SpiralPolicy(config, {})
+    policy.start(np.asarray(goal, float).reshape(1, 3), plan)
+    for step, obs in enumerate(trial.obs):
+        policy.act(obs[None], step)
+    return float(policy._arc[0])
+
+
+class _PlannedSpiral(SpiralPolicy):
+    """A SpiralPolicy whose rows search as one ``SearchPlan`` lays out."""
+
+    def __init__(self, config: SpiralConfig, goals: dict[int, np.ndarray], plan: SearchPlan) -> None:
+        super().__init__(config, goals)
+        self._plan = plan
+
+    def reset(self, task_ids: Sequence[int]) -> None:
+        missing = [t for t in task_ids if int(t) not in self.goals]
+        if missing:
+            raise KeyError(f"SpiralPolicy has no goal for tasks {missing}")
+        self.start(np.array([self.goals[int(t)] for t in task_ids]), self._plan)
+
+
+class SpiralTrialsAdapter(Adapter):
+    """HE-Spiral continued across trials: each trial's search laid out by ``SearchPlan.after`` the
+    one before it."""
+
+    def __init__(self, config: SpiralConfig, task_id: int, goal: np.ndarray) -> None:
+        self._config = config
+        self._task_id = int(task_id)
+        self._goal = np.asarray(goal, float).reshape(3)
+        self._plan = SearchPlan()
+
+    def policy(self) -> Policy:
+        return _PlannedSpiral(self._config, {self._task_id: self._goal}, self._plan)
+
+    def observe(self, trial: Trajectory) -> None:
+        if trial.task_id != self._task_id:
+            raise ValueError(f"adapter of task {self._task_id} got a trial of task {trial.task_id}")
+        self._plan = self._plan.after(self._config, self._goal, trial)
 
 
 class ProbeAgent(_NonLearningAgent):
@@ -290,3 +373,14 @@ class SpiralAgent(_NonLearningAgent):
             )
         goal = demonstration_goal(demonstration)
         return _FixedPolicyAdapter(SpiralPolicy(self.config, {int(task_id): goal}))
+
+
+class SpiralTrialsAgent(SpiralAgent):
+    """HE-Spiral-Trials: HE-Spiral whose search goes on across the trials (``SpiralTrialsAdapter``)."""
+
+    def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
+        if demonstration is None or len(demonstration) == 0:
+            raise ValueError(
+                f"method '{self.name}' searches around the goal of a demonstration, but none was given"
+            )
+        return SpiralTrialsAdapter(self.config, task_id, demonstration_goal(demonstration))

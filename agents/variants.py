@@ -59,4 +59,27 @@ class DemoGoalVariant(PrivilegedVariant):
             )
 
 
-__all__ = ["Adaptation", "AdaptationProtocol", "DemoGoalVariant", "MRPLVariant", "PrivilegedVariant"]
+@dataclass(frozen=True)
+class SpiralResidualVariant(PrivilegedVariant):
+    """A method of the ``mrpl-spiral`` recipe (``agents.spiral_residual``): z is always the
+    demonstration's end (``demo-estimate``); ``trials`` says whether later trials read the earlier
+    ones (a failed trial's search is resumed, successful trials' end states refine the aim)."""
+
+    adaptation: Adaptation = "demo-estimate"
+    trials: bool = False
+
+    def __post_init__(self) -> None:
+        if self.adaptation != "demo-estimate":
+            raise ValueError(
+                f"SpiralResidualVariant.adaptation must be 'demo-estimate', got {self.adaptation!r}"
+            )
+
+
+__all__ = [
+    "Adaptation",
+    "AdaptationProtocol",
+    "DemoGoalVariant",
+    "MRPLVariant",
+    "PrivilegedVariant",
+    "SpiralResidualVariant",
+]

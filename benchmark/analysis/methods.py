@@ -49,6 +49,8 @@ STYLES: dict[str, dict[str, str | tuple[float, float, float]]] = {
     "pearl": {"display_name": "PEARL", "color": "#d55e00", "marker": "p"},
     "mrpl-demogoal": {"display_name": "MRPL-DemoGoal", "color": "#00798c", "marker": "x"},
     "mrpl-demogoal-ten": {"display_name": "MRPL-DemoGoal-TEN", "color": "#66c2a5", "marker": "2"},
+    "mrpl-spiral": {"display_name": "MRPL-Spiral", "color": "#e41a1c", "marker": "$S$"},
+    "mrpl-spiral-trials": {"display_name": "MRPL-Spiral-Trials", "color": "#f781bf", "marker": "$T$"},
     # Our extension and the oracle brackets: all privileged, so their display names carry the
     # privileged mark and their curves are dashed (purples and greys, apart from the palette of the
     # paper's methods).
@@ -68,6 +70,7 @@ STYLES: dict[str, dict[str, str | tuple[float, float, float]]] = {
     "he-ng": {"display_name": "HE-NG", "color": "#949494", "marker": "H"},
     "he-dg": {"display_name": "HE-DG", "color": "#de8f05", "marker": "8"},
     "he-spiral": {"display_name": "HE-Spiral", "color": "#808000", "marker": "$@$"},
+    "he-spiral-trials": {"display_name": "HE-Spiral-Trials", "color": "#b8b800", "marker": "$&$"},
     "true-aim": {"display_name": "True-hole aim", "color": (0.27, 0.12, 0.38), "marker": "+"},
     "he-probe": {"display_name": "HE-Probe", "color": "#a50026", "marker": "1"},
 }

@@ -1,0 +1,153 @@
+"""MRPL-Spiral: the residual policy of MRPL trained over the practitioner's spiral search instead of
+pi_H (our extension; not privileged).
+
+MRPL's idea is a residual pi_phi that corrects a hand-engineered controller. Its controller, pi_H,
+aims at one point and stops there; when the demonstration's goal is off by more than the clearance
+the residual alone must find the hole. Here the controller is HE-Spiral
+(``agents.probe_baselines.SpiralPolicy``, with its shipped settings): pi_H to the goal, a guarded
+descent onto the board and an Archimedean spiral around the goal, pressed into the board. The
+residual learns what the spiral leaves on the table: where a board is and how fast to get there
+(the spiral descends 0.25 mm a step once near the board and moves nothing in z during pi_H's four
+alignment steps), and what the contact states say about the hole.
+
+Everything else is ``agents.demogoal`` (the recipe's training data, z and the TEN): the policy and
+critics are trained with z what a recorded demonstration of the training task reveals, and the
+spiral of each rollout is centred on the goal that z names (``base_policy``), so the replay stores
+the residual against the base that was really added (``TCRPPolicy.row_bases``). At adaptation z is
+the test demonstration's end state and actions are the policy's mean (``deterministic_adaptation``).
+``mrpl-spiral-trials`` also reads its own trials (Algorithm 2's context, as trajectories): after a
+failed trial the spiral resumes where that trial's states say it stopped
+(``agents.probe_baselines.arc_reached``); after a successful one the aim moves to the mean of the
+end states of the demonstration and of the successful trials, and the search starts again there.
+
+Nothing privileged: no oracle is accepted (``agents.demogoal``), the spiral reads only the states
+and the board's drawing (``tasks.scene.HOLE_DEPTH``), and every z comes from a demonstration or
+the agent's own trials.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from agents.demogoal import DemoGoalAgent, DemoGoalConfig
+from agents.interface import Adapter
+from agents.mrpl import TCRPPolicy
+from agents.privileged import LATENT_UNIT, PrivilegedAdapter, end_estimate
+from agents.probe_baselines import SearchPlan, SpiralConfig, SpiralPolicy
+from agents.variants import SpiralResidualVariant
+from tasks.policy import Policy
+from tasks.trajectory import Trajectory
+
+LIFT = 0.001
+"""A rise (m) in one step that no approach commands: the force guard lifted the peg (it lifts 3 mm)."""
+SPIRAL = SpiralConfig()
+"""The base controller's settings: HE-Spiral's own (tuned on the ``sim`` train tasks)."""
+
+
+@dataclass(frozen=True)
+class SpiralResidualConfig(DemoGoalConfig):
+    """``agents.demogoal``'s settings; adaptation acts with the policy's mean action, since the
+    spiral underneath does the searching that sampled noise did for MRPL-DemoGoal."""
+
+    deterministic_adaptation: bool = True
+
+
+def spiral_goals(z: torch.Tensor) -> np.ndarray:
+    """The goals (N, 3) in the state frame that latents z (N, 2+; the goal offset in mm) name: the
+    horizontal goal at minus the offset, at the assumed inserted depth (0)."""
+    goals = np.zeros((len(z), 3))
+    goals[:, :2] = -z[:, :2].detach().cpu().double().numpy() / LATENT_UNIT
+    return goals
+
+
+class SpiralBase(SpiralPolicy):
+    """The spiral over explicit per-row goals (from z), each row's search laid out by ``plan``."""
+
+    def __init__(self, goals: np.ndarray, plan: SearchPlan | None = None) -> None:
+        super().__init__(SPIRAL, {})
+        self._rows = np.asarray(goals, float)
+        self._plan = plan
+
+    def reset(self, task_ids) -> None:
+        if len(task_ids) != len(self._rows):
+            raise ValueError(f"spiral base made for {len(self._rows)} rows, reset with {len(task_ids)}")
+        self.start(self._rows, self._plan)
+
+    def act(self, obs: np.ndarray, step: int) -> np.ndarray:
+        # A residual may press harder than the guarded descent: the executor's force guard then
+        # lifts the peg (``tasks.executor``), and the spiral would never see it blocked. A lift is
+        # contact too: the surface is where the peg was before it.
+        z = np.asarray(obs, dtype=float)[:, 2]
+        if self._goal is not None:
+            lifted = np.isnan(self.surface) & (z - self._last_z > LIFT)
+            self.surface = np.where(lifted, self._last_z, self.surface)
+        return super().act(obs, step)
+
+    @property
+    def gate(self) -> np.ndarray:
+        """The rows the residual acts on: those approaching the board (``TCRPPolicy``)."""
+        return self.approaching
+
+
+class SpiralResidualAdapter(PrivilegedAdapter):
+    """One adaptation session: z the demonstration's end state; with ``trials``, the search resumed
+    after a failure and the aim refined by each success (see the module docstring)."""
+
+    def __init__(self, agent: SpiralResidualAgent, task_id: int, demonstration: Trajectory | None) -> None:
+        super().__init__(agent, task_id, demonstration)
+        self._plan = SearchPlan()
+        self._last_z: torch.Tensor | None = None
+
+    def policy_for(self, z: torch.Tensor) -> Policy:
+        self._last_z = z.clone()
+        plan = self._plan
+        return self._tcrp(z, base=lambda rows: SpiralBase(spiral_goals(rows), plan))
+
+    def _tcrp(self, z: torch.Tensor, base) -> Policy:
+        agent = self._agent
+        return TCRPPolicy(
+            agent,
+            {self._task_id: z},
+            self._action_generator,
+            deterministic=agent.config.deterministic_adaptation,
+            noise_scale=agent.adaptation_noise_scale(),
+            base=base,
+        )
+
+    def observe(self, trial: Trajectory) -> None:
+        super().observe(trial)
+        if not self._agent.variant.trials:
+            return
+        if self._last_z is not None:
+            self._plan = self._plan.after(SPIRAL, spiral_goals(self._last_z[None])[0], trial)
+        if trial.succeeded:
+            self._ends.append(end_estimate(trial))
+            self._told = torch.stack(self._ends).mean(0)
+
+
+class SpiralResidualAgent(DemoGoalAgent):
+    """MRPL-DemoGoal's residual SAC on HE-Spiral's search instead of pi_H; see the module docstring."""
+
+    variant_type = SpiralResidualVariant
+
+    def __init__(
+        self,
+        config: SpiralResidualConfig | None = None,
+        *,
+        variant: SpiralResidualVariant,
+        seed: int = 0,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        super().__init__(config or SpiralResidualConfig(), variant=variant, seed=seed, device=device)
+
+    def base_policy(self, z: torch.Tensor) -> Policy:
+        return SpiralBase(spiral_goals(z))
+
+    def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
+        return SpiralResidualAdapter(self, task_id, demonstration)
+
+
+__all__ = ["SpiralResidualAdapter", "SpiralResidualAgent", "SpiralBase", "SpiralResidualConfig", "spiral_goals"]

@@ -1,0 +1,135 @@
+"""MRPL-Spiral and the spiral continued across trials (agents/spiral_residual.py, agents/probe_baselines.py).
+
+What can fail here: the residual acts only while the spiral approaches the board and the replay
+stores, on the other rows, the residual that was drawn; the stored base is the one the rollout
+added; the search of the next trial resumes where the failed trial's states say it stopped, on a
+turned spiral; the trials variant aims at the successful trials' mean end state; and the method is
+not privileged (the gate tests of MRPL-DemoGoal run on it too, in test_demogoal.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from test_demogoal import TINY, _sampler
+
+import agents
+from agents.mrpl import TCRPPolicy, transition_rows
+from agents.privileged import LATENT_UNIT, end_estimate
+from agents.probe_baselines import GOLDEN_ANGLE, SearchPlan, SpiralConfig, SpiralPolicy, arc_reached
+from agents.replay import COLUMNS
+from agents.spiral_residual import SpiralBase, spiral_goals
+from tasks import controllers, suites
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return suites.load("sim", "train", 0), suites.load("sim", "test", 0)
+
+
+def test_registration():
+    for name in ("mrpl-spiral", "mrpl-spiral-trials"):
+        info = agents.registry.info(name)
+        assert not info.privileged and info.uses_demonstration and info.trains
+        assert agents.recipe_of(name) == "mrpl-spiral"
+    info = agents.registry.info("he-spiral-trials")
+    assert not info.privileged and not info.trains and info.uses_demonstration
+
+
+def test_the_residual_acts_only_while_the_spiral_approaches(sim):
+    """On every row the executed action is the spiral's plus the residual where the spiral is
+    approaching, and the spiral's alone elsewhere; the replay rows store, on those other rows, the
+    residual that was drawn, so that u = executed - base holds on every row."""
+    train = sim[0]
+    agent = agents.make("mrpl-spiral", seed=0, **TINY)
+    sampler = _sampler(train, 0, tasks=2)
+    z = {t: torch.tensor([0.5, -0.3]) for t in sampler.task_ids}
+    policy = TCRPPolicy(agent, z, torch.Generator().manual_seed(0), deterministic=False)
+    trajectories = sampler.rollouts(sampler.task_ids, policy, 1)
+    bases = policy.row_bases(trajectories)
+    replay = SpiralBase(spiral_goals(torch.stack([z[t] for t in sampler.task_ids])))
+    replay.reset(sampler.task_ids)
+    opened = closed = 0
+    for step in range(max(len(t) for t in trajectories)):
+        obs = np.stack([t.obs[min(step, len(t) - 1)] for t in trajectories])
+        spiral = replay.act(obs, step)
+        for i, t in enumerate(trajectories):
+            if step >= len(t):
+                continue
+            if replay.gate[i]:
+                opened += 1
+                np.testing.assert_allclose(bases[i][step], spiral[i], atol=1e-12)
+            else:
+                closed += 1
+                executed = np.clip(spiral[i], -controllers.ACTION_LIMIT, controllers.ACTION_LIMIT)
+                np.testing.assert_allclose(t.actions[step], executed, atol=1e-9)
+    assert opened > 0 and closed > 0
+    rows = transition_rows(trajectories[0], residual=True, base=bases[0])
+    np.testing.assert_allclose(rows[:, COLUMNS["base"]], bases[0])
+    np.testing.assert_allclose(rows[:, COLUMNS["action"]], trajectories[0].actions - bases[0])
+
+
+def test_a_search_resumes_where_the_failed_trial_stopped_on_a_turned_spiral(sim):
+    test = sim[1]
+    task = test.task_ids[0]
+    goal = controllers.demonstration_goal(test.demonstration(task))
+    policy = SpiralPolicy(SpiralConfig(), {task: goal})
+    trial = test.sampler(0, threads=1).rollouts([task], policy, 1)[0]
+    # the replay on the trial's states retraces the policy's own search
+    assert arc_reached(SpiralConfig(), goal, trial, SearchPlan()) == float(policy._arc[0])
+    failed = type(trial)(
+        trial.task_id, trial.obs, trial.actions, trial.rewards, trial.next_obs, np.zeros_like(trial.success)
+    )
+    plan = SearchPlan().after(SpiralConfig(), goal, failed)
+    assert plan == SearchPlan(float(policy._arc[0]), GOLDEN_ANGLE)
+    assert SearchPlan(0.01, 1.0).after(SpiralConfig(), goal, trial if trial.succeeded else failed) in (
+        SearchPlan(),
+        SearchPlan(arc_reached(SpiralConfig(), goal, failed, SearchPlan(0.01, 1.0)), 1.0 + GOLDEN_ANGLE),
+    )
+
+
+def test_the_trials_baseline_starts_as_the_spiral_and_turns_after_a_failure(sim):
+    test = sim[1]
+    spiral, trials = agents.make("he-spiral"), agents.make("he-spiral-trials")
+    searched = 0
+    for task in test.task_ids[:6]:
+        demo = test.demonstration(task)
+        a = test.sampler(4, threads=1).rollouts([task], spiral.adapter(task, demo).policy(), 1)[0]
+        adapter = trials.adapter(task, demo)
+        b = test.sampler(4, threads=1).rollouts([task], adapter.policy(), 1)[0]
+        np.testing.assert_array_equal(a.actions, b.actions)  # trial 0 is HE-Spiral's
+        failed = type(b)(b.task_id, b.obs, b.actions, b.rewards, b.next_obs, np.zeros_like(b.success))
+        adapter.observe(failed)
+        goal = controllers.demonstration_goal(demo)
+        assert adapter._plan == SearchPlan(arc_reached(SpiralConfig(), goal, b, SearchPlan()), GOLDEN_ANGLE)
+        if adapter._plan.arc > 0:  # it searched: the same reset is now searched elsewhere
+            searched += 1
+            c = test.sampler(4, threads=1).rollouts([task], adapter.policy(), 1)[0]
+            assert not np.array_equal(c.actions, a.actions)
+    assert searched > 0
+
+
+def test_the_trials_variant_aims_at_the_mean_end_of_its_successes(sim):
+    train, test = sim
+    agent = agents.make("mrpl-spiral-trials", seed=0, **TINY)
+    agent.train_iteration(_sampler(train, 0, tasks=2))
+    task = test.task_ids[0]
+    demo = test.demonstration(task)
+    adapter = agent.adapter(task, demo)
+    first = adapter.latent()
+    np.testing.assert_allclose(
+        first.numpy(), -controllers.demonstration_goal(demo)[:2] * LATENT_UNIT, atol=1e-3
+    )
+    trial = test.sampler(1, threads=1).rollouts([task], adapter.policy(), 1)[0]
+    adapter.observe(trial)
+    if trial.succeeded:
+        expected = torch.stack([first, end_estimate(trial)]).mean(0)
+        assert torch.allclose(adapter.latent(), expected)
+    else:
+        assert torch.equal(adapter.latent(), first) and adapter._plan.rotation == GOLDEN_ANGLE
+    plain = agents.make("mrpl-spiral", seed=0, **TINY)
+    plain.load_state_dict(agent.state_dict())
+    still = plain.adapter(task, demo)
+    still.observe(trial)
+    assert torch.equal(still.latent(), first) and still._plan == SearchPlan()
