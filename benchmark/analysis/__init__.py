@@ -9,6 +9,8 @@ it writes into the output folder:
 - ``table1.{csv,md,tex}`` (MRPL and PEARL beside the paper's published Table I and the difference)
   and ``table1_extended.{csv,md,tex}`` (every method);
 - ``encoder_info.{png,pdf,csv}`` (what each task encoder knows about the goal during training);
+- ``hero.{csv,png,pdf}`` (every method's zero-trial success and insertion step on ``sim`` and
+  ``pegs14``: the README's first figure and headline table);
 - ``sensitivity.{csv,md,png,pdf}``, ``sensitivity_by_trial.csv`` and ``gains.csv`` (zero-trial
   success under each noise reading; every learned method's gain over its own iteration 0);
 - ``claims.md`` (each claim of the paper: verdict, statistic, test, figure), ``verdicts.md`` (the
@@ -22,17 +24,17 @@ Modules: ``frames`` (store -> tidy frames, the reward reading of each cell), ``s
 over seed scores, paired where models are shared; a seeded whole-seed bootstrap for the IQM),
 ``aggregate`` (score matrices, curves, paired or Welch comparisons), ``gains`` (gain over the start),
 ``budgets`` (the plateau rule), ``figures``, ``table``, ``sensitivity``, ``claims`` (a package),
-``encoder_report`` (the encoder-information figure), ``methods`` (names, colours, demonstrations
-used), ``roles`` (which methods each figure and report shows, by the role each declares) and
-``paper`` (the methods the paper's figures show, for the captions' missing lists). Same results,
-same bytes: see ``figures``.
+``encoder_report`` (the encoder-information figure), ``hero`` (the front-door figure), ``methods``
+(names, colours, demonstrations used), ``roles`` (which methods each figure and report shows, by
+the role each declares) and ``paper`` (the methods the paper's figures show, for the captions'
+missing lists). Same results, same bytes: see ``figures``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from benchmark.analysis import budgets, claims, encoder_report, figures, sensitivity, table
+from benchmark.analysis import budgets, claims, encoder_report, figures, hero, sensitivity, table
 from benchmark.analysis.frames import IncompleteCellWarning, Results, load_results
 
 __all__ = ["IncompleteCellWarning", "Results", "generate_all", "load_results"]
@@ -55,14 +57,16 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     study, sensitivity_paths = sensitivity.write(results, out_dir)
     budget_paths = budgets.write(results, out_dir)
     encoder_paths = encoder_report.figure(results, out_dir)
+    hero_paths = hero.write(results, out_dir)
     claims.write(results, out_dir)
-    index = _write_index(results, out_dir, drawn, table_i.markdown, sensitivity.body(study))
+    index = _write_index(results, out_dir, drawn, table_i.markdown, sensitivity.body(study), bool(hero_paths))
     paths = (
         [p for d in drawn for p in d.paths]
         + table_paths
         + sensitivity_paths
         + budget_paths
         + encoder_paths
+        + hero_paths
         + [out_dir / name for name in claims.WRITTEN]
         + [index]
     )
@@ -76,11 +80,16 @@ def _heading(stem: str) -> str:
 
 
 def _write_index(
-    results: Results, out_dir: Path, drawn: list[figures.Drawn], table_text: str, sensitivity_text: str
+    results: Results,
+    out_dir: Path,
+    drawn: list[figures.Drawn],
+    table_text: str,
+    sensitivity_text: str,
+    with_hero: bool = True,
 ) -> Path:
     """``index.md``: every figure inline with its caption, Table I (``table_text``, as ``table1.md``),
-    the sensitivity study (``sensitivity_text``, ``sensitivity.md`` without its heading), and a link
-    to the claims."""
+    the sensitivity study (``sensitivity_text``, ``sensitivity.md`` without its heading), the
+    front-door figure where ``with_hero``, and a link to the claims."""
     lines = [
         f"# Figures and tables (profile `{results.profile}`)",
         "",
@@ -115,6 +124,18 @@ def _write_index(
         "",
         "Meta-training budgets and whether each curve reached its plateau: [budgets.md](budgets.md).",
         "",
+    ]
+    if with_hero:
+        lines += [
+            "## Zero-trial success and insertion step",
+            "",
+            "![zero-trial success and insertion step](hero.png)",
+            "",
+            "Every method's zero-trial success and insertion step on the paper's suites, with their 95 % "
+            "t-intervals over seeds ([PDF](hero.pdf), [numbers](hero.csv)).",
+            "",
+        ]
+    lines += [
         "## Encoder information",
         "",
         "![encoder information](encoder_info.png)",
