@@ -14,6 +14,7 @@ writes differ by a byte.
 
 from __future__ import annotations
 
+import os
 import re
 import sys
 from pathlib import Path
@@ -34,6 +35,8 @@ BEGIN, END = "<!-- table1:begin -->", "<!-- table1:end -->"
 HEADING_FLOOR = 3
 """The highest heading level a generated block may hold (``###``): the page's own sections are ``##``."""
 MARKER = re.compile(r"<!-- ([a-z0-9-]+):begin -->")
+RELATIVE_LINK = re.compile(r"\]\((?![a-z]+:|/|#)([^)\s]+)\)")
+"""A Markdown link to a path relative to the page it stands in."""
 
 
 def documents(root: Path) -> list[Path]:
@@ -69,6 +72,17 @@ def demoted(text: str, floor: int = HEADING_FLOOR) -> str:
             line = "#" * floor + line[len(match.group(1)) :]
         lines.append(line)
     return "\n".join(lines)
+
+
+def rebased(text: str, source: Path, document: Path) -> str:
+    """``text``, written in folder ``source``, with its relative links made relative to ``document``'s
+    folder instead (``[budgets.csv](budgets.csv)`` of ``paper_figures/`` read from ``docs/``)."""
+
+    def moved(match: re.Match) -> str:
+        target = os.path.relpath(Path(source) / match.group(1), Path(document).parent)
+        return f"]({Path(target).as_posix()})"
+
+    return RELATIVE_LINK.sub(moved, text)
 
 
 def body(generated: Path, name: str = "table1") -> str:
@@ -110,10 +124,14 @@ def filled(text: str, name: str, generated: str) -> str:
     return f"{head}{begin}\n{generated}\n{end}{tail}"
 
 
-def regenerated(text: str, figures: Path) -> str:
-    """``text`` with every block it holds drawn anew from ``figures``."""
+def regenerated(text: str, figures: Path, document: Path | None = None) -> str:
+    """``text`` with every block it holds drawn anew from ``figures``; where ``document`` (the file
+    ``text`` is read from) is given, the blocks' relative links are made relative to it."""
     for name in block_names(text):
-        text = filled(text, name, generate(name, figures))
+        block = generate(name, figures)
+        if document is not None:
+            block = rebased(block, Path(figures), document)
+        text = filled(text, name, block)
     return text
 
 
@@ -135,7 +153,7 @@ def embed(readme: Path, generated: Path, name: str = "table1") -> bool:
 def update(document: Path, figures: Path) -> bool:
     """Redraw every block of ``document`` from ``figures``; True when it changed."""
     text = document.read_text(encoding="utf-8")
-    new = regenerated(text, figures)
+    new = regenerated(text, figures, document)
     if new == text:
         return False
     write_atomic(document, new.encode("utf-8"))
