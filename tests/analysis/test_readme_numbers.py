@@ -1,14 +1,15 @@
-"""Every result percentage the README quotes comes from a shipped file: a generated block, or a file the
-paragraph cites.
+"""Every result percentage the README and the docs pages quote comes from a shipped file: a generated
+block, or a file the paragraph cites.
 
-The README's generated blocks (``benchmark.analysis.readme``) are copies of ``paper_figures/``; the
-prose around them quotes numbers too. In the sections that report results (``SECTIONS``), every
-percentage must be found either in a generated block or in a shipped file that its own paragraph
-cites (a path under ``results/`` or ``paper_figures/`` in backticks; a paragraph under a bold-lead
-paragraph, such as a list of bullets, also reads the lead's): as the same number in a Markdown
-or text file, or as a value of a CSV or JSON file that rounds to it (as a fraction x 100 or as it
-stands). Bounds a test or a rule sets ("at least 70 %", "threshold 65 %") are not measurements and are
-skipped; so are the paragraphs on timings (``TIMINGS``), which no results log holds.
+The generated blocks (``benchmark.analysis.readme``) are copies of ``paper_figures/``; the prose
+around them quotes numbers too. In the README and the pages that report results (``PAGES``), every
+percentage must be found either in a generated block of any of them or in a shipped file that its
+own paragraph cites (a path under ``results/`` or ``paper_figures/`` in backticks; a paragraph under
+a lead, a bold-lead paragraph or a heading, such as a list of bullets, also reads the lead's): as
+the same number in a Markdown or text file, or as a value of a CSV or JSON file that rounds to it
+(as a fraction x 100 or as it stands). Bounds a test or a rule sets ("at least 70 %", "threshold
+65 %") are not measurements and are skipped; so are the paragraphs on timings (``TIMINGS``) and the
+timings page (``docs/performance.md``), which no results log holds.
 """
 
 from __future__ import annotations
@@ -22,8 +23,15 @@ import pytest
 from benchmark.analysis import readme
 
 REPO = Path(__file__).resolve().parents[2]
-SECTIONS = ("## Reference results", "## MRPL-Privileged", "## The verdict on the paper's MRPL")
-"""The README sections that report results (each up to the next ``## `` heading)."""
+PAGES = (
+    "README.md",
+    "docs/results.md",
+    "docs/verdict.md",
+    "docs/extensions.md",
+    "docs/differences.md",
+    "docs/point_robot.md",
+)
+"""The documents that report results, each read whole."""
 TIMINGS = ("**Five seeds**", "**The paper profile's cost**", "**Batched stepping**", "**Cost per peg**")
 """Paragraphs (up to the next bold lead) of measured timings, which no results log holds."""
 BOUND_WORDS = ("at least", "threshold", "bar", ">=", "≥", "under", "within", "at most", "above")
@@ -33,9 +41,9 @@ CITED = re.compile(r"`((?:results|paper_figures)/[^`\s]*)`")
 
 
 def _without_blocks(text: str) -> tuple[str, str]:
-    """(the README without its generated blocks, the blocks' text)."""
+    """(the document without its generated blocks, the blocks' text)."""
     blocks = []
-    for name in (*readme.BLOCKS, *readme.SIDE_BY_SIDE):
+    for name in readme.block_names(text):
         begin, end = readme.markers(name)
         head, rest = text.split(begin, 1)
         block, tail = rest.split(end, 1)
@@ -44,22 +52,13 @@ def _without_blocks(text: str) -> tuple[str, str]:
     return text, "\n".join(blocks)
 
 
-def _sections(text: str) -> list[str]:
-    out = []
-    for heading in SECTIONS:
-        start = text.index(heading)
-        following = text.find("\n## ", start + 1)
-        out.append(text[start : following if following >= 0 else len(text)])
-    return out
-
-
 def _paragraphs(section: str) -> list[tuple[str, str]]:
     """(paragraph, the bold-lead paragraph it follows) for every paragraph of ``section`` outside the
     timings: a lead paragraph names its results folder, the paragraphs (bullets) under it quote it."""
     paragraphs, timing, lead_text = [], False, ""
     for paragraph in re.split(r"\n\s*\n", section):
         lead = paragraph.lstrip()
-        if lead.startswith("**"):
+        if lead.startswith(("**", "#")):
             timing, lead_text = lead.startswith(TIMINGS), paragraph
         if not timing:
             paragraphs.append((paragraph, lead_text))
@@ -97,11 +96,18 @@ def _found(number: str, sources: list[Path], blocks: set[str]) -> bool:
     return False
 
 
+@cache
+def _all_block_numbers(root: Path = REPO) -> frozenset[str]:
+    """The numbers of every generated block of every document: what a page may quote from another."""
+    texts = [_without_blocks(p.read_text(encoding="utf-8"))[1] for p in readme.documents(root)]
+    return frozenset(NUMBER.findall("\n".join(texts)))
+
+
 def _unbacked(text: str, root: Path = REPO) -> list[tuple[str, str]]:
     prose, blocks = _without_blocks(text)
-    block_numbers = set(NUMBER.findall(blocks))
+    block_numbers = set(NUMBER.findall(blocks)) | _all_block_numbers()
     missing = []
-    for section in _sections(prose):
+    for section in [prose]:
         for paragraph, lead in _paragraphs(section):
             cited = CITED.findall(paragraph) + CITED.findall(lead)
             sources = [f for path in cited for f in _files(path, root)]
@@ -115,9 +121,10 @@ def _unbacked(text: str, root: Path = REPO) -> list[tuple[str, str]]:
     return missing
 
 
-def test_every_result_percentage_comes_from_a_shipped_file():
-    missing = _unbacked((REPO / "README.md").read_text(encoding="utf-8"))
-    assert not missing, "README percentages no shipped file backs:\n" + "\n".join(
+@pytest.mark.parametrize("page", PAGES)
+def test_every_result_percentage_comes_from_a_shipped_file(page):
+    missing = _unbacked((REPO / page).read_text(encoding="utf-8"))
+    assert not missing, f"{page} percentages no shipped file backs:\n" + "\n".join(
         f"  {number} %: ...{context}..." for number, context in missing
     )
 
@@ -125,8 +132,8 @@ def test_every_result_percentage_comes_from_a_shipped_file():
 def test_a_typed_number_is_caught(tmp_path):
     """The check fails on a number that no block and no cited file holds, and passes once the paragraph
     cites a shipped CSV that holds it as a fraction."""
-    text = (REPO / "README.md").read_text(encoding="utf-8")
-    heading = "## The verdict on the paper's MRPL\n"
+    text = (REPO / "docs" / "verdict.md").read_text(encoding="utf-8")
+    heading = "## So the verdict\n"
     typed = text.replace(heading, heading + "\nMRPL inserts on 12.3 % of the pegs.\n", 1)
     assert [n for n, _ in _unbacked(typed)].count("12.3") == 1
     (tmp_path / "results").mkdir()
@@ -137,5 +144,6 @@ def test_a_typed_number_is_caught(tmp_path):
 
 @pytest.mark.parametrize("number", ["76.7", "63.3", "43.0", "40.7", "92.5"])
 def test_the_unbacked_readings_are_gone(number):
-    prose, _ = _without_blocks((REPO / "README.md").read_text(encoding="utf-8"))
-    assert f"{number} %" not in prose
+    for page in PAGES:
+        prose, _ = _without_blocks((REPO / page).read_text(encoding="utf-8"))
+        assert f"{number} %" not in prose, page
