@@ -24,7 +24,8 @@ def test_every_generated_block_is_shown_somewhere() -> None:
     from benchmark.analysis import front_blocks
 
     shown = {name for document in DOCUMENTS for name in readme.block_names(document.read_text("utf-8"))}
-    expected = {*readme.FILE_BLOCKS, *readme.SIDE_BY_SIDE, *front_blocks.BLOCKS}
+    expected = {*readme.FILE_BLOCKS, *readme.SIDE_BY_SIDE, *front_blocks.BLOCKS} - {"verdicts"}
+    # verdicts.md is shown in its numbered-notes form, the headline-verdicts block
     assert expected <= shown, f"blocks no document shows: {sorted(expected - shown)}"
 
 
