@@ -74,10 +74,11 @@ def zero_trial(figures: Path) -> list[str]:
     frame = _csv(figures, "hero.csv")
     suites = list(dict.fromkeys(frame["suite"]))
     seeds = sorted(set(frame["seeds"]))
-    shared = f"{seeds[0]} seeds" if len(seeds) == 1 else "seeds as noted"
-    header = [h for s in suites for h in (f"`{s}` success (%)", f"`{s}` insertion step")]
+    shared = f", {seeds[0]} seeds" if len(seeds) == 1 else ""
+    header = [h for s in suites for h in (f"`{s}` success (%{shared})", f"`{s}` insertion step")]
     lines = [
-        f"Zero-trial on the unseen test tasks, mean [95 % t-interval] over {shared}:",
+        "Zero-trial on the unseen test tasks, mean [95 % t-interval] over seeds (each seed the mean of "
+        "its sessions and the suite's tasks):",
         "",
         "| method | " + " | ".join(header) + " |",
         "|---|" + "---|" * len(header),
