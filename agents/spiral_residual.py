@@ -150,4 +150,10 @@ class SpiralResidualAgent(DemoGoalAgent):
         return SpiralResidualAdapter(self, task_id, demonstration)
 
 
-__all__ = ["SpiralResidualAdapter", "SpiralResidualAgent", "SpiralBase", "SpiralResidualConfig", "spiral_goals"]
+__all__ = [
+    "SpiralResidualAdapter",
+    "SpiralResidualAgent",
+    "SpiralBase",
+    "SpiralResidualConfig",
+    "spiral_goals",
+]
