@@ -245,7 +245,8 @@ class TCRPPolicy:
     batch's z rows -> a ``Policy``), or else the agent's ``base_policy``, gives another controller;
     then the base actions are kept per step, so that ``row_bases`` hands each trajectory its own. A
     base with a ``gate`` (N,) bool attribute, set by each ``act``, opens only those rows to the
-    residual.
+    residual, one with a ``limit(u)`` method bounds the residual it lets through, and one with an
+    ``executed(action)`` method is told the action sent.
     """
 
     def __init__(
@@ -313,8 +314,15 @@ class TCRPPolicy:
         # and the row is stored with the residual that was drawn (base column base - u), so that the
         # critic learns that there the residual changes nothing.
         acts = np.asarray(gate, dtype=bool)[:, None]
+        limit = getattr(self._base, "limit", None)
+        if limit is not None:
+            u = limit(u)
         self._bases.append(np.where(acts, base, base - u))
-        return base + np.where(acts, u, 0.0)
+        action = base + np.where(acts, u, 0.0)
+        told = getattr(self._base, "executed", None)
+        if told is not None:
+            told(action)
+        return action
 
     def row_bases(self, trajectories: Sequence[Trajectory]) -> list[np.ndarray] | None:
         """Each trajectory's base actions (T, 3), row i of the last batch being ``trajectories[i]``;

@@ -235,7 +235,9 @@ class SpiralPolicy:
         """Arc length of the spiral searched so far (m)."""
         self._turn = plan.rotation
         self._last_z = np.full(n, np.nan)
-        self._guarded = np.zeros(n, dtype=bool)  # the last step was a guarded descent of ``press``
+        self._guarded = np.zeros(n, dtype=bool)  # the last step was a guarded descent
+        self._near = np.zeros(n, dtype=bool)  # the last step approached from below the hover height
+        self._descent = np.zeros(n)  # the z displacement the last step commanded (m)
         self.surface = np.full(n, np.nan)
         """Each row's board surface in the state frame (m) once found (NaN before), for analysis and tests."""
 
@@ -247,7 +249,7 @@ class SpiralPolicy:
         z = obs[:, 2]
         # a guarded descent that moved less than half its step (and was not lifted) found the surface
         moved = z - self._last_z
-        found = self._guarded & np.isnan(self.surface) & (moved > -0.5 * cfg.press) & (moved < cfg.press)
+        found = self._guarded & np.isnan(self.surface) & (moved > 0.5 * self._descent) & (moved < cfg.press)
         self.surface = np.where(found, z, self.surface)
         known = ~np.isnan(self.surface)
         nominal = HOLE_DEPTH  # the surface where the state frame puts it
@@ -264,6 +266,7 @@ class SpiralPolicy:
         above = z > hover + 0.5 * cfg.press
         out[:, 2] = np.where(above, np.maximum(out[:, 2], hover - z), -cfg.press)
         self._guarded = approach & ~above & (out[:, 2] < 0)
+        self._near = approach & ~above
         # search: the next point of the spiral around the goal, pressed into the board
         if search.any():
             arc = self._arc[search] + cfg.arc_step
@@ -281,7 +284,16 @@ class SpiralPolicy:
         out[in_hole, :2] = 0.0
         out[in_hole, 2] = -ACTION_LIMIT
         self._last_z = z.copy()
-        return np.clip(out, -ACTION_LIMIT, ACTION_LIMIT)
+        out = np.clip(out, -ACTION_LIMIT, ACTION_LIMIT)
+        self._descent = out[:, 2].copy()
+        return out
+
+    def executed(self, action: np.ndarray) -> None:
+        """The command really sent after ``act`` (N, 3), when something was added to the spiral's
+        (a residual): the blocked test of the guarded descent then compares the peg's motion with
+        the descent that was commanded, and only a real descent (over half a press) can find it."""
+        self._descent = np.clip(np.asarray(action, dtype=float)[:, 2], -ACTION_LIMIT, ACTION_LIMIT)
+        self._guarded = self._near & (self._descent < -0.5 * self.config.press)
 
 
 GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))

@@ -43,6 +43,9 @@ from tasks.trajectory import Trajectory
 
 LIFT = 0.001
 """A rise (m) in one step that no approach commands: the force guard lifted the peg (it lifts 3 mm)."""
+BLOCKED_TEST_MAX = 0.001
+"""The largest commanded descent (m) whose shortfall tells the spiral it met the board: a faster one
+meeting the board stops mid-step, and its end state is not yet where the peg rests."""
 SPIRAL = SpiralConfig()
 """The base controller's settings: HE-Spiral's own (tuned on the ``sim`` train tasks)."""
 
@@ -64,7 +67,11 @@ def spiral_goals(z: torch.Tensor) -> np.ndarray:
 
 
 class SpiralBase(SpiralPolicy):
-    """The spiral over explicit per-row goals (from z), each row's search laid out by ``plan``."""
+    """The spiral over explicit per-row goals (from z), each row's search laid out by ``plan``, and
+    what it lets a residual do (``TCRPPolicy``): act while the spiral approaches the board
+    (``gate``), never holding the peg up there (``limit``), until the force guard has lifted the peg
+    once; the spiral's blocked test counts only a descent of at most ``BLOCKED_TEST_MAX``
+    (``executed``)."""
 
     def __init__(self, goals: np.ndarray, plan: SearchPlan | None = None) -> None:
         super().__init__(SPIRAL, {})
@@ -75,21 +82,28 @@ class SpiralBase(SpiralPolicy):
         if len(task_ids) != len(self._rows):
             raise ValueError(f"spiral base made for {len(self._rows)} rows, reset with {len(task_ids)}")
         self.start(self._rows, self._plan)
+        self._closed = np.zeros(len(self._rows), dtype=bool)
 
     def act(self, obs: np.ndarray, step: int) -> np.ndarray:
-        # A residual may press harder than the guarded descent: the executor's force guard then
-        # lifts the peg (``tasks.executor``), and the spiral would never see it blocked. A lift is
-        # contact too: the surface is where the peg was before it.
+        # A residual may press harder than the guarded descent; the executor's force guard then lifts
+        # the peg (3 mm). From then on the spiral approaches alone and finds the surface itself.
         z = np.asarray(obs, dtype=float)[:, 2]
-        if self._goal is not None:
-            lifted = np.isnan(self.surface) & (z - self._last_z > LIFT)
-            self.surface = np.where(lifted, self._last_z, self.surface)
+        self._closed |= z - self._last_z > LIFT
         return super().act(obs, step)
+
+    def limit(self, u: np.ndarray) -> np.ndarray:
+        """The residual as it may act: while approaching it may hasten the descent but never hold the
+        peg up, or a mean action could hover above the board for the whole episode."""
+        return np.where(self.approaching[:, None] & (np.arange(3) == 2), np.minimum(u, 0.0), u)
+
+    def executed(self, action: np.ndarray) -> None:
+        super().executed(action)
+        self._guarded &= self._descent >= -BLOCKED_TEST_MAX
 
     @property
     def gate(self) -> np.ndarray:
-        """The rows the residual acts on: those approaching the board (``TCRPPolicy``)."""
-        return self.approaching
+        """The rows the residual acts on: those approaching the board, until a lift."""
+        return self.approaching & ~self._closed
 
 
 class SpiralResidualAdapter(PrivilegedAdapter):

@@ -149,6 +149,12 @@ def _add_render(commands: argparse._SubParsersAction) -> None:
         metavar="N",
         help="frames in a --frames strip, spread evenly from start to end (default 6)",
     )
+    render.add_argument(
+        "--beside",
+        default=None,
+        metavar="METHOD",
+        help="also render METHOD's trial on the same reset, as a second strip under the first (.png only)",
+    )
     render.add_argument("--out", type=Path, required=True, help="a .png (picture) or .mp4/.gif (video) file")
 
 

@@ -143,7 +143,7 @@ def side_by_side(images: list[np.ndarray], gap: int = SEPARATOR) -> np.ndarray:
     return np.concatenate(parts, axis=1)
 
 
-def render_policy(
+def _trial_policy(
     results: Path,
     profile: str,
     suite_name: str,
@@ -151,21 +151,13 @@ def render_policy(
     seed: int,
     task: str | None,
     trial: int,
-    out: Path,
-    device: str = DEFAULT_RUNTIME.device,
-    frames: str | None = None,
-    strip_count: int = 6,
-    record: EpisodeRecord | None = None,
-) -> Path:
-    """Render ``method``'s policy of trial ``trial`` on ``task`` (an id or a label) to ``out``.
-
-    A ``.png`` shows ``frames``: ``start``, ``end`` (the default) or ``strip`` (``strip_count``
-    frames spread over the episode); a ``.mp4`` or ``.gif`` shows every step. ``record``, when
-    given, receives the episode's states, executed actions and rewards (the logged trial's).
-    """
-    out = Path(out)
-    frames = check_request(out, trial, frames, strip_count)
-    from tasks import render, suites
+    device: str,
+    reset_rng=None,
+):
+    """``method``'s policy of trial ``trial`` on ``task`` (reset), a dm_env of that task whose next reset
+    is the one that trial drew (or, given ``reset_rng``, the one that generator draws), and that
+    generator (a copy, for a second method on the same reset)."""
+    from tasks import suites
 
     state, config = _trained_state(Path(results) / profile, suite_name, method, seed)
     run = build_dataclass(RunConfig, config["run"], "run")
@@ -192,8 +184,83 @@ def render_policy(
     policy = session.policy()
     policy.reset([task_id])
     # The next reset the session's sampler would draw is trial ``trial``'s: draw it from a copy.
+    rng = copy.deepcopy(session.sampler.rng if reset_rng is None else reset_rng)
     env = suite.env(task_id)
-    env.reseed(copy.deepcopy(session.sampler.rng))
+    env.reseed(copy.deepcopy(rng))
+    return policy, env, rng
+
+
+def _strip(env, policy, strip_count: int) -> np.ndarray:
+    """One episode of ``policy`` in ``env`` as ``strip_count`` frames side by side."""
+    from tasks import render
+
+    observer = reward_observer(policy)
+    if observer is not None:
+        env = _RewardTellingEnv(env, observer)
+    timestep = env.reset()
+    pictures, step = [render.frame(env)], 0
+    while not timestep.last():
+        timestep = env.step(policy.act(timestep.observation["state"][None, :], step)[0])
+        step += 1
+        pictures.append(render.frame(env))
+    return side_by_side([pictures[i] for i in strip_indices(len(pictures) - 1, strip_count)])
+
+
+def render_beside(
+    results: Path,
+    profile: str,
+    suite_name: str,
+    methods: tuple[str, str],
+    seed: int,
+    task: str | None,
+    trial: int,
+    out: Path,
+    device: str = DEFAULT_RUNTIME.device,
+    strip_count: int = 6,
+) -> Path:
+    """Two methods' trial ``trial`` on ``task``, on the reset the first method's trial drew: a PNG of
+    two strips of ``strip_count`` frames, the first method's above the second's (what a learned
+    policy does differently from a baseline, from the same start)."""
+    out = Path(out)
+    if out.suffix.lower() != ".png":
+        raise ConfigError(f"render --beside writes a .png, not {out.name!r}")
+    check_request(out, trial, "strip", strip_count)
+    first, env, rng = _trial_policy(results, profile, suite_name, methods[0], seed, task, trial, device)
+    second, other_env, _ = _trial_policy(
+        results, profile, suite_name, methods[1], seed, task, trial, device, reset_rng=rng
+    )
+    top, bottom = _strip(env, first, strip_count), _strip(other_env, second, strip_count)
+    white = np.full((SEPARATOR, top.shape[1], top.shape[2]), 255, dtype=top.dtype)
+    import imageio.v2 as imageio
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    imageio.imwrite(out, np.concatenate([top, white, bottom], axis=0), format="png")
+    return out
+
+
+def render_policy(
+    results: Path,
+    profile: str,
+    suite_name: str,
+    method: str,
+    seed: int,
+    task: str | None,
+    trial: int,
+    out: Path,
+    device: str = DEFAULT_RUNTIME.device,
+    frames: str | None = None,
+    strip_count: int = 6,
+    record: EpisodeRecord | None = None,
+) -> Path:
+    """Render ``method``'s policy of trial ``trial`` on ``task`` (an id or a label) to ``out``.
+
+    A ``.png`` shows ``frames``: ``start``, ``end`` (the default) or ``strip`` (``strip_count``
+    frames spread over the episode); a ``.mp4`` or ``.gif`` shows every step. ``record``, when
+    given, receives the episode's states, executed actions and rewards (the logged trial's).
+    """
+    out = Path(out)
+    frames = check_request(out, trial, frames, strip_count)
+    policy, env, _ = _trial_policy(results, profile, suite_name, method, seed, task, trial, device)
     if record is not None:
         env = _RecordingEnv(env, record)
     observer = reward_observer(policy)
@@ -202,6 +269,8 @@ def render_policy(
 
     def act(state_vector, step):
         return policy.act(state_vector[None, :], step)[0]
+
+    from tasks import render
 
     out.parent.mkdir(parents=True, exist_ok=True)
     if frames is None:

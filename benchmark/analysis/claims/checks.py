@@ -155,6 +155,49 @@ def starts_above(x: str, *others: str) -> Check:
     return evaluate
 
 
+def matches_in_fewer_steps(method: str, reference: str, suites: tuple[str, ...], margin: float) -> Check:
+    """On each suite, ``method``'s zero-trial success is at least ``reference``'s minus ``margin`` (lower
+    CI bound of the difference >= -margin) and its mean insertion step is lower (upper CI bound of
+    the step difference < 0; successful zero-trials only)."""
+
+    def evaluate(results: Results) -> Verdict:
+        texts, statuses, seeds = [], [], ()
+        names = " - ".join(display_name(m).removesuffix(PRIVILEGED_MARK) for m in (method, reference))
+        for suite in suites:
+            success, used = zero_trial_difference(results, method, reference, suite)
+            a = at_trial(results, suite, method, "first", metric="insertion_step")
+            b = at_trial(results, suite, reference, "first", metric="insertion_step")
+            steps = difference(a, b, method, reference, "insertion_step")
+            statuses += [judge(success, -margin, strict=False), judge(steps, 0.0, above=False)]
+            texts.append(
+                f"{suite}: zero-trial success {names} = {success.format(percent=True)}, mean insertion "
+                f"step {names} = {steps.format(2)} ({pool(success)})"
+            )
+            seeds += used
+        return Verdict(combine(statuses), "; ".join(texts), seeds)
+
+    return evaluate
+
+
+def rises_over_trials(method: str, suite: str) -> Check:
+    """``method``'s mean success over the trials after the zero-trial exceeds its zero-trial success on
+    ``suite`` (lower CI bound of the paired gain > 0)."""
+
+    def evaluate(results: Results) -> Verdict:
+        later = at_trial(results, suite, method, "later", metric="success")
+        first = at_trial(results, suite, method, "first", metric="success")
+        gain = difference(later, first, method, method, "success")
+        name = display_name(method).removesuffix(PRIVILEGED_MARK)
+        return Verdict(
+            judge(gain, 0.0),
+            f"{suite}: {name} success over trials 1+ minus trial 0 = {gain.format(percent=True)} "
+            f"({pool(gain)})",
+            ((method, later.n_seeds),),
+        )
+
+    return evaluate
+
+
 def pegs_curves(method: str, *others: str) -> Check:
     """On the pegs, ``method``'s zero-trial and last-trial returns exceed each of ``others``'."""
 

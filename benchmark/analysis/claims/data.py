@@ -183,6 +183,25 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
         about="mrpl-privileged",
     ),
     Claim(
+        "spiral-matched-sooner",
+        "[ours] A learned method (MRPL-Spiral) matches the spiral search's zero-trial success in fewer "
+        "insertion steps (sim and pegs14).",
+        "on each suite: lower CI bound of the zero-trial success difference MRPL-Spiral - HE-Spiral >= -2 "
+        "points, and upper CI bound of the mean insertion step difference < 0",
+        "hero.png",
+        checks.matches_in_fewer_steps("mrpl-spiral", "he-spiral", ("sim", "pegs14"), 0.02),
+        about="mrpl-spiral",
+    ),
+    Claim(
+        "spiral-rises-over-trials",
+        "[ours] Its success rises over adaptation trials (MRPL-Spiral-Trials, pegs14).",
+        "lower CI bound of (mean success over trials 1-7 - zero-trial success) > 0, paired per model",
+        "sensitivity.md",
+        checks.rises_over_trials("mrpl-spiral-trials", "pegs14"),
+        suite="pegs14",
+        about="mrpl-spiral-trials",
+    ),
+    Claim(
         "demogoal-vs-baselines",
         "[ours] Fusing one demonstration with a residual policy, trained without simulator knowledge "
         "(MRPL-DemoGoal), beats HE-DG and the spiral search (HE-Spiral) at zero trial (sim).",

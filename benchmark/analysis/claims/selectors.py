@@ -38,10 +38,13 @@ def checked(matrix: Matrix, what: str) -> Matrix:
 def at_trial(
     results: Results, suite: str, method: str, which: str, metric: str = "return", task: str = "task"
 ) -> Matrix:
-    """(seeds, tasks) of ``metric`` at the zero-trial (``which="first"``), the last trial, or averaged."""
+    """(seeds, tasks) of ``metric`` at the zero-trial (``which="first"``), the last trial, averaged over
+    the trials after the zero-trial (``"later"``), or over all."""
     rows = _trials(results, suite, method)
     if which == "first":
         rows = rows[rows["trial"] == 0]
+    elif which == "later":
+        rows = rows[rows["trial"] > 0]
     elif which == "last":
         rows = rows[rows["trial"] == rows["trial"].max()]
     elif which != "all":
