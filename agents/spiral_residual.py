@@ -43,7 +43,7 @@ from tasks.trajectory import Trajectory
 
 LIFT = 0.001
 """A rise (m) in one step that no approach commands: the force guard lifted the peg (it lifts 3 mm)."""
-BLOCKED_TEST_MAX = 0.001
+BLOCKED_TEST_MAX = 0.002
 """The largest commanded descent (m) whose shortfall tells the spiral it met the board: a faster one
 meeting the board stops mid-step, and its end state is not yet where the peg rests."""
 SPIRAL = SpiralConfig()
@@ -82,13 +82,14 @@ class SpiralBase(SpiralPolicy):
         if len(task_ids) != len(self._rows):
             raise ValueError(f"spiral base made for {len(self._rows)} rows, reset with {len(task_ids)}")
         self.start(self._rows, self._plan)
-        self._closed = np.zeros(len(self._rows), dtype=bool)
 
     def act(self, obs: np.ndarray, step: int) -> np.ndarray:
         # A residual may press harder than the guarded descent; the executor's force guard then lifts
-        # the peg (3 mm). From then on the spiral approaches alone and finds the surface itself.
+        # the peg (3 mm). A lift is contact: the board is where the peg was before it (lower than
+        # any surface found so far, which a peg pushed into the board from there has disproved).
         z = np.asarray(obs, dtype=float)[:, 2]
-        self._closed |= z - self._last_z > LIFT
+        lifted = z - self._last_z > LIFT
+        self.surface = np.where(lifted, np.fmin(self.surface, self._last_z), self.surface)
         return super().act(obs, step)
 
     def limit(self, u: np.ndarray) -> np.ndarray:
@@ -102,8 +103,8 @@ class SpiralBase(SpiralPolicy):
 
     @property
     def gate(self) -> np.ndarray:
-        """The rows the residual acts on: those approaching the board, until a lift."""
-        return self.approaching & ~self._closed
+        """The rows the residual acts on: those approaching the board."""
+        return self.approaching
 
 
 class SpiralResidualAdapter(PrivilegedAdapter):
