@@ -10,7 +10,7 @@ env's default scale is the one this agent learns in. From the checkout's root::
     python -m examples.sb3_sac                          # 6,000 steps in the default scale
     python -m examples.sb3_sac --scale 1 100 --out sac.json   # metres, then centimetres
 
-Prints one JSON line per scale (success rate, wall times) and, with ``--out``, writes them all.
+Prints one JSON line per scale (success rate, wall and CPU times) and, with ``--out``, writes them all.
 """
 
 from __future__ import annotations
@@ -75,10 +75,10 @@ def train_and_evaluate(
 
     torch.set_num_threads(threads)
     env = gym_env.make(suite, split, task_id, scale=scale)
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     model = SAC("MlpPolicy", env, seed=seed, learning_starts=learning_starts)
     model.learn(total_timesteps=steps)
-    trained = time.perf_counter()
+    trained, trained_cpu = time.perf_counter(), time.process_time()
     inserted = success_rate(model, gym_env.make(suite, split, task_id, scale=scale), episodes)
     return {
         "suite": suite,
@@ -92,6 +92,7 @@ def train_and_evaluate(
         "inserted": inserted,
         "success_rate": float(np.mean(inserted)),
         "train_seconds": round(trained - start, 1),
+        "train_cpu_seconds": round(trained_cpu - start_cpu, 1),
         "evaluate_seconds": round(time.perf_counter() - trained, 1),
         "threads": threads,
         "cpu": _cpu(),

@@ -30,6 +30,10 @@ one-row ``tasks.episode.Episodes`` over the env's own physics, so one reset step
 The peg's position is taken from the slide joints (the wrist) plus the grasp offset; the wrist's
 small rotational compliance (< 0.1 deg at 10 N) is neglected there.
 
+Units: metres (and N, N m, rad), as everywhere in ``tasks`` and in the logs. The scale a learner
+may want (the state is a few thousandths of a metre) lives in the gymnasium interface,
+``tasks.gym_env`` (its ``scale`` option, centimetres by default), never here.
+
 ``TaskSpec``, ``draw_episode`` and the other episode helpers are re-exported from
 ``tasks.episode`` for the callers that import them from here.
 """

@@ -9,13 +9,14 @@ Usage (gymnasium is an optional dependency, imported only by this module)::
     import gymnasium
     import tasks.gym_env  # registers the ids below
 
-    env = gymnasium.make("mrpl_bench/PegInHole-v1", suite="sim", split="test", task_id=40)
-    # or, without the import: gymnasium.make("tasks.gym_env:mrpl_bench/PegInHole-v1", suite=..., ...)
+    env = gymnasium.make("mrpl_bench/PegInHole-v0", suite="sim", split="test", task_id=40)
+    # or, without the import: gymnasium.make("tasks.gym_env:mrpl_bench/PegInHole-v0", suite=..., ...)
     # or: env = tasks.gym_env.make("pegs14", "test", 12)
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
-Two ids, one per scale, for every task: ``suite`` (``tasks.suites.names()``), ``split``,
+Two ids for every task, ``mrpl_bench/PegInHole-v0`` (``ENV_ID``, the default scale) and
+``mrpl_bench/PegInHoleMetres-v0`` (``METRES_ENV_ID``, metres): ``suite`` (``tasks.suites.names()``), ``split``,
 ``task_id`` (``list(tasks.suites.load(suite, split))``) and ``suite_seed`` (the seed the suite's
 tasks are drawn from, 0 as in the benchmark) pick the task.
 
@@ -23,8 +24,8 @@ tasks are drawn from, 0 as in the benchmark) pick the task.
   The observation, the action and the reward (a distance) are all in that unit. The default,
   ``DEFAULT_SCALE`` = 100 (centimetres), is what an off-the-shelf agent needs: in metres the state
   is a few thousandths, which a default MLP barely distinguishes from zero (the project's own
-  learners multiply positions by 100 for the same reason). ``ENV_ID`` (``-v1``) uses it;
-  ``METRES_ENV_ID`` (``-v0``) is ``scale=1``, the dm_env's metres, bit for bit as before.
+  learners multiply positions by 100 for the same reason). ``ENV_ID`` uses it;
+  ``METRES_ENV_ID`` is ``scale=1``, the dm_env's metres, bit for bit.
   The dm_env (``tasks.env``) and the rollouts stay in metres; only this interface scales.
 * Observation: the paper's 3-D state (float64, times ``scale``) in a Box of +-``STATE_BOUND`` m.
 * Action: a displacement (times ``scale``) in a Box of +-``ACTION_LIMIT`` m; larger ones are clipped.
@@ -66,9 +67,9 @@ from tasks.controllers import ACTION_LIMIT
 from tasks.env import PegInHoleEnv
 from tasks.trajectory import Trajectory
 
-ENV_ID = "mrpl_bench/PegInHole-v1"
+ENV_ID = "mrpl_bench/PegInHole-v0"
 """The id of the env in ``DEFAULT_SCALE`` (what ``make`` builds)."""
-METRES_ENV_ID = "mrpl_bench/PegInHole-v0"
+METRES_ENV_ID = "mrpl_bench/PegInHoleMetres-v0"
 """The id of the env in metres (``scale=1``), the dm_env's units."""
 DEFAULT_SCALE = 100.0
 """Env length units per metre by default: centimetres, where the state is of order 0.1-3 (see the

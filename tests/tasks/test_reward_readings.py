@@ -66,10 +66,11 @@ def test_dm_env_and_gymnasium_rewards_follow_the_suite_reading(name):
         if ts.last():
             break
     gym = gym_env.make(name, "test", task, privileged_info=True)
+    scale = gym.unwrapped.scale  # the state and the reward times the scale; info in metres
     obs, _ = gym.reset(seed=4)
     for _ in range(4):
         obs, reward, terminated, truncated, info = gym.step(np.zeros(3))
-        expected = _expected(suite.reward, obs[None], info["true_rel_pos"][None])
+        expected = _expected(suite.reward, obs[None] / scale, info["true_rel_pos"][None]) * scale
         assert reward == pytest.approx(expected[0], rel=1e-12, abs=1e-15)
 
 
