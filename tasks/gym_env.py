@@ -16,9 +16,9 @@ Usage (gymnasium is an optional dependency, imported only by this module)::
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
 Two ids for every task, ``mrpl_bench/PegInHole-v0`` (``ENV_ID``, the default scale) and
-``mrpl_bench/PegInHoleMetres-v0`` (``METRES_ENV_ID``, metres): ``suite`` (``tasks.suites.names()``), ``split``,
-``task_id`` (``list(tasks.suites.load(suite, split))``) and ``suite_seed`` (the seed the suite's
-tasks are drawn from, 0 as in the benchmark) pick the task.
+``mrpl_bench/PegInHoleMetres-v0`` (``METRES_ENV_ID``, metres): ``suite`` (``tasks.suites.names()``),
+``split``, ``task_id`` (``list(tasks.suites.load(suite, split))``) and ``suite_seed`` (the seed the
+suite's tasks are drawn from, 0 as in the benchmark) pick the task.
 
 * Scale: ``scale`` (a constructor option) is how many of the env's length units make a metre.
   The observation, the action and the reward (a distance) are all in that unit. The default,
