@@ -1,7 +1,8 @@
 """One episode path: the dm_env and the batched rollouts (training's path) step the same numbers.
 
-A reset is stepped once through ``suite.env(...)`` and once through the sampler or
-``run_episodes`` with the same actions; every array of the episode must agree bit for bit.
+A reset is stepped once through ``suite.env(...)`` (or the task API's gymnasium env, ``tasks.meta_api``)
+and once through the sampler or ``run_episodes`` with the same actions; every array of the episode
+must agree bit for bit.
 """
 
 import copy
@@ -159,3 +160,115 @@ def test_a_recording_stepper_sees_every_substep_of_the_env():
         total += env.last_info["substeps"]
         k += 1
     assert Counting.substeps == total > 0
+
+
+def _in_env_units(policy, obs_env: np.ndarray, step: int, scale: float) -> np.ndarray:
+    """``policy`` (of metres) acting in a gymnasium env's units: on ``obs_env``, times ``scale``."""
+    return policy.act(obs_env / scale, step) * scale
+
+
+class _AsTheGymEnvPassesIt:
+    """``policy`` in env units as a rollout of metres calls it: the state times ``scale`` in, the
+    action divided by ``scale`` out, the very operations of the gymnasium env, so the dm_env under
+    it and the rollout receive the same displacement bits."""
+
+    def __init__(self, policy, scale: float) -> None:
+        self.policy, self.scale = policy, scale
+
+    def reset(self, task_ids):
+        self.policy.reset(task_ids)
+
+    def act(self, obs, step):
+        return _in_env_units(self.policy, obs * self.scale, step, self.scale) / self.scale
+
+
+def _gym_episode(env, obs, policy) -> dict:
+    """One episode of a gymnasium env just reset to ``obs``, under ``policy`` (of metres) in env units."""
+    policy.reset([0])
+    obs_, act, rew, suc, rel, wrench, peak = [obs], [], [], [], [], [], []
+    k, done = 0, False
+    while not done:
+        action = _in_env_units(policy, obs[None], k, env.scale)[0]
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        obs_.append(obs)
+        act.append(info["action"])
+        rew.append(reward)
+        suc.append(info["success"])
+        rel.append(info["true_rel_pos"])
+        wrench.append(info["wrench"])
+        peak.append(info["peak_force"])
+        k += 1
+    obs_ = np.array(obs_)
+    return dict(
+        obs=obs_[:-1],
+        next_obs=obs_[1:],
+        actions=np.array(act),
+        rewards=np.array(rew),
+        success=np.array(suc),
+        true_rel_pos=np.array(rel),
+        wrench=np.array(wrench),
+        peak_force=np.array(peak),
+    )
+
+
+def _task_set_env(name: str, split: str, task: int, scale: float, suite_seed: int):
+    """The task API's env (``tasks.meta_api``, privileged info on) after ``set_task(task)``."""
+    from tasks.meta_api import MetaBenchmark
+
+    bench = MetaBenchmark(name, suite_seed=suite_seed, scale=scale, privileged_info=True)
+    env = bench.make_env(split)
+    env.set_task(bench.task(split, task))
+    return env
+
+
+SCALES = [1.0, 100.0]
+TASK_API_CASES = [("sim", "train", 7), ("pegs14", "train", 3), ("pegs14", "test", 12)]
+
+
+@pytest.mark.parametrize("scale", SCALES, ids=["metres", "centimetres"])
+@pytest.mark.parametrize("name,split,task", TASK_API_CASES)
+def test_task_api_env_and_batched_sampler_give_identical_episodes(name, split, task, scale):
+    """The Meta-World-style env (``tasks.meta_api``) after ``set_task`` steps the rollouts' episode:
+    in metres bit for bit, in another scale bit for bit once the rollout's arrays are scaled.
+    (``pegs14``'s train tasks are those of ``sim``, the suite its models train on.)"""
+    pytest.importorskip("gymnasium")
+    from tasks.gym_env import scaled_trajectory
+
+    source = suites.info(name).trained_on if split == "train" else name
+    sampler = suites.load(source, split, seed=1).sampler(3, batched=True, threads=2)
+    env = _task_set_env(name, split, task, scale, suite_seed=1)
+    env.np_random = copy.deepcopy(sampler.rng)  # the env's reset draws what the sampler's next row draws
+    obs, _ = env.reset()
+    goal = env.dm_env.expert_goal()[None]
+    env_ep = _gym_episode(env, obs, _Jittered(task, goal))
+    traj = sampler.rollouts([task], _AsTheGymEnvPassesIt(_Jittered(task, goal), scale), 1)[0]
+    scaled = scaled_trajectory(traj, scale)
+    for key in ("obs", "next_obs", "rewards", "success"):
+        assert env_ep[key].tobytes() == getattr(scaled, key).tobytes(), key
+    assert env_ep["actions"].tobytes() == traj.actions.tobytes()  # info["action"]: the executed u' (m)
+    for key in ("true_rel_pos", "wrench", "peak_force"):
+        assert env_ep[key].tobytes() == traj.info[key].tobytes(), key
+    assert np.any(np.abs(traj.actions) == controllers.ACTION_LIMIT)
+
+
+@pytest.mark.parametrize("scale", SCALES, ids=["metres", "centimetres"])
+def test_task_api_env_and_its_demonstrations_path_agree(scale):
+    """The expert through the task API's env and through the demonstrations' path (serial
+    ``run_episodes``); and the task's demonstration is the suite's, scaled."""
+    pytest.importorskip("gymnasium")
+    from tasks.gym_env import scaled_trajectory
+    from tasks.meta_api import MetaBenchmark
+
+    env = _task_set_env("sim", "test", 41, scale, suite_seed=0)
+    obs, _ = env.reset(seed=2)
+    env_ep = _gym_episode(env, obs, controllers.ExpertPolicy(env.dm_env.expert_goal()[None]))
+    spec, init = suites.load("sim", "test").spec(41), env.dm_env.task.init
+    traj = run_episodes([41], [spec], [init], _AsTheGymEnvPassesIt(_expert(spec, init), scale), False)[0]
+    scaled = scaled_trajectory(traj, scale)
+    for key in ("obs", "next_obs", "rewards", "success"):
+        assert env_ep[key].tobytes() == getattr(scaled, key).tobytes(), key
+    assert traj.succeeded
+    demo = MetaBenchmark("sim", scale=scale).task("test", 41).demonstration
+    raw = suites.load("sim", "test").demonstration(41)
+    assert demo.obs.tobytes() == scaled_trajectory(raw, scale).obs.tobytes() and demo.succeeded
