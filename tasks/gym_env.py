@@ -23,8 +23,8 @@ suite's tasks are drawn from, 0 as in the benchmark) pick the task.
 * Scale: ``scale`` (a constructor option) is how many of the env's length units make a metre.
   The observation, the action and the reward (a distance) are all in that unit. The default,
   ``DEFAULT_SCALE`` = 100 (centimetres), is what an off-the-shelf agent needs: in metres the state
-  is a few thousandths, which a default MLP barely distinguishes from zero (the project's own
-  learners multiply positions by 100 for the same reason). ``ENV_ID`` uses it;
+  is a few thousandths, which a default MLP barely distinguishes from zero (MRPL's networks see
+  positions times 100 for the same reason: ``agents.mrpl``'s ``obs_scale``). ``ENV_ID`` uses it;
   ``METRES_ENV_ID`` is ``scale=1``, the dm_env's metres, bit for bit.
   The dm_env (``tasks.env``) and the rollouts stay in metres; only this interface scales.
 * Observation: the paper's 3-D state (float64, times ``scale``) in a Box of +-``STATE_BOUND`` m.
