@@ -2,7 +2,8 @@
 
 For users of gymnasium-based libraries; the benchmark itself steps ``RolloutSampler``. The
 wrapper adds no episode rule of its own: it steps the dm_env, whose step is the one of
-``tasks.episode`` that the rollouts use, so the numbers are the same as everywhere else.
+``tasks.episode`` that the rollouts use, so the numbers are the same as everywhere else (times
+the env's ``scale``, below).
 
 Usage (gymnasium is an optional dependency, imported only by this module)::
 
@@ -23,7 +24,7 @@ suite's tasks are drawn from, 0 as in the benchmark) pick the task.
 * Scale: ``scale`` (a constructor option) is how many of the env's length units make a metre.
   The observation, the action and the reward (a distance) are all in that unit. The default,
   ``DEFAULT_SCALE`` = 100 (centimetres), is what an off-the-shelf agent needs: in metres the state
-  is a few thousandths, which a default MLP barely distinguishes from zero (MRPL's networks see
+  is hundredths and thousandths, which a default MLP barely distinguishes from zero (MRPL's networks see
   positions times 100 for the same reason: ``agents.mrpl``'s ``obs_scale``). ``ENV_ID`` uses it;
   ``METRES_ENV_ID`` is ``scale=1``, the dm_env's metres, bit for bit.
   The dm_env (``tasks.env``) and the rollouts stay in metres; only this interface scales.
