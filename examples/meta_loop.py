@@ -1,12 +1,12 @@
 """A meta-RL-style loop over the task API: meta-train on the train tasks, adapt to a test task from
 its demonstration, with Stable-Baselines3's SAC as the learner.
 
-The task's one demonstration is its context, as in context-based meta-RL: the policy sees the state
-and where the demonstration ended (the inserted position in the task's state frame, which tells the
-hole-position error up to the reset's own noise).
+The task's one demonstration is its context, as in context-based meta-RL: where the demonstration
+ended is the inserted position in the task's state frame (it tells the hole-position error up to
+the reset's own noise), and the policy sees the state relative to that point, and the point itself.
 
 * Meta-training: SAC (its defaults) on the train env, a train task drawn at every reset with
-  ``env.set_task``, the observation extended by that task's context.
+  ``env.set_task``, the observation made with that task's context (``observe``).
 * Adaptation on a test task: ``set_task`` to it, the policy conditioned on its demonstration,
   the demonstration's transitions added to the replay buffer, then ``--adapt-steps`` more SAC
   steps on the task; the success rate is measured before and after.
@@ -16,7 +16,8 @@ From the checkout's root::
     pip install -e ".[sb3]" -c constraints.txt
     python -m examples.meta_loop --suite sim --test-task 40
 
-Prints one JSON line (success before and after adaptation, wall times).
+Prints one JSON line (success on the first train task, and on the test task before and after
+adaptation; wall times) and, with ``--out``, writes it.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -40,9 +42,14 @@ def context_of(task: Task) -> np.ndarray:
     return task.demonstration.next_obs[-1]
 
 
+def observe(state: np.ndarray, context: np.ndarray) -> np.ndarray:
+    """What the policy sees: the state relative to where the demonstration ended, and that point."""
+    return np.concatenate([state - context, context])
+
+
 class DemonstrationContext(gymnasium.Wrapper):
     """A task-set env that draws a task from ``tasks`` at every reset (``set_task``, from its own
-    generator, reseeded with ``reset(seed=...)``) and appends that task's context to the state."""
+    generator, reseeded with ``reset(seed=...)``) and shows the state with that task's context."""
 
     def __init__(self, env: TaskSetEnv, tasks: list[Task], seed: int = 0) -> None:
         super().__init__(env)
@@ -50,9 +57,8 @@ class DemonstrationContext(gymnasium.Wrapper):
         self._rng = np.random.default_rng(seed)
         self._context = np.zeros(3)
         box = env.observation_space
-        self.observation_space = gymnasium.spaces.Box(
-            np.concatenate([box.low, box.low]), np.concatenate([box.high, box.high]), dtype=np.float64
-        )
+        low = np.concatenate([box.low - box.high, box.low])  # a state minus a context, a context
+        self.observation_space = gymnasium.spaces.Box(low, -low, dtype=np.float64)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -63,11 +69,11 @@ class DemonstrationContext(gymnasium.Wrapper):
         self.env.unwrapped.set_task(task)
         self._context = context_of(task)
         obs, info = self.env.reset(seed=seed, options=options)
-        return np.concatenate([obs, self._context]), info
+        return observe(obs, self._context), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        return np.concatenate([obs, self._context]), reward, terminated, truncated, info
+        return observe(obs, self._context), reward, terminated, truncated, info
 
 
 def add_demonstration(model: Any, task: Task) -> int:
@@ -76,8 +82,8 @@ def add_demonstration(model: Any, task: Task) -> int:
     for t in range(len(demo)):
         last = t == len(demo) - 1
         model.replay_buffer.add(
-            np.concatenate([demo.obs[t], context])[None],
-            np.concatenate([demo.next_obs[t], context])[None],
+            observe(demo.obs[t], context)[None],
+            observe(demo.next_obs[t], context)[None],
             model.policy.scale_action(demo.actions[t])[None],
             np.array([demo.rewards[t]]),
             np.array([last and bool(demo.success[t])]),  # a terminal state only at the insertion
@@ -111,6 +117,7 @@ def meta_train_and_adapt(
     model = SAC("MlpPolicy", meta_env, seed=seed, learning_starts=learning_starts)
     model.learn(total_timesteps=steps)
     meta_trained = time.perf_counter()
+    on_train = success_rate(model, DemonstrationContext(bench.make_env("train"), train[:1], seed), episodes)
     adapt_env = DemonstrationContext(bench.make_env("test"), [target], seed)
     before = success_rate(model, adapt_env, episodes)
     model.set_env(adapt_env)
@@ -127,6 +134,7 @@ def meta_train_and_adapt(
         "adapt_steps": adapt_steps,
         "demonstration_rows": demo_rows,
         "episodes": episodes,
+        "success_on_the_first_train_task": float(np.mean(on_train)),
         "success_before_adaptation": float(np.mean(before)),
         "success_after_adaptation": float(np.mean(after)),
         "meta_train_seconds": round(meta_trained - start, 1),
@@ -146,6 +154,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default 10)")
     p.add_argument("--learning-starts", type=int, default=500, help="SAC's learning_starts (default 500)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--out", type=Path, help="also write the record to this JSON file")
     return p
 
 
@@ -182,6 +191,9 @@ def main(argv: list[str] | None = None) -> int:
         args.threads,
     )
     print(json.dumps(record), flush=True)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(record, indent=1) + "\n")
     return 0
 
 

@@ -36,12 +36,14 @@ def test_the_sac_example_trains_and_evaluates_in_each_scale_asked(capsys, tmp_pa
         assert r["train_seconds"] > 0 and r["threads"] == 1
 
 
-def test_the_meta_loop_example_meta_trains_and_adapts_from_the_demonstration(capsys):
+def test_the_meta_loop_example_meta_trains_and_adapts_from_the_demonstration(capsys, tmp_path):
     argv = [*FEW, "--adapt-steps", "10", "--train-tasks", "3", "--suite", "pegs14", "--test-task", "12"]
-    assert meta_loop.main(argv) == 0
+    assert meta_loop.main([*argv, "--out", str(tmp_path / "loop.json")]) == 0
     (record,) = _record(capsys)
+    assert json.loads((tmp_path / "loop.json").read_text()) == record
     assert (record["suite"], record["train_suite"], record["train_tasks"]) == ("pegs14", "sim", 3)
     assert record["test_task"] == 12 and record["demonstration_rows"] > 0
+    assert 0.0 <= record["success_on_the_first_train_task"] <= 1.0
     assert 0.0 <= record["success_before_adaptation"] <= 1.0
     assert 0.0 <= record["success_after_adaptation"] <= 1.0
 
