@@ -11,10 +11,13 @@ the reset's own noise), and the policy sees the state relative to that point, an
   the demonstration's transitions added to the replay buffer, then ``--adapt-steps`` more SAC
   steps on the task; the success rate is measured before and after.
 
-From the checkout's root::
+The default suite is ``sim-tasknoise``, whose state noise is drawn once per task, so that the
+demonstration shows where the hole lies in every trial's state frame; on ``sim`` each reset draws
+its own noise, and one demonstration tells the goal only to within +-2 mm per axis, more than the
+clearance. From the checkout's root::
 
     pip install -e ".[sb3]" -c constraints.txt
-    python -m examples.meta_loop --suite sim --test-task 40
+    python -m examples.meta_loop --test-task 40
 
 Prints one JSON line (success on the first train task, and on the test task before and after
 adaptation; wall times) and, with ``--out``, writes it.
@@ -93,7 +96,7 @@ def add_demonstration(model: Any, task: Task) -> int:
 
 
 def meta_train_and_adapt(
-    suite: str = "sim",
+    suite: str = "sim-tasknoise",
     test_task: int = 40,
     steps: int = 6000,
     adapt_steps: int = 1000,
@@ -144,7 +147,7 @@ def meta_train_and_adapt(
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m examples.meta_loop", description=__doc__.splitlines()[0])
-    p.add_argument("--suite", default="sim", help="the benchmark's suite (default sim)")
+    p.add_argument("--suite", default="sim-tasknoise", help="the benchmark's suite (default sim-tasknoise)")
     p.add_argument("--test-task", type=int, default=40, help="the test task to adapt to (default 40)")
     p.add_argument("--steps", type=int, default=6000, help="meta-training env steps (default 6000)")
     p.add_argument("--adapt-steps", type=int, default=1000, help="adaptation env steps (default 1000)")

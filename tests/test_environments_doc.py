@@ -53,6 +53,18 @@ def test_the_measurement_table_is_the_shipped_record():
         assert r["stable_baselines3"] in text and r["cpu"] in text
 
 
+def test_the_meta_loop_table_is_the_shipped_record():
+    record = json.loads((REPO / "examples" / "measured" / "meta_loop_sim-tasknoise_test40.json").read_text())
+    text = PAGE.read_text()
+    table = text[text.index("<!-- meta-loop-measurement -->") : text.index("<!-- /meta-loop-measurement -->")]
+    shown = [int(n) for n in re.findall(r"\| (\d+) of 10", table)]
+    keys = ("success_on_the_first_train_task", "success_before_adaptation", "success_after_adaptation")
+    assert shown == [round(record[k] * record["episodes"]) for k in keys] and record["episodes"] == 10
+    assert (record["suite"], record["train_tasks"], record["test_task"]) == ("sim-tasknoise", 40, 40)
+    assert (record["meta_train_steps"], record["adapt_steps"]) == (6000, 1000)
+    assert f"test task {record['test_task']}, after adaptation" in table
+
+
 def test_the_ids_scale_and_extra_it_names_exist():
     gym_env = pytest.importorskip("tasks.gym_env")
     text = PAGE.read_text()
