@@ -44,7 +44,10 @@ Every random stream is derived from the suite seed and the task's identity with
 
 Each suite declares its role (:class:`SuiteInfo`): whether its ``train`` split meta-trains
 models, or which suite's trained models it evaluates (``pegs14`` evaluates the ``sim`` ones,
-as the paper deploys its simulated policy).
+as the paper deploys its simulated policy); a one-line description; and its tags, by which the
+analysis picks it (``sim`` is the paper's text, ``pegs14`` the paper's pegs, the others readings of
+one of them, ``sim-authors`` also the authors' task). A user's module adds a suite with
+:func:`register` (``docs/adding_a_suite.md``).
 
 Privileged knowledge (:class:`TaskOracle`, from :meth:`Suite.oracle`) is the task's *goal
 offset*: where the true goal lies relative to the assumed one in the state frame, as far as it is
@@ -59,6 +62,7 @@ suite's own demonstrations aim the expert from the resets the suite draws itself
 from __future__ import annotations
 
 import dataclasses
+import re
 import zlib
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -76,6 +80,8 @@ from tasks.trajectory import Trajectory
 SIM_TRAIN, SIM_TEST = 40, 20
 HOLE_ERROR = 2.0 * MM
 STATE_NOISE = 1.0 * MM
+NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]*")
+"""What a suite name may be: it names a folder of the results store."""
 
 
 def _tag(text: str) -> int:
@@ -205,9 +211,26 @@ class TaskOracle:
         return sampler._run(rows, specs_, inits, ExpertPolicy(goals))
 
 
+PAPER_TEXT = "paper-text"
+"""Tag of the paper's simulated suite as its text reads it: Fig. 3 and Fig. 4, the claims about simulation."""
+PAPER_PEGS = "paper-pegs"
+"""Tag of the paper's Table I pegs: Table I, Fig. 7 and the claims about the pegs."""
+AUTHORS_TASK = "authors-task"
+"""Tag of the task of the authors' released code: the other column of the README's side-by-side."""
+READING_OF = "reading-of:"
+"""Prefix of the tag ``reading-of:<suite>``: another reading of that suite's task, checked wherever it is
+(the sensitivity study, every claim about it, Table I and Fig. 7 for the pegs)."""
+
+
+def reading_of(base: str) -> str:
+    """The tag of a suite that is another reading of suite ``base``'s task."""
+    return f"{READING_OF}{base}"
+
+
 @dataclass(frozen=True)
 class SuiteInfo:
-    """A suite's role in a run: how to build it, and whose trained models it evaluates."""
+    """A suite's role in a run: how to build it, whose trained models it evaluates, what it is (a
+    one-line description) and which figures, tables and claims take it (its tags)."""
 
     name: str
     build: Callable[[str, int], Suite]
@@ -221,9 +244,19 @@ class SuiteInfo:
     reward: str = ESTIMATED
     """The suite's reward reading (``tasks.episode.REWARD_READINGS``): set on every task it builds,
     recorded in each of its cells' config.json and manifest, shown in every caption."""
+    description: str = ""
+    """What the suite draws, in one line: shown beside its name in tables, figures and reports."""
+    tags: tuple[str, ...] = ()
+    """What the analysis picks the suite by (``PAPER_TEXT``, ``PAPER_PEGS``, ``AUTHORS_TASK``,
+    ``reading_of(base)``), never by its name: a suite tagged ``reading_of("pegs14")`` is in Table I
+    extended, a Fig. 7 of its own and every claim about the pegs."""
 
     def __post_init__(self) -> None:
         check_reward_reading(self.reward)
+        if "\n" in self.description:
+            raise ValueError(f"suite {self.name!r}: its description must be one line")
+        if isinstance(self.tags, str) or not all(isinstance(t, str) for t in self.tags):
+            raise ValueError(f"suite {self.name!r}: tags must be a tuple of strings, got {self.tags!r}")
 
     @property
     def trains(self) -> bool:
@@ -340,20 +373,89 @@ def _pegs14_loosegrasp(split: str, seed: int) -> Suite:
 
 
 SUITES: dict[str, SuiteInfo] = {
-    "sim": SuiteInfo("sim", _sim, trained_on="sim"),
-    "sim-tasknoise": SuiteInfo("sim-tasknoise", _sim_tasknoise, trained_on="sim-tasknoise"),
-    "pegs14": SuiteInfo("pegs14", _pegs14, trained_on="sim", grasp=GRASP_WITHIN_CLEARANCE),
-    "pegs14-loosegrasp": SuiteInfo(
-        "pegs14-loosegrasp", _pegs14_loosegrasp, trained_on="sim", grasp=GRASP_LOOSE
+    "sim": SuiteInfo(
+        "sim",
+        _sim,
+        trained_on="sim",
+        description="noise drawn at every reset (the paper's text)",
+        tags=(PAPER_TEXT,),
     ),
-    "sim-authors": SuiteInfo("sim-authors", _sim_authors, trained_on="sim-authors", reward=TRUE_DISTANCE),
+    "sim-tasknoise": SuiteInfo(
+        "sim-tasknoise",
+        _sim_tasknoise,
+        trained_on="sim-tasknoise",
+        description="noise fixed per task (the authors' code)",
+        tags=(reading_of("sim"),),
+    ),
+    "pegs14": SuiteInfo(
+        "pegs14",
+        _pegs14,
+        trained_on="sim",
+        grasp=GRASP_WITHIN_CLEARANCE,
+        description="grasp error within the clearance of the board the peg is picked from",
+        tags=(PAPER_PEGS,),
+    ),
+    "pegs14-loosegrasp": SuiteInfo(
+        "pegs14-loosegrasp",
+        _pegs14_loosegrasp,
+        trained_on="sim",
+        grasp=GRASP_LOOSE,
+        description="grasp error +-1 mm and +-1 deg for every peg",
+        tags=(reading_of("pegs14"),),
+    ),
+    "sim-authors": SuiteInfo(
+        "sim-authors",
+        _sim_authors,
+        trained_on="sim-authors",
+        reward=TRUE_DISTANCE,
+        description="the authors' code's task: a constant -1 mm noise and the true-distance reward",
+        tags=(reading_of("sim"), AUTHORS_TASK),
+    ),
 }
-"""Every suite, in the order tables list them: the one source of suite names and roles."""
+"""Every suite, in the order tables list them: the one source of suite names, roles, descriptions
+and tags. A user's module adds its own with :func:`register` (passed with ``--import``)."""
+
+
+def register(entry: SuiteInfo) -> None:
+    """Add suite ``entry`` (a user's, from a module passed with ``--import``): it runs like a built-in
+    and the analysis takes it wherever its tags place it. A taken or malformed name fails here."""
+    if not isinstance(entry, SuiteInfo):
+        raise TypeError(f"register takes a tasks.suites.SuiteInfo, got {type(entry).__name__}")
+    if entry.name in SUITES:
+        raise ValueError(f"suite {entry.name!r} is already registered")
+    if not NAME_PATTERN.fullmatch(entry.name):
+        raise ValueError(f"suite name {entry.name!r} must match {NAME_PATTERN.pattern} (it names a folder)")
+    known = (*SUITES, entry.name)
+    for name in (
+        entry.trained_on,
+        *(t.removeprefix(READING_OF) for t in entry.tags if t.startswith(READING_OF)),
+    ):
+        if name not in known:
+            raise ValueError(f"suite {entry.name!r} names unknown suite {name!r} (known: {', '.join(known)})")
+    SUITES[entry.name] = entry
 
 
 def names() -> list[str]:
     """Suite names in their listing order (training suites first)."""
     return list(SUITES)
+
+
+def tagged(tag: str) -> list[str]:
+    """The suites carrying ``tag``, in listing order."""
+    return [name for name, entry in SUITES.items() if tag in entry.tags]
+
+
+def the(tag: str) -> str:
+    """The one suite carrying ``tag`` (``PAPER_TEXT``, ``PAPER_PEGS``, ``AUTHORS_TASK``)."""
+    found = tagged(tag)
+    if len(found) != 1:
+        raise LookupError(f"{len(found)} suites carry tag {tag!r} ({', '.join(found) or 'none'}); one must")
+    return found[0]
+
+
+def readings(base: str) -> list[str]:
+    """Suite ``base`` and every suite tagged a reading of it, in listing order (``base`` first)."""
+    return [base, *(name for name in tagged(reading_of(base)) if name != base)]
 
 
 def info(name: str) -> SuiteInfo:

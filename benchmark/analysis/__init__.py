@@ -69,10 +69,10 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     return paths
 
 
-def _heading(stem: str) -> str:
-    """'fig7-loosegrasp' -> 'Fig. 7 (pegs14-loosegrasp)'; 'fig3' -> 'Fig. 3'."""
-    number, _, reading = stem.removeprefix("fig").partition("-")
-    return f"Fig. {number} (pegs14-{reading})" if reading else f"Fig. {number}"
+def _heading(drawn: figures.Drawn) -> str:
+    """'Fig. 7 (pegs14-loosegrasp)' for Fig. 7 drawn on another reading; 'Fig. 3' for fig3."""
+    number = drawn.name.removeprefix("fig").partition("-")[0]
+    return f"Fig. {number} ({drawn.reading})" if drawn.reading else f"Fig. {number}"
 
 
 def _write_index(
@@ -90,7 +90,7 @@ def _write_index(
     ]
     for item in drawn:
         lines += [
-            f"## {_heading(item.name)}",
+            f"## {_heading(item)}",
             "",
             f"![{item.name}]({item.name}.png)",
             "",

@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
+from benchmark.analysis import suite_roles
 from benchmark.analysis.figures import _caption, _no_data, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, marker, sort_methods
@@ -57,7 +58,7 @@ def points(results: Results) -> pd.DataFrame:
 def figure(results: Results, out_dir: Path) -> list[Path]:
     """Draw the figure and write the CSV beside it; returns the written files."""
     frame = points(results)
-    suites = sorted(frame["suite"].unique()) or ["sim"]
+    suites = sorted(frame["suite"].unique()) or [suite_roles.paper_sim()]
     caption = (
         f"Encoder information during meta-training (profile {results.profile}). Per recipe with a task "
         "encoder, at every periodic evaluation: R\u00b2 and mean horizontal error of a linear read-out of "

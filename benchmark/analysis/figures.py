@@ -21,11 +21,10 @@ import seaborn as sns
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from benchmark.analysis import paper, roles
+from benchmark.analysis import paper, roles, suite_roles
 from benchmark.analysis.aggregate import adaptation_curves, pooled, training_curves
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import (
-    PEG_READINGS,
     PEGS14,
     color,
     display_name,
@@ -61,6 +60,8 @@ class Drawn:
     paths: list[Path]
     caption: str
     missing: list[str]
+    reading: str | None = None
+    """The suite of a figure drawn once per reading (Fig. 7's other readings), for its heading."""
 
 
 @contextlib.contextmanager
@@ -147,22 +148,23 @@ def _legend(ax) -> None:
 
 def fig3(results: Results, out_dir: Path) -> Drawn:
     """Fig. 3: (a) meta-training curves on the sim test tasks, (b) adaptation curves, shifted by demos."""
-    train = training_curves(results.train, "sim", fig3a_methods(results))
+    sim = suite_roles.paper_sim()
+    train = training_curves(results.train, sim, fig3a_methods(results))
     shown = fig3b_methods(results)
-    adapt = adaptation_curves(results.trials, "sim", shown, shift=True)
+    adapt = adaptation_curves(results.trials, sim, shown, shift=True)
     missing = sorted(
         set(_missing(paper.FIG3A, train["method"])) | set(_missing(paper.FIG3B, adapt["method"])),
         key=lambda m: sort_methods(paper.FIG3B).index(m),
     )
-    sim_trials = results.trials[results.trials["suite"] == "sim"]
-    sim_train = results.train[(results.train["suite"] == "sim") & results.train["task"].notna()]
+    sim_trials = results.trials[results.trials["suite"] == sim]
+    sim_train = results.train[(results.train["suite"] == sim) & results.train["task"].notna()]
     caption = (
-        f"Fig. 3 (sim suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
+        f"Fig. 3 ({sim} suite, profile {results.profile}). (a) Average evaluation return on the test tasks "
         f"against meta-training env steps ({pooled(_eval_frame(sim_train), list(paper.FIG3A))}). "
         f"(b) Return per adaptation trial, each curve shifted right by the demonstrations it used "
         "(MRPL, MRPL-DemoAim, HE-DG and every other method that reads it: 1) "
         f"({pooled(sim_trials, shown)}). "
-        f"{BAND}. {results.reward_caption(['sim'])} {_missing_text(missing)}{_REFERENCE_NOTE}"
+        f"{BAND}. {results.reward_caption([sim])} {_missing_text(missing)}{_REFERENCE_NOTE}"
     )
     with _style():
         fig = Figure(figsize=(10, 4.2), layout="constrained")
@@ -174,7 +176,7 @@ def fig3(results: Results, out_dir: Path) -> Drawn:
             title="(a) meta-training", xlabel="meta-training env steps", ylabel="average return (test tasks)"
         )
         if adapt.empty:
-            _no_data(ax_b, "adaptation on sim")
+            _no_data(ax_b, f"adaptation on {sim}")
         _draw_curves(ax_b, adapt)
         ax_b.set(
             title="(b) adaptation", xlabel="episodes of task data (demonstrations + trials)", ylabel="return"
@@ -198,7 +200,7 @@ _REFERENCE_NOTE = (
 def fig3a_methods(results: Results) -> list[str]:
     """Fig. 3a's curves: every learned method with meta-training evaluations on sim, and the brackets
     that train a model of their own (one curve per privileged model, drawn dashed)."""
-    present = roles.trained_on_suite(results, "sim")
+    present = roles.trained_on_suite(results, suite_roles.paper_sim())
     brackets = [m for m in roles.brackets(present) if roles.owns_model(m)]
     return sort_methods(roles.learned(present) + brackets)
 
@@ -206,14 +208,14 @@ def fig3a_methods(results: Results) -> list[str]:
 def fig3b_methods(results: Results) -> list[str]:
     """Fig. 3b's curves: every learned method, every baseline and the brackets (not their ablations)
     adapting on sim."""
-    present = roles.on_suite(results, "sim")
+    present = roles.on_suite(results, suite_roles.paper_sim())
     return sort_methods(roles.learned(present) + roles.baselines(present) + roles.brackets(present))
 
 
 def fig4_methods(results: Results) -> list[str]:
     """Fig. 4's curves: every ablation adapting on sim, the method each ablates, and the other
     learned methods that evaluate that method's trained model (the authors' evaluation path of MRPL)."""
-    present = roles.on_suite(results, "sim")
+    present = roles.on_suite(results, suite_roles.paper_sim())
     targets = roles.ablated(present)
     shown = set(targets) | set(roles.ablations(present))
     for target in targets:
@@ -227,14 +229,15 @@ def _eval_frame(train: pd.DataFrame) -> pd.DataFrame:
 
 def fig4(results: Results, out_dir: Path) -> Drawn:
     """Fig. 4: adaptation curves of MRPL and its three ablations on sim (unshifted: trial index)."""
-    adapt = adaptation_curves(results.trials, "sim", fig4_methods(results), shift=False)
+    sim = suite_roles.paper_sim()
+    adapt = adaptation_curves(results.trials, sim, fig4_methods(results), shift=False)
     missing = _missing(paper.FIG4, adapt["method"])
     references = [m for m in adapt["method"].unique() if roles.role(m) == "bracket"]
-    sim_trials = results.trials[results.trials["suite"] == "sim"]
+    sim_trials = results.trials[results.trials["suite"] == sim]
     caption = (
-        f"Fig. 4 (sim suite, profile {results.profile}). Return per adaptation trial of MRPL and its "
+        f"Fig. 4 ({sim} suite, profile {results.profile}). Return per adaptation trial of MRPL and its "
         f"ablations; trial 0 is the zero-trial (only the demonstration, if any, precedes it) "
-        f"({pooled(sim_trials, list(paper.FIG4))}). {BAND}. {results.reward_caption(['sim'])} "
+        f"({pooled(sim_trials, list(paper.FIG4))}). {BAND}. {results.reward_caption([sim])} "
         f"{_missing_text(missing)}"
         f"{_REFERENCE_NOTE if references else ''}"
     )
@@ -242,7 +245,7 @@ def fig4(results: Results, out_dir: Path) -> Drawn:
         fig = Figure(figsize=(6, 4.4), layout="constrained")
         ax = fig.subplots()
         if adapt.empty:
-            _no_data(ax, "MRPL or its ablations on sim")
+            _no_data(ax, f"MRPL or its ablations on {sim}")
         _draw_curves(ax, adapt)
         ax.set(title="ablations", xlabel="adaptation trial", ylabel="return")
         _legend(ax)
@@ -252,22 +255,28 @@ def fig4(results: Results, out_dir: Path) -> Drawn:
     return Drawn("fig4", [*paths, out_dir / "fig4.csv"], caption, missing)
 
 
-FIG7_READINGS = {"pegs14": "fig7", "pegs14-loosegrasp": "fig7-loosegrasp"}
-"""Fig. 7 once per reading of the pegs' grasp error (the paper's first), and the file stem of each."""
+def fig7_stem(suite: str) -> str:
+    """The file stem of Fig. 7 on ``suite``: ``fig7`` on the paper's pegs, ``fig7-<reading>`` on another
+    reading of them (``fig7-loosegrasp`` for ``pegs14-loosegrasp``)."""
+    base = suite_roles.paper_pegs()
+    return "fig7" if suite == base else f"fig7-{suite_roles.short_name(suite, base)}"
 
 
 def fig7_readings(results: Results) -> list[str]:
-    """The readings Fig. 7 is drawn for: the paper's always (its panels say "not run" when the results
-    lack it), every other one only where the results hold it (the `studies` profile's
-    `pegs14-loosegrasp`), so a profile that does not run a reading ships no empty figure of it."""
+    """The readings Fig. 7 is drawn for (``suite_roles.peg_readings``): the paper's always (its panels
+    say "not run" when the results lack it), every other one only where the results hold it (the
+    `studies` profile's `pegs14-loosegrasp`), so a profile that does not run a reading ships no empty
+    figure of it."""
     held = set(results.trials["suite"])
-    paper_reading = next(iter(FIG7_READINGS))
-    return [suite for suite in FIG7_READINGS if suite == paper_reading or suite in held]
+    paper_reading, *others = suite_roles.peg_readings()
+    return [paper_reading, *(suite for suite in others if suite in held)]
 
 
-def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
-    """Fig. 7 (a pegs suite): adaptation curves aggregated over the 14 pegs, and one small panel per peg."""
-    stem = FIG7_READINGS[suite]
+def fig7(results: Results, out_dir: Path, suite: str | None = None) -> Drawn:
+    """Fig. 7 (a pegs suite, the paper's by default): adaptation curves aggregated over the 14 pegs,
+    and one small panel per peg."""
+    suite = suite or suite_roles.paper_pegs()
+    stem = fig7_stem(suite)
     trials = results.trials[results.trials["suite"] == suite]
     present = sort_methods(trials["method"].unique())
     aggregate = adaptation_curves(results.trials, suite, present, shift=True)
@@ -281,7 +290,8 @@ def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
     missing = _missing(paper.FIG7, present)
     pegs_missing = [p for p in PEGS14 if p not in set(trials["label"])]
     caption = (
-        f"Fig. 7 ({suite} suite, simulated Table I pegs, {PEG_READINGS[suite]}; policy trained on sim "
+        f"Fig. 7 ({suite} suite, simulated Table I pegs, {suite_roles.description(suite)}; policy trained on "
+        f"{suite_roles.trained_on(suite)} "
         f"without further training; profile {results.profile}). Return per adaptation trial, shifted right "
         "by the demonstrations used; "
         f"left: pooled over pegs ({pooled(trials, present)}); right: one panel per peg. {BAND}. "
@@ -319,7 +329,8 @@ def fig7(results: Results, out_dir: Path, suite: str = "pegs14") -> Drawn:
     _write_csv(
         pd.concat([aggregate.assign(label="all"), per_peg_frame], ignore_index=True), out_dir / f"{stem}.csv"
     )
-    return Drawn(stem, [*paths, out_dir / f"{stem}.csv"], caption, missing)
+    reading = None if suite == suite_roles.paper_pegs() else suite
+    return Drawn(stem, [*paths, out_dir / f"{stem}.csv"], caption, missing, reading)
 
 
 def _write_csv(frame: pd.DataFrame, path: Path) -> None:

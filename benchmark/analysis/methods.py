@@ -1,11 +1,12 @@
-"""What the analysis needs to know about each method and suite: display names, colours, demonstrations.
+"""What the analysis needs to know about each method and peg: display names, colours, demonstrations.
 
 How a method is shown -- its display name (marked when privileged), colour, marker and line style
 -- is the presentation layer's own: ``STYLES`` for the built-in methods, what a user's
 ``agents.register`` call passed of it (``agents.registry.presentation``) for theirs, and the
 defaults below for anything neither names. What a method *is* -- its listing order (the built-ins
 in ``agents.catalogue``'s row order), demonstration use and privileged flag -- comes from its
-registration (``agents.registry``); suite names and peg labels come from ``tasks``.
+registration (``agents.registry``); peg labels come from ``tasks``, and which suites the analysis
+shows from their tags (``benchmark.analysis.suite_roles``).
 """
 
 from __future__ import annotations
@@ -27,12 +28,6 @@ PRIVILEGED: tuple[str, ...] = tuple(m for m in METHODS if registry.info(m).privi
 
 PEGS14: tuple[str, ...] = tuple(pegs.PEGS14_LABELS)
 """The 14 pegs of the paper's Table I, in its column order."""
-
-PEG_READINGS: dict[str, str] = {
-    "pegs14": "grasp error within the clearance of the board the peg is picked from",
-    "pegs14-loosegrasp": "grasp error +-1 mm and +-1 deg for every peg",
-}
-"""The two readings of the pegs' grasp error (``tasks.suites``), the paper's first, with what each draws."""
 
 PEGS_2MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-2"))
 PEGS_06MM: tuple[str, ...] = tuple(p for p in PEGS14 if p.endswith("-0.6"))
@@ -75,16 +70,6 @@ STYLES: dict[str, dict[str, str | tuple[float, float, float]]] = {
 privileged mark, which ``display_name()`` appends), ``color`` (a matplotlib colour), ``marker`` and,
 where it is not the default (dashed if privileged, else solid), ``line_style``. A method not named
 here gets what its registration passed (``agents.registry.presentation``), else the defaults."""
-
-
-def __getattr__(name: str):
-    """``SUITES``: every suite's name (``tasks.suites``), imported when first asked for, so that
-    importing this module imports no simulator."""
-    if name == "SUITES":
-        from tasks import suites as task_suites
-
-        return tuple(task_suites.names())
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _style(method: str) -> dict:

@@ -1,13 +1,15 @@
-"""How the paper's central claim depends on the reading of its state noise: ``sim`` against ``sim-tasknoise``.
+"""How the paper's central claim depends on the reading of its state noise: ``sim`` and its
+other readings.
 
 The paper's text draws the state noise anew at every reset (``sim``); the authors' released code
 keeps it fixed (``sim-tasknoise``). Under the first reading one demonstration reveals the hole only
-up to its own reset's noise, under the second exactly, so what a demonstration is worth differs.
-This module puts the zero-trial success of every method run under more than one reading side by
-side on the suites, each model trained on its own suite, whatever its role (a user's method
-included: ``study_methods``): in the default profile the paper's MRPL under both evaluation paths
-and its no-demo twin, our privileged variant and its twin, the oracle brackets and the
-hand-engineered controllers.
+up to its own reset's noise, under the second exactly, so what a demonstration is worth differs. The
+suites of the study are the paper's simulated suite and every suite tagged a reading of it
+(``suite_roles.sim_readings``), each described by its registration. This module puts the zero-trial
+success of every method run under more than one reading side by side on the suites, each model
+trained on its own suite, whatever its role (a user's method included: ``study_methods``): in the
+default profile the paper's MRPL under both evaluation paths and its no-demo twin, our privileged
+variant and its twin, the oracle brackets and the hand-engineered controllers.
 
 Outputs ``sensitivity.csv`` (one row per suite and method: rate, 95 % CI, seeds, sessions, tasks,
 trials), ``sensitivity.md`` and ``sensitivity.png``/``.pdf``; and, since a zero-trial is only the
@@ -15,8 +17,8 @@ start of adaptation, the success of the same methods at every adaptation trial o
 ``sensitivity_by_trial.csv`` and a table per suite in ``sensitivity.md``. Intervals are the
 t-intervals of ``benchmark.analysis.stats`` over seed scores (trained models, each the mean of its
 sessions and the suite's tasks). ``sensitivity.md`` also holds every learned method's gain over its
-start (``benchmark.analysis.gains``, ``gains.csv``), and every caption says which reward reading
-the cells ran.
+start (``benchmark.analysis.gains``, ``gains.csv``), and every caption says which reward reading the
+cells ran.
 """
 
 from __future__ import annotations
@@ -29,28 +31,21 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from benchmark.analysis import gains, roles, stats
+from benchmark.analysis import gains, roles, stats, suite_roles
 from benchmark.analysis.aggregate import adaptation_curves, score_matrix
 from benchmark.analysis.figures import _caption, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import color, display_name, is_privileged, marker
 from benchmark.analysis.percent import CSV_FLOAT_FORMAT, percent
 
-READINGS: dict[str, str] = {
-    "sim": "noise drawn at every reset (the paper's text)",
-    "sim-tasknoise": "noise fixed per task (the authors' code)",
-    "sim-authors": "the authors' code's task: a constant -1 mm noise and the true-distance reward",
-}
-"""The suites of the study and the reading of the state noise each implements (each shown where it
-has cells; the first two are the default profile's)."""
-
 
 def study_methods(results: Results) -> list[str]:
     """The methods of the study: every method, whatever its role, with cells under at least two of the
     readings (all of the one reading when the results hold only one), in listing order."""
     trials = results.trials
-    held = set(trials["suite"]) & set(READINGS) if not trials.empty else set()
-    return roles.on_suites(trials, READINGS, min(2, max(1, len(held))))
+    readings = suite_roles.sim_readings()
+    held = set(trials["suite"]) & set(readings) if not trials.empty else set()
+    return roles.on_suites(trials, readings, min(2, max(1, len(held))))
 
 
 COLUMNS = (
@@ -75,8 +70,8 @@ class Sensitivity:
     """Success per (suite, method, trial): ``adaptation_curves``' mean rows with a ``suite`` column."""
     gains: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
     """Every learned method's gain over its start (``benchmark.analysis.gains.compute``)."""
-    suites: tuple[str, ...] = ("sim", "sim-tasknoise")
-    """The suites of ``READINGS`` with data, in its order."""
+    suites: tuple[str, ...] = ()
+    """The suites of the study (``suite_roles.sim_readings``) with data, in its order."""
     reward: str = ""
     """The reward reading those suites' cells ran, for captions (``Results.reward_caption``)."""
     methods: tuple[str, ...] = ()
@@ -102,7 +97,8 @@ def compute(results: Results) -> Sensitivity:
     records = []
     trials = results.trials
     study = study_methods(results)
-    for suite in READINGS:
+    readings = suite_roles.sim_readings()
+    for suite in readings:
         for method in study:
             rows = trials[(trials["suite"] == suite) & (trials["method"] == method) & (trials["trial"] == 0)]
             if rows.empty:
@@ -124,13 +120,13 @@ def compute(results: Results) -> Sensitivity:
                 }
             )
     curves = []
-    for suite in READINGS:
+    for suite in readings:
         curve = adaptation_curves(trials, suite, study, "success", False, ("mean",))
         if not curve.empty:
             curves.append(curve.assign(suite=suite))
     by_trial = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()
     rows = pd.DataFrame.from_records(records, columns=list(COLUMNS))
-    suites = tuple(s for s in READINGS if s in set(rows["suite"]))
+    suites = tuple(s for s in readings if s in set(rows["suite"]))
     reward = results.reward_caption(suites)
     return Sensitivity(rows, by_trial, gains.compute(results), suites, reward, tuple(study))
 
@@ -157,7 +153,7 @@ def by_trial_markdown(result: Sensitivity) -> list[str]:
         trials = sorted(own["trial"].unique())
         lines += [
             "",
-            f"`{suite}` ({READINGS[suite]}):",
+            f"`{suite}` ({suite_roles.description(suite)}):",
             "",
             "| method | " + " | ".join(f"trial {t}" for t in trials) + " |",
             "|---|" + "---|" * len(trials),
@@ -192,7 +188,7 @@ def body(result: Sensitivity) -> str:
         "knowledge a real robot lacks (the task's goal offset in training, and for the oracle rows also at "
         f"test time): they are reference brackets, not competitors. {result.reward}",
         "",
-        "| method | " + " | ".join(f"`{s}`: {READINGS[s]}" for s in result.suites) + " |",
+        "| method | " + " | ".join(f"`{s}`: {suite_roles.description(s)}" for s in result.suites) + " |",
         "|---|" + "---|" * len(result.suites),
     ]
     for method in result.methods:
@@ -242,7 +238,9 @@ def figure(result: Sensitivity, out_dir: Path, profile: str) -> list[Path]:
                     linewidth=1,
                     label=display_name(method) if j == 0 else None,
                 )
-        ax.set_xticks(range(len(suites)), [f"{s}\n({READINGS[s]})" for s in suites], fontsize=7)
+        ax.set_xticks(
+            range(len(suites)), [f"{s}\n({suite_roles.description(s)})" for s in suites], fontsize=7
+        )
         ax.set_ylabel("zero-trial success")
         ax.set_ylim(-0.02, 1.02)
         sns.despine(fig=fig)

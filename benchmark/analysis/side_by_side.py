@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from benchmark.analysis import suite_roles
 from benchmark.analysis.claims.sections import ROLE_WORDS
 from benchmark.analysis.gains import BASELINE
 from benchmark.analysis.methods import display_name
@@ -33,7 +34,7 @@ class Side:
     name: str
     """e.g. "the paper's text (default profile)"."""
     sim_suite: str
-    """The suite whose zero-trial rows the column shows (``sim`` or ``sim-authors``)."""
+    """The suite whose zero-trial rows the column shows (``suite_roles.paper_sim`` or ``authors_task``)."""
     shown: str
     """The folder as the README names it (``paper_figures/authors``), whatever the working directory."""
 
@@ -60,8 +61,13 @@ def compared(figures: Path) -> tuple[Side, Side]:
     figures = Path(figures)
     authors = f"{figures.name}/{AUTHORS_FOLDER}"
     return (
-        Side(figures, "the paper's text (default profile)", "sim", figures.name),
-        Side(figures / AUTHORS_FOLDER, "the authors' task (authors profile)", "sim-authors", authors),
+        Side(figures, "the paper's text (default profile)", suite_roles.paper_sim(), figures.name),
+        Side(
+            figures / AUTHORS_FOLDER,
+            "the authors' task (authors profile)",
+            suite_roles.authors_task(),
+            authors,
+        ),
     )
 
 

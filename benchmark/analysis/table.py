@@ -17,8 +17,8 @@ pooled), and its 95 % CI in the CSV resamples seeds: the trained model is the un
 (``benchmark.analysis.aggregate``). The paper's MRPL zero-trial row has 7 legible marks in the text
 available here; they are assigned to the first 7 pegs by position (S-2 to T-2), the rest shown '?'.
 The pegs are simulated models of the paper's real pegs, evaluated with the policy trained on the
-``sim`` suite without further training, under both grasp-error readings (``PEG_READINGS``); the
-paper's numbers come from a real robot.
+``sim`` suite without further training, under every grasp-error reading of them
+(``suite_roles.peg_readings``); the paper's numbers come from a real robot.
 """
 
 from __future__ import annotations
@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmark.analysis import stats
+from benchmark.analysis import stats, suite_roles
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.frames import LEGACY_READINGS, Results
-from benchmark.analysis.methods import PEG_READINGS, PEGS14, display_name, sort_methods
+from benchmark.analysis.methods import PEGS14, display_name, sort_methods
 from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 
 ZERO_TRIAL_MARK = 0.5
@@ -107,8 +107,10 @@ class TableI:
     """What ``write`` wrote to ``table1.md`` (empty before it is written)."""
 
 
-def compute(results: Results, paper: pd.DataFrame | None = None, suite: str = "pegs14") -> TableI:
-    """Per (method, peg) of ``suite``: our success rate, insertion steps, zero-trial rate, and the paper's."""
+def compute(results: Results, paper: pd.DataFrame | None = None, suite: str | None = None) -> TableI:
+    """Per (method, peg) of ``suite`` (the paper's pegs by default): our success rate, insertion steps,
+    zero-trial rate, and the paper's."""
+    suite = suite or suite_roles.paper_pegs()
     trials = results.trials[results.trials["suite"] == suite]
     labels = set(trials["label"])
     pegs = list(PEGS14) + sorted(labels - set(PEGS14))
@@ -360,25 +362,28 @@ def _tex(text: str) -> str:
 
 
 def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
-    """``table1.{csv,md,tex}`` (``pegs14``: MRPL and PEARL beside the paper) and ``table1_extended.*``
-    (every method on both grasp readings, with the all-trials reading and the bracket row)."""
+    """``table1.{csv,md,tex}`` (the paper's pegs: MRPL and PEARL beside the paper) and
+    ``table1_extended.*`` (every method on every grasp reading, with the all-trials reading and the
+    bracket row)."""
     table = compute(results)
     stand_in = ""
-    if not table.methods:
+    paper_reading, *others = suite_roles.peg_readings()
+    for other in others if not table.methods else ():
         # Results made before pegs14's grasp followed the clearance hold only the loose reading: the
-        # table shows that one, titled as such, rather than a grid of dashes.
-        loose = compute(results, suite="pegs14-loosegrasp")
-        if loose.methods:
-            table = loose
+        # table shows the first other reading they hold, titled as such, rather than a grid of dashes.
+        reading = compute(results, suite=other)
+        if reading.methods:
+            table = reading
             stand_in = (
-                f"The `pegs14` reading (grasp error within the clearance) has no finished cells in these "
-                f"results; this table shows the `{loose.suite}` reading instead. "
+                f"The `{paper_reading}` reading ({suite_roles.description(paper_reading)}) has no finished "
+                f"cells in these results; this table shows the `{reading.suite}` reading instead. "
             )
+            break
     out_dir.mkdir(parents=True, exist_ok=True)
     methods = list(MAIN_METHODS) + [m for m in OPTIONAL_METHODS if m in table.methods]
     extra = "".join(f", {display_name(m)}" for m in methods if m in OPTIONAL_METHODS)
     title = (
-        f"Table I ({table.suite}, simulated: {PEG_READINGS[table.suite]}): MRPL, PEARL and our "
+        f"Table I ({table.suite}, simulated: {suite_roles.description(table.suite)}): MRPL, PEARL and our "
         f"MRPL-Privileged{extra}, beside the paper's published numbers"
     )
     csv = out_dir / "table1.csv"
@@ -392,10 +397,13 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     md.write_text(table.markdown, encoding="utf-8")
     tex = out_dir / "table1.tex"
     tex.write_text(latex(table, methods, True, title) + _tex_note(note), encoding="utf-8")
-    readings = [compute(results, suite=s) for s in PEG_READINGS]
+    readings = [compute(results, suite=s) for s in suite_roles.peg_readings()]
     frames, mds, texs = [], [], []
     for reading in readings:
-        title = f"Table I extended ({reading.suite}, simulated: {PEG_READINGS[reading.suite]}): every method"
+        title = (
+            f"Table I extended ({reading.suite}, simulated: {suite_roles.description(reading.suite)}): "
+            "every method"
+        )
         frames.append(reading.rows.loc[reading.rows["n_seeds"].notna(), _ROW_COLUMNS])
         if not reading.methods:
             mds.append(f"**{title}**\n\nNot run: no finished `{reading.suite}` cells in these results.\n")

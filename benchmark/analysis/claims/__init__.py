@@ -39,8 +39,6 @@ from benchmark.analysis.claims.data import (
     ZERO_TRIAL_REFERENCES,
 )
 from benchmark.analysis.claims.readings import (
-    PEG_READINGS,
-    SIM_READINGS,
     about_mrpl,
     as_method_reading,
     as_reading,
@@ -50,7 +48,6 @@ from benchmark.analysis.claims.readings import (
     on_real_robot,
     qualified,
     readings_of,
-    trained_on,
 )
 from benchmark.analysis.claims.sections import brackets, by_role, relabelled_note
 from benchmark.analysis.claims.selectors import (
@@ -96,10 +93,8 @@ __all__ = [
     "NOT_RUN",
     "NO_DATA",
     "PAPER_BASELINES",
-    "PEG_READINGS",
     "REFUTED",
     "REPRODUCED",
-    "SIM_READINGS",
     "VERDICTS",
     "WRITTEN",
     "ZERO_TRIAL_REFERENCES",
@@ -129,7 +124,6 @@ __all__ = [
     "relabelled_note",
     "same_data",
     "summary",
-    "trained_on",
     "training_matrix",
     "write",
     "zero_trial_difference",

@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from agents.registry import PRIVILEGED_MARK
-from benchmark.analysis import stats
+from benchmark.analysis import stats, suite_roles
 from benchmark.analysis.aggregate import Matrix
 from benchmark.analysis.claims.selectors import (
     after_adaptation,
@@ -59,8 +59,10 @@ def pairs_hold(
     return Verdict(combine(statuses), "; ".join(texts), tuple(seeds))
 
 
-def _with_optional(results: Results, required: Pairs, optional: Pairs, suite: str = "sim") -> Pairs:
-    """``required``, and each pair of ``optional`` whose two methods the results hold on ``suite``."""
+def _with_optional(results: Results, required: Pairs, optional: Pairs, suite: str | None = None) -> Pairs:
+    """``required``, and each pair of ``optional`` whose two methods the results hold on ``suite`` (the
+    paper's simulated suite by default)."""
+    suite = suite or suite_roles.paper_sim()
     present = set(results.trials.loc[results.trials["suite"] == suite, "method"])
     return list(required) + [pair for pair in optional if set(pair) <= present]
 
@@ -102,7 +104,7 @@ def adapts_better(method: str, *others: str) -> Check:
     def evaluate(results: Results) -> Verdict:
         return pairs_hold(
             _against(method, others),
-            lambda x, y: same_data(results, "sim", x, y),
+            lambda x, y: same_data(results, suite_roles.paper_sim(), x, y),
             "mean return at equal episodes of data",
         )
 
@@ -116,7 +118,7 @@ def higher_at(which: str, what: str, required: Pairs, optional: Pairs = ()) -> C
     def evaluate(results: Results) -> Verdict:
         return pairs_hold(
             _with_optional(results, required, optional),
-            lambda x, y: (at_trial(results, "sim", x, which), at_trial(results, "sim", y, which)),
+            lambda x, y: tuple(at_trial(results, suite_roles.paper_sim(), m, which) for m in (x, y)),
             what,
         )
 
@@ -127,7 +129,7 @@ def starts_high(method: str) -> Check:
     """The zero-trial claim for ``method``: the lower CI bound of its sim zero-trial success >= the mark."""
 
     def evaluate(results: Results) -> Verdict:
-        matrix = at_trial(results, "sim", method, "first", metric="success")
+        matrix = at_trial(results, suite_roles.paper_sim(), method, "first", metric="success")
         interval = stats.mean_interval(matrix.values, bounds=(0.0, 1.0))
         return Verdict(
             judge(interval, ZERO_TRIAL_MARK, strict=False),
@@ -161,7 +163,9 @@ def pegs_curves(method: str, *others: str) -> Check:
     def evaluate(results: Results) -> Verdict:
         def matrices(which: str):
             def pair(x: str, y: str):
-                return tuple(at_trial(results, "pegs14", m, which, task="label") for m in (x, y))
+                return tuple(
+                    at_trial(results, suite_roles.paper_pegs(), m, which, task="label") for m in (x, y)
+                )
 
             return pair
 
@@ -178,7 +182,7 @@ def pegs_success(method: str, other: str) -> Check:
     """On the pegs, ``method``'s success rate after the first insertion (Table I's rule) >= ``other``'s."""
 
     def evaluate(results: Results) -> Verdict:
-        x, y = (after_adaptation(results, "pegs14", m, "success") for m in (method, other))
+        x, y = (after_adaptation(results, suite_roles.paper_pegs(), m, "success") for m in (method, other))
         interval = difference(x, y, method, other, "success")
         return Verdict(
             judge(interval, 0.0, strict=False),
@@ -206,7 +210,9 @@ def pegs_steps(method: str, other: str) -> Check:
     a successful trial after its first insertion (a mean over different pegs would compare the pegs)."""
 
     def evaluate(results: Results) -> Verdict:
-        x, y = (after_adaptation(results, "pegs14", m, "insertion_step") for m in (method, other))
+        x, y = (
+            after_adaptation(results, suite_roles.paper_pegs(), m, "insertion_step") for m in (method, other)
+        )
         names = f"{display_name(method)} - {display_name(other)}"
         pegs = _common_inserted(x, y)
         if not pegs:
@@ -235,7 +241,7 @@ def loses_zero_trial_when_fine(method: str) -> Check:
 
     def evaluate(results: Results) -> Verdict:
         name = display_name(method)
-        matrix = at_trial(results, "pegs14", method, "first", metric="success", task="label")
+        matrix = at_trial(results, suite_roles.paper_pegs(), method, "first", metric="success", task="label")
         fine = [matrix.tasks.index(p) for p in PEGS_06MM if p in matrix.tasks]
         coarse = [matrix.tasks.index(p) for p in PEGS_2MM if p in matrix.tasks]
         if not fine or not coarse:
@@ -270,7 +276,7 @@ def zero_trial_on_pegs(method: str, almost_all: int, required: str = "USB") -> C
     them (refuted: below it on more than the rest, or on ``required``)."""
 
     def evaluate(results: Results) -> Verdict:
-        matrix = at_trial(results, "pegs14", method, "first", metric="success", task="label")
+        matrix = at_trial(results, suite_roles.paper_pegs(), method, "first", metric="success", task="label")
         if len(matrix.tasks) < len(PEGS14):
             raise NotEnoughData(
                 f"{display_name(method)} has results on {len(matrix.tasks)} of {len(PEGS14)} pegs"

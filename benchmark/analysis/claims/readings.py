@@ -1,12 +1,13 @@
 """Every claim under every reading: of its suite's noise or grasp error, and of the paper's MRPL.
 
-A claim about ``sim`` is checked on each of ``SIM_READINGS`` the results hold (each model trained on
-its own suite), a claim about the pegs on each of ``PEG_READINGS`` they hold (the same ``sim``-trained
-models); a claim about MRPL also with each of ``data.METHOD_READINGS`` standing for MRPL. A profile
-holds its own readings (the default ``sim`` and ``pegs14``, the studies ``sim-tasknoise`` and
-``pegs14-loosegrasp``, the authors' profile ``sim-authors``), so the reading columns of a report are
-those its results hold (``reading_columns``), each named by its suites. A verdict that rests on fewer
-seeds than the profile names, or on a training run the plateau rule flags, says so.
+A claim about ``sim`` is checked on each of its readings the results hold (each model trained on its
+own suite), a claim about the pegs on each of theirs (the same ``sim``-trained models): the readings
+are the suites tagged so (``suite_roles.readings``); a claim about MRPL also with each of
+``data.METHOD_READINGS`` standing for MRPL. A profile holds its own readings (the default ``sim``
+and ``pegs14``, the studies ``sim-tasknoise`` and ``pegs14-loosegrasp``, the authors' profile
+``sim-authors``), so the reading columns of a report are those its results hold
+(``reading_columns``), each named by its suites. A verdict that rests on fewer seeds than the
+profile names, or on a training run the plateau rule flags, says so.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import dataclasses
 import pandas as pd
 
 from agents import registry
-from benchmark.analysis import budgets, methods, sensitivity
+from benchmark.analysis import budgets, suite_roles
 from benchmark.analysis.claims.data import CLAIMS, METHOD_READINGS
 from benchmark.analysis.claims.verdicts import (
     IN_SIMULATION,
@@ -30,24 +31,23 @@ from benchmark.analysis.claims.verdicts import (
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import display_name
 
-SIM_READINGS = tuple(sensitivity.READINGS)
-"""Suites that are readings of the paper's simulated suite (the text's, the noise fixed per task, the
-authors' task): every sim claim is checked on each the results hold."""
-PEG_READINGS = tuple(methods.PEG_READINGS)
-"""Readings of the paper's pegs (the grasp error within the board's clearance, and +-1 mm / +-1 deg):
-every peg claim is checked on each, with the same sim-trained models."""
 READ_AS = next(iter(METHOD_READINGS))
 """The method the method readings stand in for (the paper's MRPL, read as its text reads it)."""
 
 
+def claim_suite(claim: Claim) -> str:
+    """The suite ``claim`` is about: its own, else the paper's simulated suite."""
+    return claim.suite or suite_roles.paper_sim()
+
+
 def uses_sim(claim: Claim) -> bool:
     """Whether ``claim`` is about the simulated suite (not the pegs)."""
-    return claim.suite == "sim"
+    return claim_suite(claim) == suite_roles.paper_sim()
 
 
 def readings_of(claim: Claim) -> tuple[str, ...]:
     """The suites that are readings of a claim's suite: the paper's reading first."""
-    return SIM_READINGS if uses_sim(claim) else PEG_READINGS
+    return suite_roles.readings(claim_suite(claim))
 
 
 def held_readings(claim: Claim, present: set[str]) -> tuple[str, ...]:
@@ -92,9 +92,11 @@ def _swap(results: Results, column: str, base: str, other: str) -> Results:
     )
 
 
-def as_reading(results: Results, suite: str, base: str = "sim") -> Results:
-    """``results`` with the cells of ``suite`` standing in for ``base`` (``sim`` or ``pegs14``), so that every
-    claim about ``base`` can be checked under another reading of its noise (or grasp error)."""
+def as_reading(results: Results, suite: str, base: str | None = None) -> Results:
+    """``results`` with the cells of ``suite`` standing in for ``base`` (the paper's simulated suite by
+    default, or its pegs), so that every claim about ``base`` can be checked under another reading of
+    its noise (or grasp error)."""
+    base = base or suite_roles.paper_sim()
     return results if suite == base else _swap(results, "suite", base, suite)
 
 
@@ -126,16 +128,6 @@ def evaluate(results: Results, claims: tuple[Claim, ...] | None = None) -> list[
     return out
 
 
-def trained_on(suite: str) -> str:
-    """The suite whose models ``suite``'s cells use (``tasks.suites``; itself when unknown)."""
-    from tasks import suites as task_suites
-
-    try:
-        return task_suites.info(suite).trained_on
-    except Exception:  # noqa: BLE001 - a suite this checkout does not register
-        return suite
-
-
 def _trained_recipes(methods_used) -> list[str]:
     recipes: list[str] = []
     for method in methods_used:
@@ -160,7 +152,7 @@ def qualified(verdict: Verdict, claim: Claim, suite: str, plateau: pd.DataFrame,
     for recipe in _trained_recipes(seeds):
         flags += [
             f"{display_name(recipe)}'s training {text}"
-            for text in budgets.flags(plateau, trained_on(suite), recipe)
+            for text in budgets.flags(plateau, suite_roles.trained_on(suite), recipe)
         ]
     statistic = verdict.statistic + (f" [**{'; '.join(flags)}**]" if flags else "")
     return dataclasses.replace(verdict, status=status, statistic=statistic, flags=tuple(flags))

@@ -3,10 +3,9 @@ of the method, every method at zero trial by its role, MRPL between the privileg
 
 from __future__ import annotations
 
-from benchmark.analysis import budgets, frames, roles, sensitivity, stats
+from benchmark.analysis import budgets, frames, roles, sensitivity, stats, suite_roles
 from benchmark.analysis.claims.data import CLAIMS, METHOD_READINGS, ZERO_TRIAL_REFERENCES
 from benchmark.analysis.claims.readings import (
-    SIM_READINGS,
     about_mrpl,
     as_method_reading,
     evaluate_readings,
@@ -57,7 +56,8 @@ def method_readings(results: Results) -> list[str]:
         ]
         for m in METHOD_READINGS
     }
-    noise = [r for r in SIM_READINGS if r in suites_present(results)] or list(SIM_READINGS[:1])
+    readings = suite_roles.sim_readings()
+    noise = [r for r in readings if r in suites_present(results)] or list(readings[:1])
     first = noise[0]
     columns = [(m, r) for r in noise for m in METHOD_READINGS]
     not_run = Verdict(NOT_RUN, "no finished cells of this reading in these results")
@@ -97,14 +97,14 @@ def brackets(results: Results) -> list[str]:
     brackets (``roles``)."""
     table = sensitivity.compute(results)
     lines = []
-    for suite in SIM_READINGS:
+    for suite in suite_roles.sim_readings():
         methods = roles.non_privileged(table.methods) + roles.brackets(table.methods)
         shown = [(m, table.rate(suite, m)) for m in methods]
         shown = [(m, i) for m, i in shown if i is not None]
         if not shown:
             continue
         parts = ", ".join(f"{display_name(m)} {i.format(percent=True)}" for m, i in shown)
-        lines.append(f"- `{suite}` ({sensitivity.READINGS[suite]}), zero-trial success: {parts}.")
+        lines.append(f"- `{suite}` ({suite_roles.description(suite)}), zero-trial success: {parts}.")
     return lines
 
 
@@ -140,7 +140,7 @@ def zero_trial_rows(results: Results) -> list[dict[str, object]]:
     """``zero_trial.csv``: the by-role section's zero-trial success of every method on every reading of
     ``sim``, with its seed-level interval, for the README's side-by-side of two profiles."""
     rows: list[dict[str, object]] = []
-    for suite in SIM_READINGS:
+    for suite in suite_roles.sim_readings():
         for role, methods in roles.by_role(roles.on_suite(results, suite)):
             for method in methods:
                 found = zero_trial(results, suite, method)
@@ -172,7 +172,7 @@ AGAINST_COLUMNS = ("suite", "reward", "method", "reference", "difference", "low"
 def against_rows(results: Results) -> list[dict[str, object]]:
     """``zero_trial_against.csv``: the by-role section's differences, for the README's verdict table."""
     rows: list[dict[str, object]] = []
-    for suite in SIM_READINGS:
+    for suite in suite_roles.sim_readings():
         present = roles.on_suite(results, suite)
         references = [r for r in ZERO_TRIAL_REFERENCES if r in present]
         for _, methods in roles.by_role(present):
@@ -231,14 +231,14 @@ def by_role(results: Results) -> list[str]:
         "where the two share their trained models, Welch's otherwise): **above** when the interval lies "
         "above 0, **not above** when it lies at or below 0, **unresolved** when it straddles 0.",
     ]
-    for suite in SIM_READINGS:
+    for suite in suite_roles.sim_readings():
         present = roles.on_suite(results, suite)
         if not present:
             continue
         references = [r for r in ZERO_TRIAL_REFERENCES if r in present]
         lines += [
             "",
-            f"`{suite}` ({sensitivity.READINGS[suite]}):",
+            f"`{suite}` ({suite_roles.description(suite)}):",
             "",
             "| "
             + " | ".join(

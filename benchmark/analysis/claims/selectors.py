@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from benchmark.analysis import stats
+from benchmark.analysis import stats, suite_roles
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, compare, score_matrix, shares_model
 from benchmark.analysis.claims.verdicts import NotEnoughData
 from benchmark.analysis.frames import Results
@@ -81,13 +81,15 @@ def training_matrix(results: Results, method: str, which: str, horizon: float | 
     added, whatever level pi_H started the curve at)."""
     train = results.train
     rows = train[
-        (train["suite"] == "sim")
+        (train["suite"] == suite_roles.paper_sim())
         & (train["method"] == method)
         & (train["metric"] == "eval_return")
         & train["task"].notna()
     ]
     if rows.empty:
-        raise NotEnoughData(f"no meta-training evaluations of {display_name(method)} on sim")
+        raise NotEnoughData(
+            f"no meta-training evaluations of {display_name(method)} on {suite_roles.paper_sim()}"
+        )
     if which == "final":
         last = rows.groupby("seed")["iteration"].transform("max")
         return checked(
@@ -109,12 +111,14 @@ def training_matrix(results: Results, method: str, which: str, horizon: float | 
 
 def last_env_steps(results: Results, method: str) -> float:
     rows = results.train[
-        (results.train["suite"] == "sim")
+        (results.train["suite"] == suite_roles.paper_sim())
         & (results.train["method"] == method)
         & (results.train["metric"] == "eval_return")
     ]
     if rows.empty:
-        raise NotEnoughData(f"no meta-training evaluations of {display_name(method)} on sim")
+        raise NotEnoughData(
+            f"no meta-training evaluations of {display_name(method)} on {suite_roles.paper_sim()}"
+        )
     return float(rows.groupby("seed")["env_steps"].max().min())
 
 
@@ -148,10 +152,11 @@ def difference_text(name_x: str, name_y: str, interval: stats.Interval, what: st
 
 
 def zero_trial_difference(
-    results: Results, x: str, y: str, suite: str = "sim"
+    results: Results, x: str, y: str, suite: str | None = None
 ) -> tuple[stats.Interval, tuple]:
-    """Zero-trial success of ``x`` minus ``y`` on ``suite``, with its 95 % CI (paired where they share
-    models), and the (method, seeds) it rests on."""
+    """Zero-trial success of ``x`` minus ``y`` on ``suite`` (the paper's simulated suite by default), with
+    its 95 % CI (paired where they share models), and the (method, seeds) it rests on."""
+    suite = suite or suite_roles.paper_sim()
     a = at_trial(results, suite, x, "first", metric="success")
     b = at_trial(results, suite, y, "first", metric="success")
     return difference(a, b, x, y, "success"), ((x, a.n_seeds), (y, b.n_seeds))

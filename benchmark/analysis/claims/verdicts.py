@@ -36,8 +36,9 @@ class Claim:
     test: str
     figure: str
     evaluate: Callable[[Results], Verdict]
-    suite: str = "sim"
-    """The suite the claim is about (``sim`` or ``pegs14``): it is checked on every reading of it."""
+    suite: str | None = None
+    """The suite the claim is about (None: the paper's simulated suite, ``suite_roles.paper_sim``; or
+    the pegs): it is checked on every reading of it."""
     about: str | None = None
     """The method the claim is about, whose other readings (``data.METHOD_READINGS``) it is also
     checked under; None when it is about none of them."""
