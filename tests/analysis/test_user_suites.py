@@ -97,9 +97,10 @@ def test_a_reading_of_the_pegs_has_its_fig7_and_its_table_i_extended(drawn):
     assert "## Fig. 7 (pegs14-toy)" in (drawn / "index.md").read_text()
     extended = pd.read_csv(drawn / "table1_extended.csv")
     assert {"pegs14", "pegs14-toy"} <= set(extended["suite"])
-    assert "Table I extended (pegs14-toy, simulated: the pegs under a toy name)" in (
-        drawn / "table1_extended.md"
-    ).read_text()
+    assert (
+        "Table I extended (pegs14-toy, simulated: the pegs under a toy name)"
+        in (drawn / "table1_extended.md").read_text()
+    )
 
 
 def test_every_claim_is_checked_on_the_toy_reading_of_its_suite(drawn):
