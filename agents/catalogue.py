@@ -28,7 +28,8 @@ class Row:
     factory: str
     """``"module:Name"`` of its factory (its class), imported on first use."""
     config: str
-    """``"module:Name"`` of its frozen config dataclass, imported on first use."""
+    """``"module:Name"`` of its frozen config dataclass, imported on first use: a module that imports
+    no torch (``agents.mrpl_config``), so that resolving a profile's settings never imports it."""
     recipe: str | None = None
     """The trained model it uses (default: its name); methods of one recipe share one training run."""
     trains: bool = True
@@ -41,9 +42,9 @@ class Row:
     class that is one method."""
 
 
-_MRPL = ("agents.mrpl:MRPLAgent", "agents.mrpl:MRPLConfig")
-_PRIVILEGED = ("agents.privileged:PrivilegedAgent", "agents.privileged:PrivilegedConfig")
-_DEMOGOAL = ("agents.demogoal:DemoGoalAgent", "agents.demogoal:DemoGoalConfig")
+_MRPL = ("agents.mrpl:MRPLAgent", "agents.mrpl_config:MRPLConfig")
+_PRIVILEGED = ("agents.privileged:PrivilegedAgent", "agents.mrpl_config:PrivilegedConfig")
+_DEMOGOAL = ("agents.demogoal:DemoGoalAgent", "agents.mrpl_config:DemoGoalConfig")
 _HAND_ENGINEERED = "agents.baselines:HandEngineeredConfig"
 
 BUILTINS: tuple[Row, ...] = (
@@ -149,7 +150,7 @@ BUILTINS: tuple[Row, ...] = (
         variant=PrivilegedVariant(blurred=True, adaptation="trials-estimate"),
         role="bracket",
     ),
-    Row("maml", "agents.maml:MAMLAgent", "agents.maml:MAMLConfig", recipe="maml"),
+    Row("maml", "agents.maml:MAMLAgent", "agents.maml_config:MAMLConfig", recipe="maml"),
     Row(
         "random-search",
         "agents.baselines:RandomSearchAgent",

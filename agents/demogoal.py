@@ -54,8 +54,6 @@ name                        recipe           z in training                  z at
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -63,39 +61,11 @@ import torch
 
 from agents.interface import Sampler
 from agents.mrpl import MRPLAgent, transition_rows
-from agents.privileged import LATENT_UNIT, PrivilegedAgent, PrivilegedConfig, shift_rows
+from agents.mrpl_config import DemoGoalConfig
+from agents.privileged import LATENT_UNIT, PrivilegedAgent, shift_rows
 from agents.variants import DemoGoalVariant
 from tasks.controllers import demonstration_goal
 from tasks.trajectory import Trajectory
-
-
-@dataclass(frozen=True)
-class DemoGoalConfig(PrivilegedConfig):
-    """The settings of ``agents.privileged`` (MRPL's plus the TEN's); ``demos_per_task`` is also the
-    pool each training task's z is drawn from. ``blur`` must stay unset: z is never blurred here,
-    its spread is the demonstrations' own."""
-
-    adaptation_noise_scale: float = 1.0
-    """The spread of the adaptation trials' action noise in units of the trained pi_phi's own (the
-    standard normal noise before tanh is multiplied by it; 1: sampled as Algorithm 2 reads). The
-    demonstration leaves the goal uncertain by its reset noise, and the stochastic residual is
-    what searches that spread at test; SAC's learned temperature narrows the policy for the
-    training z it is told, so a wider search can pay. Periodic evaluations use it too (they are
-    adaptations). The default profile sets it from the ``train`` tasks only
-    (``tools/tune_demogoal_noise.py``, ``results/demogoal_tuning``)."""
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        scale = self.adaptation_noise_scale
-        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
-            raise ValueError(
-                f"DemoGoalConfig.adaptation_noise_scale must be a finite number above 0, got {scale!r}"
-            )
-        if self.blur is not None:
-            raise ValueError(
-                "DemoGoalConfig.blur must be None: mrpl-demogoal's z is what a demonstration reveals, "
-                "never a blurred truth"
-            )
 
 
 class NotPrivilegedError(RuntimeError):

@@ -63,13 +63,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 import torch
 
 from agents.interface import Adapter, Agent, Sampler
+from agents.mrpl_config import MRPLConfig
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
 from agents.precision import resolve_amp
 from agents.replay import ROW_DIM, TaskReplay
@@ -77,116 +78,6 @@ from agents.variants import AdaptationProtocol, MRPLVariant
 from tasks.controllers import ACTION_LIMIT, demonstration_goal, pi_h
 from tasks.policy import Policy
 from tasks.trajectory import Trajectory
-
-
-@dataclass(frozen=True)
-class MRPLConfig:
-    """Hyper-parameters of MRPL and its variants (defaults: the paper, PEARL and the authors' config)."""
-
-    latent_size: int = 5
-    """Size of the task latent z (5: the authors' configuration; the paper's text implies 10)."""
-    policy_hidden: tuple[int, ...] = (300, 300, 300)
-    """Hidden layers of the residual policy pi_phi (TCRP: FC300-FC300-FC300)."""
-    critic_hidden: tuple[int, ...] = (300, 300, 300)
-    """Hidden layers of the two Q networks and the V network (PEARL's net size 300)."""
-    encoder_hidden: tuple[int, ...] = (200, 200, 200)
-    """Hidden layers of the task encoder TEN (FC200-FC200-FC200)."""
-    lr: float = 3e-4
-    """Adam learning rate of every network."""
-    gamma: float = 0.99
-    """Discount factor."""
-    tau: float = 0.005
-    """Soft-update rate of the target V network."""
-    reward_scale: float = 100.0
-    """Rewards (minus a distance in metres) are multiplied by this in the Bellman target."""
-    kl_weight: float = 0.1
-    """beta of eq. 4: weight of KL(q(z|c) || N(0, I)), summed over the meta-batch's tasks."""
-    batch_size: int = 256
-    """Transitions per task drawn from B_rl for each update."""
-    context_batch_size: int = 256
-    """Context transitions per task drawn from B_c for each update (and for posterior rollouts)."""
-    meta_batch: int = 16
-    """Tasks per update (drawn with replacement from the training tasks)."""
-    horizon: int = 50
-    """The tasks' episode length; turns the step budgets below into episode counts."""
-    num_initial_steps: int = 2000
-    """Env steps per training task collected with prior z before the first update (both buffers)."""
-    num_tasks_sample: int = 5
-    """Training tasks (distinct) whose data are refreshed in each iteration."""
-    num_steps_prior: int = 400
-    """Per sampled task and iteration: env steps with z from the prior, into B_rl and B_c."""
-    num_steps_posterior: int = 0
-    """Per sampled task and iteration: env steps with z from the posterior of B_c, into B_rl and B_c."""
-    num_extra_rl_steps_posterior: int = 400
-    """Per sampled task and iteration: env steps with posterior z, into B_rl only."""
-    num_train_steps_per_itr: int = 2000
-    """Gradient updates per iteration."""
-    replay_capacity: int = 1_000_000
-    """Capacity of each task's B_rl (rows; memory is allocated as the buffer fills)."""
-    policy_mean_reg: float = 1e-3
-    """Weight of the policy's mean^2 regulariser (PEARL)."""
-    policy_std_reg: float = 1e-3
-    """Weight of the policy's log_std^2 regulariser (PEARL)."""
-    obs_scale: float = 100.0
-    """Positions (states, and the reward, a distance) are multiplied by this before the networks
-    see them (metres -> centimetres): raw metres (~1e-3) would leave ReLU networks nearly blind."""
-    clip_aware_critic: bool = True
-    """Evaluate Q at the residual that acts after the executor clips u' = pi_H + u to the action
-    range, i.e. at the quantity the buffers store; False evaluates Q at the raw policy output."""
-    target_entropy: float | None = None
-    """None: entropy temperature fixed at 1 (PEARL and the paper; the reward scale sets the
-    trade-off). A number: learn the temperature so that the policy's entropy tracks it (SAC's later
-    version; -3 = minus the action dimension is the usual choice)."""
-    amp_bf16: bool | None = None
-    """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32).
-    None: where the device has native bfloat16 (AMX or AVX512-BF16 CPUs, CUDA with bf16), else
-    float32 (``agents.precision``); the runner records the resolved value in config.json."""
-    deterministic_adaptation: bool = False
-    """False: adaptation trials sample their actions from pi_phi(u | s, z), as Algorithm 2 (line 9)
-    reads, from a generator seeded by the agent's seed and the task, so a session is still
-    reproducible. True: act with tanh of the policy's mean, as PEARL's evaluation code does."""
-    num_exploration_trials: int = 1
-    """Protocol ``pearl`` only: trials that use a prior z before the posterior takes over."""
-
-    def __post_init__(self) -> None:
-        positive = [
-            "latent_size",
-            "batch_size",
-            "context_batch_size",
-            "meta_batch",
-            "horizon",
-            "num_tasks_sample",
-            "replay_capacity",
-            "lr",
-            "reward_scale",
-            "obs_scale",
-        ]
-        for name in positive:
-            if getattr(self, name) <= 0:
-                raise ValueError(f"MRPLConfig.{name} must be positive, got {getattr(self, name)!r}")
-        nonneg = [
-            "num_initial_steps",
-            "num_steps_prior",
-            "num_steps_posterior",
-            "num_extra_rl_steps_posterior",
-            "num_train_steps_per_itr",
-            "kl_weight",
-            "policy_mean_reg",
-            "policy_std_reg",
-            "num_exploration_trials",
-        ]
-        for name in nonneg:
-            if getattr(self, name) < 0:
-                raise ValueError(f"MRPLConfig.{name} must be >= 0, got {getattr(self, name)!r}")
-        for name in ("gamma", "tau"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"MRPLConfig.{name} must lie in [0, 1], got {getattr(self, name)!r}")
-        for name in ("policy_hidden", "critic_hidden", "encoder_hidden"):
-            sizes = getattr(self, name)
-            if not sizes or any(int(k) <= 0 for k in sizes):
-                raise ValueError(
-                    f"MRPLConfig.{name} must be a non-empty tuple of positive sizes, got {sizes!r}"
-                )
 
 
 def base_actions(trajectory: Trajectory) -> np.ndarray:

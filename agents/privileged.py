@@ -52,13 +52,14 @@ name                        recipe            z in training       z at adaptatio
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
 
 from agents.interface import Adapter, Sampler
-from agents.mrpl import MRPLAdapter, MRPLAgent, MRPLConfig, TCRPPolicy, transition_rows
+from agents.mrpl import MRPLAdapter, MRPLAgent, TCRPPolicy, transition_rows
+from agents.mrpl_config import PrivilegedConfig
 from agents.mrpl_learner import ToldLatents
 from agents.replay import COLUMNS, ROW_DIM, TaskReplay
 from agents.variants import PrivilegedVariant
@@ -67,65 +68,6 @@ from tasks.trajectory import Trajectory
 
 LATENT_UNIT = 1000.0
 """z is the goal offset in millimetres (metres x 1000): order one, like the prior's scale."""
-
-
-@dataclass(frozen=True)
-class PrivilegedConfig(MRPLConfig):
-    """MRPL's settings plus those of the privileged teacher (``kl_weight`` is unused here)."""
-
-    latent_size: int = 2
-    """Size of z: the 2-D horizontal goal offset (mm); fixed by what the oracle tells."""
-    blur: float | None = None
-    """Half-width (m) of the uniform blur on the told z while training (recipe ``mrpl-privileged``).
-    None: each task's per-reset state-noise half-width, i.e. what one demonstration cannot reveal
-    (1 mm on sim, 0 on sim-tasknoise). The ``oracle`` recipe always trains on the exact truth."""
-    demos_per_task: int = 10
-    """Controller demonstrations recorded per training task (fresh resets) for training the TEN."""
-    own_context_rows: int = 32
-    """Only with ``context_trials`` = 0: at most this many random rows of B_c follow the demonstration
-    in a TEN training context (a uniform number from 0 to it)."""
-    context_trials: int = 0
-    """Whole trials that follow the demonstration in a TEN training context: a uniform number k from
-    0 to this (the default profile's adaptation trials after the zero-trial), the first k of an
-    adaptation-like sequence of the training task (``trial_sequences_kept``). 0: none are collected
-    and ``own_context_rows`` random B_c rows follow the demonstration instead."""
-    trial_sequences_kept: int = 2
-    """Adaptation-like sequences kept per training task (the newest): each iteration's sampled tasks
-    get a fresh one, ``context_trials`` rollouts with z the TEN's posterior mean of the
-    demonstration and the sequence's earlier trials, as Algorithm 2 rolls them out."""
-    latent_at_adaptation: Literal["sample", "mean"] = "mean"
-    """z for a trial: the mean of q(z | c) (of the prior, 0, while c is empty), or a sample from it
-    (Algorithm 2, line 7). The mean, because the TCRP was trained on z blurred by exactly what one
-    demonstration cannot reveal: a posterior sample would add that uncertainty a second time. The
-    README gives zero-trial success measured both ways."""
-    encoder_shift: float = 0.002
-    """Half-width (m) of the horizontal shift that augments each TEN training context (see
-    ``shift_rows``): the same task seen with the hole moved by U(-s, s) per axis, the target moved
-    with it. Without it (0) the TEN can memorise the training tasks' offsets instead of reading the
-    demonstration's geometry."""
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.latent_size != 2:
-            raise ValueError(
-                f"PrivilegedConfig.latent_size must be 2 (the 2-D goal offset), got {self.latent_size}"
-            )
-        if self.blur is not None and not (np.isfinite(self.blur) and self.blur >= 0):
-            raise ValueError(f"PrivilegedConfig.blur must be None or a finite number >= 0, got {self.blur!r}")
-        if self.demos_per_task < 1:
-            raise ValueError(f"PrivilegedConfig.demos_per_task must be >= 1, got {self.demos_per_task}")
-        if not (np.isfinite(self.encoder_shift) and self.encoder_shift >= 0):
-            raise ValueError(
-                f"PrivilegedConfig.encoder_shift must be a finite number >= 0, got {self.encoder_shift!r}"
-            )
-        if self.own_context_rows < 0:
-            raise ValueError(f"PrivilegedConfig.own_context_rows must be >= 0, got {self.own_context_rows}")
-        if self.context_trials < 0:
-            raise ValueError(f"PrivilegedConfig.context_trials must be >= 0, got {self.context_trials}")
-        if self.trial_sequences_kept < 1:
-            raise ValueError(
-                f"PrivilegedConfig.trial_sequences_kept must be >= 1, got {self.trial_sequences_kept}"
-            )
 
 
 _HORIZONTAL_GAIN = KP_INSERT[:2]

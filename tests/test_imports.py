@@ -73,3 +73,36 @@ def test_making_a_method_imports_its_module_then() -> None:
 )
 def test_reading_commands_and_the_analysis_import_no_torch(code: str) -> None:
     assert not _loaded(code)["torch"]
+
+
+def test_every_config_class_imports_no_torch() -> None:
+    """Each built-in method's config class lives in a module without torch (``agents.mrpl_config``)."""
+    loaded = _loaded(
+        "from agents import registry\n"
+        "for name in registry.builtin_names():\n"
+        "    registry.config_class(name)\n"
+    )
+    assert not loaded["torch"], loaded
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("status", "--results", "results/reference", "--profile", "default"),
+        ("fields", "mrpl", "--profile", "default"),
+        ("fields", "mrpl-demogoal", "--profile", "default"),
+        ("fields", "maml", "--profile", "default"),
+    ],
+    ids=" ".join,
+)
+def test_status_and_fields_resolve_every_cell_without_torch(args: tuple[str, ...]) -> None:
+    """``status`` resolves every cell's config of the shipped reference (as ``run`` would) and
+    ``fields`` a method's settings: neither needs torch."""
+    assert not _loaded(_command(*args))["torch"]
+
+
+def test_drawing_table_i_from_the_shipped_logs_imports_no_torch(tmp_path: Path) -> None:
+    """``table`` goes the way of ``figures`` (verify the store, load the logs, draw) without torch."""
+    out = tmp_path / "table"
+    assert not _loaded(_command("table", "--results", "results/reference", "--out", str(out)))["torch"]
+    assert (out / "table1.md").is_file()
