@@ -2,8 +2,11 @@
 
 A profile is a TOML file with a ``[run]`` table (fields of :class:`RunConfig`) and one optional
 ``[methods.<name>]`` table per method, whose keys are fields of that method's config class in
-``agents.registry``. ``--set run.iterations=3`` or ``--set methods.mrpl.batch_size=64`` overrides
-any of them. Everything is checked before anything is written: a typo in a field name must never
+``agents.registry``. Settings that several methods share (a recipe family's networks and schedule)
+are stated once, in a ``[shared.<name>]`` table whose ``methods`` key lists the methods that take
+them: each listed method's own table is laid over them, field by field. ``--set
+run.iterations=3``, ``--set methods.mrpl.batch_size=64`` or ``--set shared.<name>.gamma=0.95``
+overrides any of them. Everything is checked before anything is written: a typo in a field name must never
 silently run the default instead. A field's docstring (the string literal after it) is its
 ``--help`` text, read by :func:`field_help`.
 """
@@ -231,8 +234,13 @@ def profile_path(name: str) -> Path:
     return path
 
 
+SHARED_MEMBERS = "methods"
+"""The key of a ``[shared.<name>]`` table that lists the methods taking its settings."""
+
+
 def apply_override(tables: dict[str, Any], assignment: str) -> None:
-    """Apply one ``run.field=value`` or ``methods.<name>.field=value`` to the raw profile tables."""
+    """Apply one ``run.field=value``, ``methods.<name>.field=value`` or ``shared.<name>.field=value``
+    to the raw profile tables."""
     key, sep, text = assignment.partition("=")
     key = key.strip()
     if not sep or not key:
@@ -241,19 +249,22 @@ def apply_override(tables: dict[str, Any], assignment: str) -> None:
     value = parse_value(text.strip())
     if parts[0] == "run" and len(parts) == 2:
         tables.setdefault("run", {})[parts[1]] = value
-    elif parts[0] == "methods" and len(parts) == 3:
-        tables.setdefault("methods", {}).setdefault(parts[1], {})[parts[2]] = value
+    elif parts[0] in ("methods", "shared") and len(parts) == 3:
+        tables.setdefault(parts[0], {}).setdefault(parts[1], {})[parts[2]] = value
     else:
-        raise ConfigError(f"malformed override key {key!r}: expected run.<field> or methods.<method>.<field>")
+        raise ConfigError(
+            f"malformed override key {key!r}: expected run.<field>, methods.<method>.<field> or "
+            "shared.<name>.<field>"
+        )
 
 
 def _profile_tables(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """The raw tables of the profile at ``path``, with those of the profile it ``extends`` beneath.
 
     A profile that says ``extends = "default"`` takes that profile's [run] fields and [methods.*]
-    tables, then its own on top (a run field replaces the base's; a method table's fields replace
-    the base's fields one by one), so that a study run "at the default budgets" states only how it
-    differs and cannot drift from the default.
+    and [shared.*] tables, then its own on top (a run field replaces the base's; a method or shared
+    table's fields replace the base's fields one by one), so that a study run "at the default
+    budgets" states only how it differs and cannot drift from the default.
     """
     try:
         tables = tomllib.loads(path.read_text())
@@ -261,10 +272,11 @@ def _profile_tables(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
         raise ConfigError(f"profile {path} is not valid TOML: {err}") from None
     if not tables:  # an empty file would silently run every built-in default (the whole grid)
         raise ConfigError(f"profile {path} is empty: give it a [run] table (see benchmark/profiles/)")
-    unknown = set(tables) - {"run", "methods", "extends"}
+    unknown = set(tables) - {"run", "methods", "shared", "extends"}
     if unknown:
         raise ConfigError(
-            f"profile {path.name} has unknown table(s) {sorted(unknown)} (known: extends, run, methods)"
+            f"profile {path.name} has unknown table(s) {sorted(unknown)} "
+            "(known: extends, run, methods, shared)"
         )
     base_name = tables.pop("extends", None)
     if base_name is None:
@@ -276,13 +288,42 @@ def _profile_tables(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
         raise ConfigError(f"profile {path.name} extends {base_name!r}, which extends it back")
     merged = _profile_tables(base_path, (*chain, path))
     merged.setdefault("run", {}).update(tables.get("run", {}))
-    methods = merged.setdefault("methods", {})
-    for method, table in tables.get("methods", {}).items():
-        if isinstance(table, dict) and isinstance(methods.get(method), dict):
-            methods[method] = {**methods[method], **table}
-        else:
-            methods[method] = table
+    for section in ("methods", "shared"):
+        below = merged.setdefault(section, {})
+        for name, table in tables.get(section, {}).items():
+            if isinstance(table, dict) and isinstance(below.get(name), dict):
+                below[name] = {**below[name], **table}
+            else:
+                below[name] = table
     return merged
+
+
+def _with_shared(tables: dict[str, Any]) -> dict[str, Any]:
+    """The method tables of a profile's raw ``tables`` with each ``[shared.<name>]`` table laid under
+    the methods it lists (a method's own fields win); a method listed by two shared tables that set
+    one field differently, or a malformed shared table, is a one-line error."""
+    methods = {name: table for name, table in tables.get("methods", {}).items()}
+    given: dict[str, dict[str, tuple[str, Any]]] = {}
+    for name, table in tables.get("shared", {}).items():
+        members = table.get(SHARED_MEMBERS) if isinstance(table, dict) else None
+        if not (isinstance(members, list) and members and all(isinstance(m, str) for m in members)):
+            raise ConfigError(f"shared.{name} must be a table whose {SHARED_MEMBERS} lists method names")
+        fields = {k: v for k, v in table.items() if k != SHARED_MEMBERS}
+        for method in members:
+            for field_name, value in fields.items():
+                source, before = given.setdefault(method, {}).get(field_name, (name, value))
+                if before != value:
+                    raise ConfigError(
+                        f"method {method} takes {field_name} from shared.{source} and shared.{name}, "
+                        "which differ: set it in one of them, or in methods." + method
+                    )
+                given[method][field_name] = (source, value)
+    for method, fields in given.items():
+        own = methods.get(method, {})
+        if not isinstance(own, dict):
+            continue  # load_profile names the malformed method table
+        methods[method] = {**{k: v for k, (_, v) in fields.items()}, **own}
+    return methods
 
 
 def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any) -> Profile:
@@ -295,7 +336,7 @@ def load_profile(name: str, overrides: Sequence[str] = (), **run_overrides: Any)
     run_table = dict(tables.get("run", {}))
     run_table.update({k: v for k, v in run_overrides.items() if v is not None})
     run = build_dataclass(RunConfig, run_table, "run")
-    methods = tables.get("methods", {})
+    methods = _with_shared(tables)
     for method, table in methods.items():
         if not isinstance(table, dict):
             raise ConfigError(f"methods.{method} must be a table of fields")
@@ -352,7 +393,8 @@ def check_names(profile: Profile) -> tuple[list[str], list[str]]:
     for method in profile.method_overrides:
         if method not in known_methods:
             raise ConfigError(
-                f"unknown method {method!r} in [methods.{method}] (known: {', '.join(known_methods)})"
+                f"unknown method {method!r} in [methods.{method}] or a [shared.*] table's methods "
+                f"(known: {', '.join(known_methods)})"
             )
     from tasks import suites as task_suites
 

@@ -156,3 +156,27 @@ def test_a_profile_that_extends_another_takes_its_tables_and_overrides_field_by_
     path.write_text('extends = "nosuch"\n')
     with pytest.raises(ConfigError, match="unknown profile 'nosuch'"):
         load_profile(str(path))
+
+
+def test_a_shared_table_is_laid_under_every_method_it_lists(tmp_path):
+    default = load_profile("default")
+    family = ("mrpl", "mrpl-noresi", "mrpl-privileged", "oracle", "mrpl-demogoal")
+    assert all(default.method_overrides[m]["num_train_steps_per_itr"] == 250 for m in family)
+    assert default.method_overrides["mrpl-demogoal"]["adaptation_noise_scale"] == 2.5  # its own on top
+    path = tmp_path / "mine.toml"
+    path.write_text(
+        "[run]\nseeds = [0]\n"
+        '[shared.pair]\nmethods = ["mrpl", "pearl"]\ngamma = 0.5\nbatch_size = 16\n'
+        "[methods.mrpl]\nbatch_size = 8\n"
+    )
+    mine = load_profile(str(path), ["shared.pair.gamma=0.25"])
+    assert mine.method_overrides["mrpl"] == {"gamma": 0.25, "batch_size": 8}  # the method's own wins
+    assert mine.method_overrides["pearl"] == {"gamma": 0.25, "batch_size": 16}
+    path.write_text(
+        '[shared.a]\nmethods = ["mrpl"]\ngamma = 0.5\n[shared.b]\nmethods = ["mrpl"]\ngamma = 0.4\n'
+    )
+    with pytest.raises(ConfigError, match="gamma from shared.a and shared.b"):
+        load_profile(str(path))
+    path.write_text("[shared.a]\ngamma = 0.5\n")
+    with pytest.raises(ConfigError, match="shared.a must be a table whose methods lists"):
+        load_profile(str(path))
