@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from agents import registry
-from benchmark.analysis import stats
+from benchmark.analysis import lineups, stats
 from benchmark.analysis.aggregate import TRAIN_RUN, Matrix, compare, score_matrix
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import display_name, sort_methods
@@ -29,7 +29,7 @@ from benchmark.analysis.percent import percent
 
 LAST_EVALUATIONS = 2
 """The end of a curve: the mean of its last two evaluations (the plateau rule's 'last two')."""
-BASELINE = "random-search"
+BASELINE = lineups.SEARCH_BASELINE
 """The search that learns nothing, against which every learned method's zero-trial is set."""
 COLUMNS = (
     "suite",

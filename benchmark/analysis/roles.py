@@ -66,6 +66,12 @@ def brackets(methods: Iterable[str], ablations: bool = False) -> list[str]:
     return [m for m in with_role(methods, "bracket") if ablations or ablation_of(m) is None]
 
 
+def untrained_brackets(methods: Iterable[str]) -> list[str]:
+    """The brackets that learn nothing (registered ``trains=False``): privileged controllers, such
+    as the straight insertion at the true hole, that show what the task allows without a model."""
+    return [m for m in brackets(methods, ablations=True) if _info(m) is not None and not _info(m).trains]
+
+
 def ablations_of(target: str, methods: Iterable[str]) -> list[str]:
     """The methods among ``methods`` that declare they ablate ``target``."""
     return sort_methods(m for m in methods if ablation_of(m) == target)

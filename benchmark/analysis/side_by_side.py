@@ -16,9 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from benchmark.analysis import suite_roles
+from benchmark.analysis import lineups, suite_roles
 from benchmark.analysis.claims.sections import ROLE_WORDS
-from benchmark.analysis.gains import BASELINE
 from benchmark.analysis.methods import display_name
 from benchmark.analysis.percent import percent
 
@@ -166,12 +165,6 @@ def _gain(row) -> str:
     return f"{name} {gain} [{_points(row.gain_low)}, {_points(row.gain_high)}]"
 
 
-FINDINGS_METHODS = ("mrpl", "mrpl-demogoal", "mrpl-demogoal-ten")
-"""The learned methods whose zero-trial success the verdict table sets against each baseline: the
-paper's MRPL and our extension that fuses one demonstration without simulator knowledge (reading
-the demonstration's end state, or its TEN's reading of the demonstration)."""
-PROBE = "he-probe"
-"""The probe that learns nothing and reads the goal off the reward where the reward carries it."""
 FINDINGS_FILES = ("zero_trial.csv", "zero_trial_against.csv", "gains.csv")
 """What the verdict table reads of each side's figures folder, in the order it reads them."""
 FINDINGS_ROWS = {
@@ -183,16 +176,12 @@ FINDINGS_ROWS = {
     "real": "The best three at zero trial that a real robot could run",
     "bracket": "What simulator knowledge reaches: the best three privileged brackets at zero trial",
 }
-"""The verdict table's questions, by key; each method of ``FINDINGS_METHODS`` gets its row after "flat"."""
-METHOD_NOTES = {
-    "mrpl": " (the paper's)",
-    "mrpl-demogoal": " (our extension, no simulator knowledge)",
-    "mrpl-demogoal-ten": " (the same model, z from its TEN)",
-}
+"""The verdict table's questions, by key; each method of ``lineups.FINDINGS`` gets its row after "flat"."""
 
 
 def _method_question(method: str) -> str:
-    return f"{display_name(method)}{METHOD_NOTES.get(method, '')} at zero trial minus each baseline (points)"
+    note = lineups.FINDINGS_NOTES.get(method, "")
+    return f"{display_name(method)}{note} at zero trial minus each baseline (points)"
 
 
 def _gain_cells(gains: pd.DataFrame) -> dict[str, str]:
@@ -217,10 +206,10 @@ def _against_cell(against: pd.DataFrame, method: str) -> str:
 
 
 def _probe_cell(zero: pd.DataFrame, against: pd.DataFrame) -> str:
-    probe = zero[zero["method"] == PROBE]
+    probe = zero[zero["method"] == lineups.PROBE]
     if probe.empty:
         return "not run"
-    versus = against[(against["method"] == PROBE) & (against["reference"] == BASELINE)]
+    versus = against[(against["method"] == lineups.PROBE) & (against["reference"] == lineups.SEARCH_BASELINE)]
     return _percent(next(probe.itertuples(index=False))) + "".join(
         f"; minus random search {_difference(r)}" for r in versus.itertuples(index=False)
     )
@@ -249,7 +238,7 @@ def _findings_cells(side: Side, methods: tuple[str, ...]) -> dict[str, str]:
     }
 
 
-def findings(figures: Path, methods: tuple[str, ...] = FINDINGS_METHODS) -> list[str]:
+def findings(figures: Path, methods: tuple[str, ...] = lineups.FINDINGS) -> list[str]:
     """The README's verdict table: on each side, which methods learn at all, where ``methods`` (MRPL
     and our extension) stand against random search, HE-DG and the spiral, what the probe shows and
     what the privileged brackets reach, every number from that side's figures folder."""

@@ -31,7 +31,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmark.analysis import stats, suite_roles
+from agents import registry
+from agents.registry import PRIVILEGED_MARK
+from benchmark.analysis import lineups, roles, stats, suite_roles
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.frames import LEGACY_READINGS, Results
 from benchmark.analysis.methods import PEGS14, display_name, sort_methods
@@ -40,15 +42,6 @@ from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 ZERO_TRIAL_MARK = 0.5
 """A peg gets the zero-trial check mark when at least this share of its zero-trials succeed."""
 
-MAIN_METHODS = ("mrpl", "mrpl-privileged", "pearl")
-"""The methods of Table I: the paper's two, and our privileged variant beside MRPL (marked as such)."""
-OPTIONAL_METHODS = ("mrpl-demogoal", "he-spiral")
-"""Shown in Table I beside them where their cells exist: our non-privileged extension (z the
-demonstration's end state) and the practitioner's spiral search around the demonstration's goal."""
-PAPER_METHODS = ("mrpl", "pearl")
-"""The methods whose published numbers the paper's Table I gives."""
-BRACKET = "true-aim"
-"""The bracket row of Table I extended: aimed at the true hole, not told the grasp error."""
 PAPER_COLUMNS = ("peg", "method", "success_rate", "insertion_steps", "zero_trial")
 LEGIBLE_MARKS = 7
 """MRPL's zero-trial marks legible in the paper's text: assigned to the first 7 pegs by position."""
@@ -144,7 +137,7 @@ def compute(results: Results, paper: pd.DataFrame | None = None, suite: str | No
         paper,
         pegs,
         methods,
-        [m for m in MAIN_METHODS if m not in methods],
+        [m for m in lineups.TABLE_I if m not in methods],
         [p for p in PEGS14 if p not in labels],
     )
 
@@ -246,6 +239,11 @@ def _mark(flag, latex: bool) -> str:
     return "✓" if flag else "✗"
 
 
+def _paper_methods(table: TableI) -> set[str]:
+    """The methods whose published numbers the paper's Table I gives (its CSV's methods)."""
+    return set(table.paper["method"])
+
+
 def _cell(table: TableI, method: str, peg: str):
     """Our row of ``method`` on ``peg``, or None when the store has none."""
     rows = table.rows
@@ -286,7 +284,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
                     [_number(c[key] if c is not None else None, digits) for c in ours],
                 )
             )
-            if with_paper and method in PAPER_METHODS:
+            if with_paper and method in _paper_methods(table):
                 paper = [_paper(table, method, p, key) for p in table.pegs]
                 diff = [c[f"{key}_diff"] if c is not None else None for c in ours]
                 out.append((group, f"{display_name(method)} (paper)", [_number(v, digits) for v in paper]))
@@ -308,7 +306,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
             text = f"{_mark(c['zero_trial'], latex)}{newline}{_number(c['zero_trial_rate'])}"
             cells.append(rf"\shortstack{{{text}}}" if latex else text)
         out.append((group, display_name(method), cells))
-        if with_paper and method in PAPER_METHODS:
+        if with_paper and method in _paper_methods(table):
             out.append(
                 (
                     group,
@@ -380,11 +378,14 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
             )
             break
     out_dir.mkdir(parents=True, exist_ok=True)
-    methods = list(MAIN_METHODS) + [m for m in OPTIONAL_METHODS if m in table.methods]
-    extra = "".join(f", {display_name(m)}" for m in methods if m in OPTIONAL_METHODS)
+    methods = list(lineups.TABLE_I) + [m for m in lineups.TABLE_I_WHERE_RUN if m in table.methods]
+    theirs = ", ".join(display_name(m) for m in methods if m in _paper_methods(table))
+    ours = ", ".join(
+        display_name(m).removesuffix(PRIVILEGED_MARK) for m in methods if m not in _paper_methods(table)
+    )
     title = (
-        f"Table I ({table.suite}, simulated: {suite_roles.description(table.suite)}): MRPL, PEARL and our "
-        f"MRPL-Privileged{extra}, beside the paper's published numbers"
+        f"Table I ({table.suite}, simulated: {suite_roles.description(table.suite)}): {theirs} and our "
+        f"{ours}, beside the paper's published numbers"
     )
     csv = out_dir / "table1.csv"
     table.rows[table.rows["method"].isin(methods)].to_csv(
@@ -475,8 +476,9 @@ def _note(table: TableI, results: Results, methods: list[str], bracket: bool = F
     if missing:
         parts.append("Missing (no finished cells): " + ", ".join(display_name(m) for m in missing) + ".")
     if bracket:
-        name = display_name(BRACKET)
-        if BRACKET in table.methods:
+        bracket = next(iter(roles.untrained_brackets(registry.builtin_names())), None)
+        name = display_name(bracket) if bracket else "the bracket row"
+        if bracket in table.methods:
             parts.append(
                 f"{name}: the bracket row, a straight-down insertion aimed at the true hole and not told the "
                 "grasp error (what perfect vision plus the demonstration allow)."
