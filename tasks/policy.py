@@ -42,13 +42,6 @@ class Policy(Protocol):
     def act(self, obs: np.ndarray, step: int) -> np.ndarray: ...
 
 
-@runtime_checkable
-class RewardObserver(Protocol):
-    """The optional part of a policy: it reads each step's (N,) rewards (see the module docstring)."""
-
-    def observe_reward(self, reward: np.ndarray, step: int) -> None: ...
-
-
 def reward_observer(policy: object) -> Callable[[np.ndarray, int], None] | None:
     """``policy.observe_reward`` if the policy reads rewards inside the episode, else None."""
     method = getattr(policy, "observe_reward", None)

@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from benchmark import store
-from benchmark.runner.sessions import Session, make_agent, run_together
+from benchmark.runner import sessions
+from benchmark.runner.seeds import sequence_seed
 from tasks import suites
 
 COLUMNS = (
@@ -45,20 +46,11 @@ DEFAULT_SUITES = ("sim", "sim-authors", "pegs14")
 DEFAULT_METHODS = ("he-probe", "he-spiral", "he-ng", "he-dg")
 
 
-def session_seed(seed: int, task_id: int, session: int) -> int:
-    """The sampler seed of session ``session`` on ``task_id``: the same for every method."""
-    return int(np.random.SeedSequence([int(seed), int(task_id), int(session)]).generate_state(1)[0])
-
-
 def zero_trials(method: str, suite: suites.Suite, per_task: int, seed: int) -> list:
     """The zero-trial of ``per_task`` sessions of ``method`` on every task of ``suite``."""
-    agent = make_agent(method, 0, "cpu", None, None, (suite,))
-    sessions = [
-        Session(agent, suite, task, session_seed(seed, task, k), suite.demonstration(task), threads=1)
-        for task in suite.task_ids
-        for k in range(per_task)
-    ]
-    return [trials[0][0] for trials in run_together(sessions, 1)]
+    agent = sessions.make_agent(method, 0, "cpu", None, None, (suite,))
+    draws = [(task, sequence_seed(seed, task, k)) for task in suite.task_ids for k in range(per_task)]
+    return sessions.zero_trials(agent, suite, draws)
 
 
 def measure(suite_name: str, methods: list[str], trials: int, seed: int) -> list[dict]:

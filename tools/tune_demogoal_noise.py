@@ -31,7 +31,8 @@ import numpy as np
 
 from agents.demogoal import DemoGoalConfig
 from benchmark import store
-from benchmark.runner.sessions import Session, make_agent, run_together
+from benchmark.runner.seeds import sequence_seed
+from benchmark.runner.sessions import make_agent, zero_trials
 from benchmark.store import CellId
 from tasks import suites
 from tools.tune_spiral import winner
@@ -50,11 +51,6 @@ def trained_model(results: Path, seed: int, iterations: int) -> tuple[dict, dict
     return config, state
 
 
-def session_seed(seed: int, session: int, task: int) -> int:
-    """The rollout seed of one session: the same for every scale, distinct per model, session, task."""
-    return int(np.random.SeedSequence([seed, session, task]).generate_state(1)[0])
-
-
 def score(config: dict, state: dict, seed: int, scale: float, sessions: int) -> tuple[list[bool], list[int]]:
     """Zero-trial successes and insertion steps (successes only) of one model at one scale."""
     suite = suites.load(SUITE, SPLIT, SUITE_SEED)
@@ -62,12 +58,9 @@ def score(config: dict, state: dict, seed: int, scale: float, sessions: int) -> 
     successes, steps = [], []
     for session in range(sessions):
         agent = make_agent(METHOD, session, "cpu", settings, state, (suite,))
-        group = [
-            Session(agent, suite, t, session_seed(seed, session, t), suite.demonstration(t), 1)
-            for t in suite.task_ids
-        ]
-        for trials in run_together(group, 1):
-            trajectory = trials[0][0]
+        # The rollout seed of one session: the same for every scale, distinct per model, session, task.
+        draws = [(t, sequence_seed(seed, session, t)) for t in suite.task_ids]
+        for trajectory in zero_trials(agent, suite, draws):
             successes.append(bool(trajectory.succeeded))
             if trajectory.succeeded:
                 steps.append(int(trajectory.insertion_step))

@@ -72,11 +72,6 @@ def untrained_brackets(methods: Iterable[str]) -> list[str]:
     return [m for m in brackets(methods, ablations=True) if _info(m) is not None and not _info(m).trains]
 
 
-def ablations_of(target: str, methods: Iterable[str]) -> list[str]:
-    """The methods among ``methods`` that declare they ablate ``target``."""
-    return sort_methods(m for m in methods if ablation_of(m) == target)
-
-
 def ablated(methods: Iterable[str]) -> list[str]:
     """The methods among ``methods`` that some registered method ablates."""
     targets = {registry.info(m).ablation_of for m in registry.names()}

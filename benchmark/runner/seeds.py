@@ -46,6 +46,14 @@ def derive_seed(seed: int, *parts: str | int) -> int:
     return int(np.random.SeedSequence(entropy).generate_state(1, np.uint32)[0])
 
 
+def sequence_seed(*parts: int) -> int:
+    """A 32-bit seed from plain integers (``numpy.random.SeedSequence(parts)``), for the tools that set
+    methods side by side on the same resets (``tools/measure_baselines.py``,
+    ``tools/tune_demogoal_noise.py``): what their shipped results were drawn with. The runner's
+    sessions draw theirs from :func:`session_seed`."""
+    return int(np.random.SeedSequence([int(p) for p in parts]).generate_state(1)[0])
+
+
 def cell_seed(seed: int, suite: str, method: str) -> int:
     """The seed of the cell (suite, method, seed): its agent and its adaptation draws."""
     return derive_seed(seed, suite, method)

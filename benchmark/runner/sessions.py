@@ -112,6 +112,14 @@ def run_together(
     return results
 
 
+def zero_trials(agent, suite, draws: Sequence[tuple[int, int]], threads: int = 1) -> list:
+    """The zero-trial trajectory of one session of ``agent`` per (task id, sampler seed) of ``draws``,
+    in their order, all rolled out together (``run_together``): what the tools that compare methods
+    at zero trial on the same resets measure."""
+    sessions = [Session(agent, suite, task, seed, suite.demonstration(task), threads) for task, seed in draws]
+    return [trials[0][0] for trials in run_together(sessions, 1)]
+
+
 def adaptation_tasks(suite, test_tasks: int) -> list[int]:
     """The test tasks a cell adapts on: the first ``test_tasks`` of its suite's test split (the cell
     and the tools that re-run its sessions read them here)."""
