@@ -28,7 +28,7 @@ from tasks.controllers import ACTION_LIMIT
 
 SUITE_EPISODES = 1
 PEG_EPISODES = 2
-SUITES = ("sim", "sim-tasknoise", "pegs14", "pegs14-loosegrasp", "sim-authors")
+SUITES = tuple(suites.names())
 
 BASELINE = scene.Physics(
     timestep=0.0005,
@@ -83,11 +83,11 @@ class ResidualPolicy:
 
 
 def _case(name: str):
-    """(suite, task ids, episodes, batched) of a case: a suite name or a pegs14 peg label."""
+    """(suite, task ids, episodes, batched) of a case: a suite name or a peg label of the paper's pegs."""
     if name in SUITES:
         suite = suites.load(name, "test", 0)
         return suite, suite.task_ids, SUITE_EPISODES, True
-    suite = suites.load("pegs14", "test", 0)
+    suite = suites.load(suites.the(suites.PAPER_PEGS), "test", 0)
     tid = next(t for t in suite.task_ids if suite.label(t) == name)
     return suite, [tid], PEG_EPISODES, False
 
