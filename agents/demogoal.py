@@ -59,6 +59,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents import checkpoint
 from agents.interface import Sampler
 from agents.mrpl import MRPLAgent, transition_rows
 from agents.mrpl_config import DemoGoalConfig
@@ -156,16 +157,11 @@ class DemoGoalAgent(PrivilegedAgent):
 
     # --- state ---------------------------------------------------------------------------------------
 
-    def state_dict(self) -> dict[str, Any]:
-        state = super().state_dict()
-        state["demo_latents"] = {int(t): torch.from_numpy(v.copy()) for t, v in self._demo_latents.items()}
-        return state
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        super().load_state_dict(state)
-        self._demo_latents = {
-            int(t): v.numpy().astype(float, copy=True) for t, v in state["demo_latents"].items()
-        }
+    CHECKPOINT = (
+        *PrivilegedAgent.CHECKPOINT,
+        checkpoint.Part("demo_latents", "_demo_latents", checkpoint.ARRAYS_BY_TASK),
+    )
+    """The privileged recipes' checkpoint and what each recorded demonstration revealed as z."""
 
 
 __all__ = ["DemoGoalAgent", "DemoGoalConfig", "DemoGoalVariant", "NotPrivilegedError", "revealed_latent"]

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents import checkpoint
 from agents.interface import Adapter, Agent, Sampler
 from agents.maml_config import MAMLConfig
 from agents.maml_objective import inner_step, log_probs, outer_task, outer_terms
@@ -69,6 +70,26 @@ def _residual_offset_fn(action_limit: float) -> Callable[[np.ndarray, int], np.n
 def theta_req(theta: Params) -> Params:
     """Leaf copies of ``theta`` that require grad (the inner step differentiates with respect to them)."""
     return {n: p.detach().clone().requires_grad_(True) for n, p in theta.items()}
+
+
+def _load_parameters(module: torch.nn.Module, stored: dict[str, torch.Tensor]) -> torch.nn.Module:
+    own = dict(module.named_parameters())
+    if set(stored) != set(own):
+        raise KeyError(f"MAML state_dict parameters {sorted(stored)} do not match {sorted(own)}")
+    with torch.no_grad():
+        for n, p in own.items():
+            if stored[n].shape != p.shape:
+                raise ValueError(
+                    f"MAML state_dict {n} has shape {tuple(stored[n].shape)}, expected {tuple(p.shape)}"
+                )
+            p.copy_(stored[n].to(device=p.device, dtype=p.dtype))
+    return module
+
+
+_PARAMETERS = checkpoint.Kind(
+    lambda module: {n: p.detach().cpu().clone() for n, p in module.named_parameters()}, _load_parameters
+)
+"""The policy's parameters by name, checked against the module's names and shapes on loading."""
 
 
 class MAMLAgent(Agent):
@@ -250,35 +271,20 @@ class MAMLAgent(Agent):
 
     # -- checkpoints ----------------------------------------------------------------------------
 
+    CHECKPOINT = (
+        checkpoint.Part("policy", "module", _PARAMETERS),
+        checkpoint.Part("rng", "generator", checkpoint.TORCH_GENERATOR),
+        checkpoint.Part("iteration", "iteration", checkpoint.INT),
+        checkpoint.Part("env_steps", "env_steps", checkpoint.INT),
+    )
+    """Parameters, RNG state and counters (``agents.checkpoint``; the baseline is refit per batch and
+    has no state), then the seed the adaptation sessions are seeded from and the config."""
+
     def state_dict(self) -> dict[str, Any]:
-        """Parameters, RNG state and counters (the baseline is refit per batch and has no state)."""
-        return {
-            "policy": {n: p.detach().cpu().clone() for n, p in self.module.named_parameters()},
-            "rng": self.generator.get_state(),
-            "iteration": self.iteration,
-            "env_steps": self.env_steps,
-            "seed": self.seed,
-            "config": asdict(self.config),
-        }
+        return {**checkpoint.save(self, self.CHECKPOINT), "seed": self.seed, "config": asdict(self.config)}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        for key in ("policy", "rng", "iteration", "env_steps"):
-            if key not in state:
-                raise KeyError(f"MAML state_dict lacks {key!r}")
-        own = dict(self.module.named_parameters())
-        if set(state["policy"]) != set(own):
-            raise KeyError(f"MAML state_dict parameters {sorted(state['policy'])} do not match {sorted(own)}")
-        with torch.no_grad():
-            for n, p in own.items():
-                if state["policy"][n].shape != p.shape:
-                    raise ValueError(
-                        f"MAML state_dict {n} has shape {tuple(state['policy'][n].shape)}, "
-                        f"expected {tuple(p.shape)}"
-                    )
-                p.copy_(state["policy"][n].to(device=self.device, dtype=self.dtype))
-        self.generator.set_state(state["rng"])
-        self.iteration = int(state["iteration"])
-        self.env_steps = int(state["env_steps"])
+        checkpoint.load(self, self.CHECKPOINT, state)
         self.seed = int(state.get("seed", self.seed))  # adaptation sessions are seeded from it
         self._adapters_made = {}
 

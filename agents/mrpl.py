@@ -69,6 +69,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents import checkpoint
 from agents.interface import Adapter, Agent, Sampler
 from agents.mrpl_config import MRPLConfig
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
@@ -425,19 +426,25 @@ class MRPLAgent(Agent):
 
     # --- state -----------------------------------------------------------------------------------
 
+    CHECKPOINT: tuple[checkpoint.Part, ...] = (
+        checkpoint.Part("learner", "learner", checkpoint.STATEFUL),
+        checkpoint.Part("rl_buffer", "rl_buffer", checkpoint.STATEFUL),
+        checkpoint.Part("context_buffer", "context_buffer", checkpoint.STATEFUL),
+        checkpoint.Part("rng", "_rng", checkpoint.NUMPY_GENERATOR),
+        checkpoint.Part("generator", "_generator", checkpoint.TORCH_GENERATOR),
+        checkpoint.Part("iteration", "iteration", checkpoint.INT),
+        checkpoint.Part("updates", "updates", checkpoint.INT),
+        checkpoint.Part("env_steps", "env_steps", checkpoint.INT),
+        checkpoint.Part("initialized", "_initialized", checkpoint.BOOL),
+    )
+    """What the agent's checkpoint holds (``agents.checkpoint``), after its recipe and config; a
+    subclass extends it with its own parts."""
+
     def state_dict(self) -> dict[str, Any]:
         return {
             "recipe": self.recipe,
             "config": asdict(self.config),
-            "learner": self.learner.state_dict(),
-            "rl_buffer": self.rl_buffer.state_dict(),
-            "context_buffer": self.context_buffer.state_dict(),
-            "rng": self._rng.bit_generator.state,
-            "generator": self._generator.get_state(),
-            "iteration": self.iteration,
-            "updates": self.updates,
-            "env_steps": self.env_steps,
-            "initialized": self._initialized,
+            **checkpoint.save(self, self.CHECKPOINT),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -453,15 +460,7 @@ class MRPLAgent(Agent):
             raise ValueError(
                 f"cannot load into '{self.name}': network shape fields differ: {', '.join(diff)}"
             )
-        self.learner.load_state_dict(state["learner"])
-        self.rl_buffer.load_state_dict(state["rl_buffer"])
-        self.context_buffer.load_state_dict(state["context_buffer"])
-        self._rng.bit_generator.state = state["rng"]
-        self._generator.set_state(state["generator"])
-        self.iteration = int(state["iteration"])
-        self.updates = int(state["updates"])
-        self.env_steps = int(state["env_steps"])
-        self._initialized = bool(state["initialized"])
+        checkpoint.load(self, self.CHECKPOINT, state)
 
 
 __all__ = [

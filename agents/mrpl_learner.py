@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from agents import checkpoint
 from agents.networks import (
     MLP,
     ContextEncoder,
@@ -332,20 +333,18 @@ class MRPLLearner:
 
     # --- state -----------------------------------------------------------------------------------
 
+    CHECKPOINT = (
+        *(
+            checkpoint.Part(name, name, checkpoint.STATEFUL)
+            for name in ("encoder", "policy", "qf", "vf", "target_vf")
+        ),
+        checkpoint.Part("log_alpha", "log_alpha", checkpoint.TENSOR),
+        checkpoint.Part("optimizer", "optimizer", checkpoint.STATEFUL),
+    )
+    """The networks, the entropy temperature and the optimiser (``agents.checkpoint``)."""
+
     def state_dict(self) -> dict:
-        return {
-            "encoder": self.encoder.state_dict(),
-            "policy": self.policy.state_dict(),
-            "qf": self.qf.state_dict(),
-            "vf": self.vf.state_dict(),
-            "target_vf": self.target_vf.state_dict(),
-            "log_alpha": self.log_alpha.detach().clone(),
-            "optimizer": self.optimizer.state_dict(),
-        }
+        return checkpoint.save(self, self.CHECKPOINT)
 
     def load_state_dict(self, state: dict) -> None:
-        for name in ("encoder", "policy", "qf", "vf", "target_vf"):
-            getattr(self, name).load_state_dict(state[name])
-        with torch.no_grad():
-            self.log_alpha.copy_(state["log_alpha"])
-        self.optimizer.load_state_dict(state["optimizer"])
+        checkpoint.load(self, self.CHECKPOINT, state)

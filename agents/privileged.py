@@ -57,6 +57,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents import checkpoint
 from agents.interface import Adapter, Sampler
 from agents.mrpl import MRPLAdapter, MRPLAgent, TCRPPolicy, transition_rows
 from agents.mrpl_config import PrivilegedConfig
@@ -104,6 +105,24 @@ class TrialSequence:
 
     demo: int
     trials: list[np.ndarray]
+
+
+_LENGTHS_BY_TASK = checkpoint.Kind(
+    lambda value: {int(t): list(v) for t, v in value.items()},
+    lambda current, stored: {int(t): [int(n) for n in v] for t, v in stored.items()},
+)
+"""The lengths of each task's recorded demonstrations."""
+_SEQUENCES_BY_TASK = checkpoint.Kind(
+    lambda value: {
+        int(t): [{"demo": s.demo, "trials": [torch.from_numpy(r.copy()) for r in s.trials]} for s in v]
+        for t, v in value.items()
+    },
+    lambda current, stored: {
+        int(t): [TrialSequence(int(s["demo"]), [r.numpy().copy() for r in s["trials"]]) for s in v]
+        for t, v in stored.items()
+    },
+)
+"""Each task's kept trial sequences (``TrialSequence``), their rows as tensors."""
 
 
 class OracleMissingError(RuntimeError):
@@ -331,24 +350,13 @@ class PrivilegedAgent(MRPLAgent):
 
     # --- state ---------------------------------------------------------------------------------------
 
-    def state_dict(self) -> dict[str, Any]:
-        state = super().state_dict()
-        state["demo_buffer"] = self.demo_buffer.state_dict()
-        state["demo_lengths"] = {int(t): list(v) for t, v in self._demo_lengths.items()}
-        state["trial_sequences"] = {
-            int(t): [{"demo": s.demo, "trials": [torch.from_numpy(r.copy()) for r in s.trials]} for s in v]
-            for t, v in self._trial_sequences.items()
-        }
-        return state
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        super().load_state_dict(state)
-        self.demo_buffer.load_state_dict(state["demo_buffer"])
-        self._demo_lengths = {int(t): [int(n) for n in v] for t, v in state["demo_lengths"].items()}
-        self._trial_sequences = {
-            int(t): [TrialSequence(int(s["demo"]), [r.numpy().copy() for r in s["trials"]]) for s in v]
-            for t, v in state.get("trial_sequences", {}).items()
-        }
+    CHECKPOINT = (
+        *MRPLAgent.CHECKPOINT,
+        checkpoint.Part("demo_buffer", "demo_buffer", checkpoint.STATEFUL),
+        checkpoint.Part("demo_lengths", "_demo_lengths", _LENGTHS_BY_TASK),
+        checkpoint.Part("trial_sequences", "_trial_sequences", _SEQUENCES_BY_TASK, missing={}),
+    )
+    """MRPL's checkpoint, the recorded demonstrations and the kept trial sequences."""
 
 
 __all__ = [
