@@ -27,14 +27,13 @@ the agent's own trials.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import torch
 
-from agents.demogoal import DemoGoalAgent, DemoGoalConfig
+from agents.demogoal import DemoGoalAgent
 from agents.interface import Adapter
 from agents.mrpl import TCRPPolicy
+from agents.mrpl_config import SpiralResidualConfig
 from agents.privileged import LATENT_UNIT, PrivilegedAdapter, end_estimate
 from agents.probe_baselines import SearchPlan, SpiralConfig, SpiralPolicy
 from agents.variants import SpiralResidualVariant
@@ -48,14 +47,6 @@ BLOCKED_TEST_MAX = 0.002
 meeting the board stops mid-step, and its end state is not yet where the peg rests."""
 SPIRAL = SpiralConfig()
 """The base controller's settings: HE-Spiral's own (tuned on the ``sim`` train tasks)."""
-
-
-@dataclass(frozen=True)
-class SpiralResidualConfig(DemoGoalConfig):
-    """``agents.demogoal``'s settings; adaptation acts with the policy's mean action, since the
-    spiral underneath does the searching that sampled noise did for MRPL-DemoGoal."""
-
-    deterministic_adaptation: bool = True
 
 
 def spiral_goals(z: torch.Tensor) -> np.ndarray:
