@@ -2,7 +2,7 @@
 
 A newcomer's first question is who inserts, how often and how fast, before any adaptation. This
 module answers it in one picture from the same trial frame the other figures read: for each suite
-of ``SUITES`` that the results hold and each method with zero-trial rows there, the success rate
+of ``hero_suites()`` that the results hold and each method with zero-trial rows there, the success rate
 and the mean insertion step of the successful zero-trials, each with its 95 % t-interval over seeds
 (a seed scored by its mean over the suite's tasks, sessions averaged: the trained model is the
 unit, as everywhere in ``benchmark.analysis``). Privileged methods are drawn hollow and named with
@@ -19,14 +19,13 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from benchmark.analysis import stats
+from benchmark.analysis import stats, suite_roles
 from benchmark.analysis.aggregate import score_matrix
 from benchmark.analysis.figures import _caption, _style, save
 from benchmark.analysis.frames import Results
 from benchmark.analysis.methods import display_name, is_privileged, sort_methods
 from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 
-SUITES: tuple[str, ...] = ("sim", "pegs14")
 """The suites the figure compares: the paper's simulated tasks and its 14 pegs (trained on ``sim``)."""
 
 COLUMNS = (
@@ -45,11 +44,16 @@ COLUMNS = (
 )
 
 
+def hero_suites() -> tuple[str, ...]:
+    """The suites the hero figure shows, by their declared tags: the paper's text, then its pegs."""
+    return (suite_roles.paper_sim(), suite_roles.paper_pegs())
+
+
 def compute(results: Results) -> pd.DataFrame:
     """One row per (suite, method) with zero-trial rows: success and insertion step with t-intervals."""
     trials = results.trials
     records = []
-    for suite in SUITES:
+    for suite in hero_suites():
         at_zero = trials[(trials["suite"] == suite) & (trials["trial"] == 0)]
         for method in sort_methods(at_zero["method"].unique()):
             rows = at_zero[at_zero["method"] == method]
@@ -76,7 +80,7 @@ def compute(results: Results) -> pd.DataFrame:
 
 def figure(frame: pd.DataFrame, out_dir: Path, profile: str, reward: str) -> list[Path]:
     """Two panels, success and insertion step, methods as rows and one marker per suite."""
-    suites = [s for s in SUITES if s in set(frame["suite"])]
+    suites = [s for s in hero_suites() if s in set(frame["suite"])]
     methods = sort_methods(frame["method"].unique())
     palette = dict(zip(suites, sns.color_palette("colorblind", len(suites)), strict=True))
     with _style():
@@ -135,5 +139,5 @@ def write(results: Results, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = out_dir / "hero.csv"
     frame.to_csv(csv, index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
-    reward = results.reward_caption(tuple(s for s in SUITES if s in set(frame["suite"])))
+    reward = results.reward_caption(tuple(s for s in hero_suites() if s in set(frame["suite"])))
     return [csv, *figure(frame, out_dir, results.profile, reward)]

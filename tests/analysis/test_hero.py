@@ -31,7 +31,7 @@ def test_zero_trial_success_is_the_sensitivity_studys(frame: pd.DataFrame) -> No
 
 
 def test_both_suites_privileged_marks_and_steps_of_successes_only(frame: pd.DataFrame) -> None:
-    assert set(frame["suite"]) == set(hero.SUITES)
+    assert set(frame["suite"]) == set(hero.hero_suites())
     assert all(frame["privileged"] == [is_privileged(m) for m in frame["method"]])
     assert all(frame.loc[frame["privileged"], "display_name"].str.endswith("[privileged]"))
     never = frame[frame["success"] == 0]
