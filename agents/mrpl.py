@@ -137,10 +137,12 @@ class MRPLConfig:
     """None: entropy temperature fixed at 1 (PEARL and the paper; the reward scale sets the
     trade-off). A number: learn the temperature so that the policy's entropy tracks it (SAC's later
     version; -3 = minus the action dimension is the usual choice)."""
-    amp_bf16: bool | None = None
+    amp_bf16: bool | None = False
     """Run the networks' matrix products in bfloat16 autocast (losses and optimiser in float32).
-    None: where the device has native bfloat16 (AMX or AVX512-BF16 CPUs, CUDA with bf16), else
-    float32 (``agents.precision``); the runner records the resolved value in config.json."""
+    False (the default): float32 on every CPU and GPU, so a profile gives the same bits wherever it
+    runs. True: bfloat16, asked for by a profile or ``--set``. None: bfloat16 exactly where the
+    device has native bf16 units (``agents.precision``); the runner records the resolved value in
+    config.json."""
     deterministic_adaptation: bool = False
     """False: adaptation trials sample their actions from pi_phi(u | s, z), as Algorithm 2 (line 9)
     reads, from a generator seeded by the agent's seed and the task, so a session is still

@@ -1,10 +1,12 @@
-"""Which float precision the MRPL family's networks run in: bfloat16 where the hardware has it.
+"""Which float precision the MRPL family's networks run in: float32 unless bfloat16 is asked for.
 
 bfloat16 autocast runs the matrix products about 3x faster than float32 on CPUs with native
-bfloat16 units (AMX or AVX512-BF16) and on CUDA devices that support it; elsewhere it would be
-emulated and slower, so float32 is used. ``MRPLConfig.amp_bf16 = None`` asks for this choice;
-True or False force one. The runner resolves the choice before a cell starts and records it in the
-cell's ``config.json`` and manifest, so a result always says which precision produced it.
+bfloat16 units (AMX or AVX512-BF16) and on CUDA devices that support it, but it changes the
+numbers, so it is never chosen for the user: ``MRPLConfig.amp_bf16`` is False by default and a
+profile gives the same bits on every CPU. True forces bfloat16; None asks for it exactly where it is
+native (elsewhere it would be emulated and slower). The runner resolves the choice before a cell
+starts and records it in the cell's ``config.json`` and manifest, so a result always says which
+precision produced it.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ disagree on a default. It lives in ``tasks``, the bottom layer, so that tasks, a
 benchmark can all import it.
 
 Precision is not here: bfloat16 changes the numbers, so it is a method setting
-(``MRPLConfig.amp_bf16``, resolved by ``agents.precision`` and recorded in each cell's config).
+(``MRPLConfig.amp_bf16``, float32 unless a profile asks, recorded in each cell's config).
 """
 
 from __future__ import annotations

@@ -50,7 +50,8 @@ def planned_method(profile: Profile, method: str) -> PlannedMethod:
     declared = registry.info(method)
     settings = method_settings(profile, method)
     if getattr(settings, "amp_bf16", False) is None:
-        # Resolved here, so config.json records the precision the cell runs in (agents.precision).
+        # Asked for "bf16 where native": resolved here, so config.json records the precision the
+        # cell runs in (agents.precision).
         from agents.precision import resolve_amp
 
         settings = dataclasses.replace(settings, amp_bf16=resolve_amp(None, profile.run.device))

@@ -47,7 +47,7 @@ def platform_fingerprint() -> dict[str, str]:
     The model name alone does not: "AMD EPYC" names Zen 2 (AVX2) and Zen 4 (AVX-512) alike, and
     torch and oneDNN pick different kernels on them. So the CPU's family and model numbers and the
     kernel set torch dispatches to are part of it, and whether the CPU computes bf16 natively
-    (the smoke profile's precision follows it, ``agents.precision``)."""
+    (the kernels torch picks may follow it; the smoke profile's precision does not: float32)."""
     cpu = cpu_fields()
     return {
         "cpu": cpu_model(),
