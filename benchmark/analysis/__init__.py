@@ -18,8 +18,11 @@ it writes into the output folder:
   README's side-by-side of two profiles reads) and ``index.md``
   (every figure with its caption, and Table I).
 
-Modules: ``frames`` (store -> tidy frames, the reward reading of each cell), ``stats`` (t-intervals
-over seed scores, paired where models are shared; a seeded whole-seed bootstrap for the IQM),
+Modules: ``frames`` (store -> tidy frames, the reward reading of each cell), ``logcache`` (the
+frames of logs read before, keyed by the logs' hashes), ``grouped`` (group means with pandas' bits,
+without its per-call cost), ``parallel`` (the figures, tables and claims drawn side by side),
+``stats`` (t-intervals over seed scores, paired where models are shared; a seeded whole-seed
+bootstrap for the IQM),
 ``aggregate`` (score matrices, curves, paired or Welch comparisons), ``gains`` (gain over the start),
 ``budgets`` (the plateau rule), ``figures``, ``table``, ``sensitivity``, ``claims`` (a package),
 ``encoder_report`` (the encoder-information figure), ``methods`` (names, colours, demonstrations
@@ -32,7 +35,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from benchmark.analysis import budgets, claims, encoder_report, figures, sensitivity, table
+from benchmark.analysis import budgets, claims, encoder_report, figures, parallel, sensitivity, table
 from benchmark.analysis.frames import IncompleteCellWarning, Results, load_results
 
 __all__ = ["IncompleteCellWarning", "Results", "generate_all", "load_results"]
@@ -49,24 +52,49 @@ def generate_all(results_dir: Path, out_dir: Path, profile: str | None = None) -
     results = load_results(Path(results_dir), profile)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    drawn = [figures.fig3(results, out_dir), figures.fig4(results, out_dir)]
-    drawn += [figures.fig7(results, out_dir, suite) for suite in figures.fig7_readings(results)]
-    table_i, table_paths = table.write(results, out_dir)
-    study, sensitivity_paths = sensitivity.write(results, out_dir)
-    budget_paths = budgets.write(results, out_dir)
-    encoder_paths = encoder_report.figure(results, out_dir)
-    claims.write(results, out_dir)
-    index = _write_index(results, out_dir, drawn, table_i.markdown, sensitivity.body(study))
+    readings = figures.fig7_readings(results)
+    parts: dict[str, parallel.Part] = {  # the longest first (measured on the shipped reference)
+        **{f"fig7 {suite}": (figures.fig7, (suite,)) for suite in readings},
+        "table": (_table, ()),
+        "encoder": (encoder_report.figure, ()),
+        "fig3": (figures.fig3, ()),
+        "claims": (_claims, ()),
+        "fig4": (figures.fig4, ()),
+        "sensitivity": (_sensitivity, ()),
+        "budgets": (budgets.write, ()),
+    }
+    done = parallel.run((results, out_dir), parts)
+    drawn = [done["fig3"], done["fig4"], *(done[f"fig7 {suite}"] for suite in readings)]
+    table_text, table_paths = done["table"]
+    sensitivity_text, sensitivity_paths = done["sensitivity"]
+    index = _write_index(results, out_dir, drawn, table_text, sensitivity_text)
     paths = (
         [p for d in drawn for p in d.paths]
         + table_paths
         + sensitivity_paths
-        + budget_paths
-        + encoder_paths
-        + [out_dir / name for name in claims.WRITTEN]
+        + done["budgets"]
+        + done["encoder"]
+        + done["claims"]
         + [index]
     )
     return paths
+
+
+def _table(results: Results, out_dir: Path) -> tuple[str, list[Path]]:
+    """Table I's files, and its Markdown for the index."""
+    table_i, paths = table.write(results, out_dir)
+    return table_i.markdown, paths
+
+
+def _sensitivity(results: Results, out_dir: Path) -> tuple[str, list[Path]]:
+    """The sensitivity study's files, and its text for the index."""
+    study, paths = sensitivity.write(results, out_dir)
+    return sensitivity.body(study), paths
+
+
+def _claims(results: Results, out_dir: Path) -> list[Path]:
+    claims.write(results, out_dir)
+    return [out_dir / name for name in claims.WRITTEN]
 
 
 def _heading(stem: str) -> str:

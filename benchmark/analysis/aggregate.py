@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from agents import registry
-from benchmark.analysis import stats
+from benchmark.analysis import grouped, stats
 from benchmark.analysis.methods import demonstrations_used, sort_methods
 
 ADAPT_RUN = ("seed",)
@@ -96,19 +96,41 @@ def score_matrix(
     """
     if frame.empty:
         raise ValueError(f"no rows to build a score matrix of {value!r}")
-    keys = [*run, task]
-    table = frame.groupby(keys, sort=True)[value].mean().unstack(task)
-    present = frame.groupby(keys, sort=True).size().unstack(task)
-    if present.isna().any().any():
-        missing = present.isna().stack()
-        first = missing[missing].index[0]
-        raise ValueError(f"unbalanced results: run {first[:-1]} has no rows for task {first[-1]!r} ({value})")
-    runs = [r if isinstance(r, tuple) else (r,) for r in table.index]
+    run_keys = [grouped.key_codes(frame[column]) for column in run]
+    task_codes, tasks = grouped.key_codes(frame[task])
+    run_sizes = [len(keys) for _, keys in run_keys]
+    run_codes = grouped.joint_codes([codes for codes, _ in run_keys], run_sizes)
+    cell_codes = grouped.joint_codes([run_codes, task_codes], [int(np.prod(run_sizes)), len(tasks)])
+    present_runs = np.unique(run_codes[cell_codes >= 0])
+    runs = [tuple(_unravel(code, run_keys)) for code in present_runs]
+    cells = len(present_runs) * len(tasks)
+    row_of = np.searchsorted(present_runs, run_codes)
+    cell_codes = np.where(cell_codes >= 0, row_of * len(tasks) + task_codes, -1)
+    rows_per_cell = np.bincount(cell_codes[cell_codes >= 0], minlength=cells)
+    if (rows_per_cell == 0).any():
+        first = int(np.flatnonzero(rows_per_cell == 0)[0])
+        raise ValueError(
+            f"unbalanced results: run {runs[first // len(tasks)]} has no rows for task "
+            f"{tasks[first % len(tasks)]!r} ({value})"
+        )
+    values = grouped.group_means(frame[value].to_numpy(), cell_codes, cells).reshape(len(runs), len(tasks))
     seeds = {r[0] for r in runs}
     sessions = None
     if "session" in frame and "session" not in run:
-        sessions = int(frame.groupby(list(run), sort=True)["session"].nunique().max())
-    return Matrix(table.to_numpy(dtype=float), runs, list(table.columns), len(seeds), sessions)
+        session_codes, session_keys = grouped.key_codes(frame["session"])
+        pairs = grouped.joint_codes([run_codes, session_codes], [int(np.prod(run_sizes)), len(session_keys)])
+        distinct = np.unique(pairs[pairs >= 0]) // max(len(session_keys), 1)
+        sessions = int(np.bincount(np.unique(distinct, return_inverse=True)[1]).max(initial=0))
+    return Matrix(values, runs, tasks, len(seeds), sessions)
+
+
+def _unravel(code: int, keys: list[tuple[np.ndarray, list]]) -> list:
+    """The key values of joint run code ``code`` (``grouped.joint_codes`` of ``keys``' codes)."""
+    out = []
+    for _, values in reversed(keys):
+        code, index = divmod(int(code), len(values))
+        out.append(values[index])
+    return out[::-1]
 
 
 def pooled(frame: pd.DataFrame, methods: list[str]) -> str:

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from benchmark.analysis import logcache
 from benchmark.store import (
     ADAPT_COLUMNS,
     ADAPT_CSV,
@@ -230,6 +231,18 @@ def load_results(results_dir: Path, profile: str | None = None) -> Results:
         warnings.warn(
             f"skipping unfinished cell {path} (no DONE marker)", IncompleteCellWarning, stacklevel=2
         )
+    train, adapt, trials = read_frames(cells)
+    relabelled = [c.path for c in cells if c.path.parent.parent.name != c.suite]
+    return Results(profile_dir, profile_dir.name, cells, incomplete, train, adapt, trials, relabelled)
+
+
+def read_frames(cells: list[Cell]) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """The ``train``, ``adapt`` and ``trials`` frames of ``cells``: from the cache when these very
+    logs were read before (``logcache``), else read and checked here, and then cached."""
+    entry = logcache.key(cells) if cells else None
+    cached = logcache.read(entry) if entry else None
+    if cached is not None:
+        return cached["train"], cached["adapt"], cached["trials"]
     trains, adapts = [], []
     for cell in cells:
         train, adapt = _read_cell(cell)
@@ -240,10 +253,34 @@ def load_results(results_dir: Path, profile: str | None = None) -> Results:
     adapt_cols = ["suite", "method", "seed", *ADAPT_COLUMNS]
     train = pd.concat(trains, ignore_index=True) if trains else pd.DataFrame(columns=train_cols)
     adapt = pd.concat(adapts, ignore_index=True) if adapts else pd.DataFrame(columns=adapt_cols)
-    relabelled = [c.path for c in cells if c.path.parent.parent.name != c.suite]
-    return Results(
-        profile_dir, profile_dir.name, cells, incomplete, train, adapt, pivot_trials(adapt), relabelled
-    )
+    train, adapt = as_categories(train, adapt)
+    trials = pivot_trials(adapt)
+    if entry and not (train.empty or adapt.empty):
+        logcache.write(entry, {"train": train, "adapt": adapt, "trials": trials})
+    return train, adapt, trials
+
+
+NAME_COLUMNS = ("suite", "method", "cell_method", *TEXT_COLUMNS)
+"""Columns of names, held as categories: selecting and grouping by a name then compares small
+integer codes instead of half a million strings."""
+
+
+def as_categories(*frames: pd.DataFrame) -> tuple[pd.DataFrame, ...]:
+    """``frames`` with every one of their ``NAME_COLUMNS`` of one categorical type, whose categories
+    are every name any of them holds, sorted: one type, so that two name columns compare with each
+    other (``train.method == train.cell_method``) as strings do, and sorted, so that a sort or a
+    group by names keeps the order of the strings."""
+    names = set()
+    for frame in frames:
+        for column in NAME_COLUMNS:
+            if column in frame.columns:
+                names.update(frame[column].unique())
+    dtype = pd.CategoricalDtype(sorted(names))
+    for frame in frames:
+        for column in NAME_COLUMNS:
+            if column in frame.columns:
+                frame[column] = frame[column].astype(dtype)
+    return frames
 
 
 def pivot_trials(adapt: pd.DataFrame) -> pd.DataFrame:
