@@ -9,6 +9,16 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def analysis_cache(tmp_path_factory) -> Path:
+    """The session's own cache of frames read from logs (``benchmark.analysis.logcache``), for this
+    process and the commands it starts: the checkout's ``.cache/`` is left alone, and the logs a
+    test reads twice are read from the logs once."""
+    folder = tmp_path_factory.mktemp("analysis-cache")
+    os.environ["MRPL_ANALYSIS_CACHE"] = str(folder)
+    return folder
+
+
 @pytest.fixture(scope="session")
 def smoke_checkout(tmp_path_factory) -> Path:
     """A scratch checkout after the README's smoke run (``tests/readme_commands.py``), made once per

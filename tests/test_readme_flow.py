@@ -89,6 +89,10 @@ def test_paper_figures_are_regenerated_only_when_asked(checkout):
     assert out.returncode == 0, out.stderr
     assert "wrote " in out.stderr and "files to paper_figures" in out.stderr
     assert "profile `default`" in index.read_text()
+    drawn = {k: v for k, v in files(checkout / "paper_figures").items() if not k.startswith("authors/")}
+    shipped = {k: v for k, v in files(REPO / "paper_figures").items() if not k.startswith("authors/")}
+    assert drawn.keys() == shipped.keys()
+    assert [k for k in drawn if drawn[k] != shipped[k]] == [], "paper_figures/ not redrawn byte for byte"
 
 
 def _readme_command(prefix: str) -> str:

@@ -6,16 +6,22 @@ packages) into OUT.json. ``tox -e bench`` does this first when ``BENCH_BASE`` na
 example ``BENCH_BASE=origin/main tox -e bench``), so the gate compares two runs measured in the
 same job on the same machine: timings from another machine, or another day of a shared machine,
 say nothing. Without ``BENCH_BASE`` it does nothing, and the gate then finds no baseline, says so
-and passes.
+and passes. Benchmarks that time a command through its command line (``CARRIED``) are copied into a
+base commit that predates them, so that the gate compares the base's time of that command too.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+CARRIED = ("tests/bench/test_bench_figures.py",)
+"""Benchmarks that need nothing of the code they time but its command line: carried into a base
+commit that lacks them (a base that has one keeps its own)."""
 
 
 def measure(ref: str, out: Path, repo: Path) -> int:
@@ -29,6 +35,9 @@ def measure(ref: str, out: Path, repo: Path) -> int:
             text=True,
         )
         try:
+            for name in CARRIED:
+                if not (tree / name).exists() and (repo / name).is_file():
+                    shutil.copyfile(repo / name, tree / name)
             env = {**os.environ, "PYTHONPATH": str(tree)}
             done = subprocess.run(
                 [
