@@ -6,10 +6,11 @@ held-out tasks is at least 80 % and at least 30 points above HE-NG's, and MRPL-N
 close to the prior, so the demonstration does not reach the policy), and is marked as a strict
 expected failure: it reports the shortfall on every slow run and turns red the day it passes.
 
-The fast checks run the same pipeline on small budgets in CI. One holds MRPL to weaker thresholds
-that an untrained or broken agent still fails; the other swaps the task encoder for the truth
+The fast check runs the same pipeline on a small budget in CI and holds MRPL to weaker thresholds
+that an untrained or broken agent still fails. A slow one swaps the task encoder for the truth
 (``OracleLatents``) and holds the residual SAC to a high zero-trial success, so that a regression in
-the RL half of MRPL shows even while the encoder half falls short.
+the RL half of MRPL shows even while the encoder half falls short (the fast privileged learning
+check covers that half on every CI run).
 """
 
 from __future__ import annotations
@@ -44,6 +45,12 @@ def test_mrpl_beats_he_ng_after_a_short_budget() -> None:
     assert rates["mrpl"] >= 0.35, rates
 
 
+# Slow (92 s of the fast suite on a Zen 5): its contract, the residual SAC reaching high zero-trial
+# success when z tells it the task, is still checked on every fast run by
+# test_privileged_learning.py::test_mrpl_privileged_adapts_from_the_demonstration_fast, where the same
+# residual SAC trains with z told by the oracle (agents.privileged.PrivilegedAgent) and must insert
+# on at least 65 % of the test tasks, 20 points above its twin without the demonstration.
+@pytest.mark.slow
 def test_residual_sac_inserts_when_told_the_task() -> None:
     """With the true hole error as z, the residual SAC reaches high zero-trial success quickly."""
     result = run(ORACLE_ITERATIONS, FAST_MRPL, seed=0, episodes=2, oracle=True)
