@@ -239,7 +239,8 @@ def load_results(results_dir: Path, profile: str | None = None) -> Results:
 def read_frames(cells: list[Cell]) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """The ``train``, ``adapt`` and ``trials`` frames of ``cells``: from the cache when these very
     logs were read before (``logcache``), else read and checked here, and then cached."""
-    entry = logcache.key(cells) if cells else None
+    names = known_names()
+    entry = logcache.key(cells, names) if cells else None
     cached = logcache.read(entry) if entry else None
     if cached is not None:
         return cached["train"], cached["adapt"], cached["trials"]
@@ -253,7 +254,7 @@ def read_frames(cells: list[Cell]) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataF
     adapt_cols = ["suite", "method", "seed", *ADAPT_COLUMNS]
     train = pd.concat(trains, ignore_index=True) if trains else pd.DataFrame(columns=train_cols)
     adapt = pd.concat(adapts, ignore_index=True) if adapts else pd.DataFrame(columns=adapt_cols)
-    train, adapt = as_categories(train, adapt)
+    train, adapt = as_categories(names, train, adapt)
     trials = pivot_trials(adapt)
     if entry and not (train.empty or adapt.empty):
         logcache.write(entry, {"train": train, "adapt": adapt, "trials": trials})
@@ -265,12 +266,21 @@ NAME_COLUMNS = ("suite", "method", "cell_method", *TEXT_COLUMNS)
 integer codes instead of half a million strings."""
 
 
-def as_categories(*frames: pd.DataFrame) -> tuple[pd.DataFrame, ...]:
+def known_names() -> list[str]:
+    """Every registered method's and every suite's name: categories of every name column, held or
+    not, so that a reading that relabels rows (``claims.readings``) may write any of them."""
+    from agents import registry
+    from tasks import suites
+
+    return sorted({*registry.names(), *suites.names()})
+
+
+def as_categories(known: list[str], *frames: pd.DataFrame) -> tuple[pd.DataFrame, ...]:
     """``frames`` with every one of their ``NAME_COLUMNS`` of one categorical type, whose categories
-    are every name any of them holds, sorted: one type, so that two name columns compare with each
-    other (``train.method == train.cell_method``) as strings do, and sorted, so that a sort or a
-    group by names keeps the order of the strings."""
-    names = set()
+    are the ``known`` names and every name any of the frames holds, sorted: one type, so that two
+    name columns compare with each other (``train.method == train.cell_method``) as strings do, and
+    sorted, so that a sort or a group by names keeps the order of the strings."""
+    names = set(known)
     for frame in frames:
         for column in NAME_COLUMNS:
             if column in frame.columns:

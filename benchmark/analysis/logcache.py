@@ -37,10 +37,10 @@ def folder() -> Path | None:
     return Path(chosen) if chosen else DEFAULT_FOLDER
 
 
-def key(cells: Sequence) -> str:
-    """The SHA-256 of the reader's format and, per cell in order, its suite, method, seed and the
-    SHA-256 of each of its CSVs (``-`` for a file it does not have)."""
-    digest = hashlib.sha256(f"format {FORMAT}\n".encode())
+def key(cells: Sequence, names: Sequence[str]) -> str:
+    """The SHA-256 of the reader's format, the ``names`` its name columns may hold, and, per cell in
+    order, its suite, method, seed and the SHA-256 of each of its CSVs (``-`` for a missing one)."""
+    digest = hashlib.sha256(f"format {FORMAT}\nnames {' '.join(names)}\n".encode())
     for cell in cells:
         files = [cell.path / name for name in (ADAPT_CSV, TRAIN_CSV)]
         hashes = [sha256(path) if path.is_file() else "-" for path in files]

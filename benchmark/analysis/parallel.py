@@ -17,6 +17,8 @@ from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
+from benchmark.errors import UserError
+
 WORKERS_ENV = "MRPL_FIGURE_WORKERS"
 
 Part = tuple[Callable[..., Any], tuple[Any, ...]]
@@ -26,14 +28,21 @@ _shared: tuple[Any, ...] = ()
 """The shared arguments, set before the workers fork so that each inherits them."""
 
 
+def chosen_workers() -> int | None:
+    """``MRPL_FIGURE_WORKERS`` as a number (None when unset); a UserError naming it when it is not
+    a whole number of at least 1 (``figures`` asks before any work starts)."""
+    chosen = os.environ.get(WORKERS_ENV, "")
+    if not chosen:
+        return None
+    if not chosen.isdigit() or int(chosen) < 1:
+        raise UserError(f"{WORKERS_ENV} must be a whole number of at least 1, got {chosen!r}")
+    return int(chosen)
+
+
 def workers(parts: int) -> int:
     """How many processes draw ``parts`` parts: ``MRPL_FIGURE_WORKERS``, else the usable CPUs."""
-    chosen = os.environ.get(WORKERS_ENV, "")
-    if chosen:
-        if not chosen.isdigit() or int(chosen) < 1:
-            raise ValueError(f"{WORKERS_ENV} must be a whole number of at least 1, got {chosen!r}")
-        count = int(chosen)
-    else:
+    count = chosen_workers()
+    if count is None:
         count = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     if not sys.platform.startswith("linux"):
         count = 1
@@ -63,4 +72,4 @@ def _call(function: Callable[..., Any], arguments: tuple[Any, ...]) -> Any:
     return function(*_shared, *arguments)
 
 
-__all__ = ["WORKERS_ENV", "run", "workers"]
+__all__ = ["WORKERS_ENV", "chosen_workers", "run", "workers"]

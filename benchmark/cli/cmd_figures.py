@@ -37,8 +37,10 @@ def generate(results: Path, profile: str | None, out: Path | None, only_table: b
         from benchmark.analysis import table
     except ImportError as err:
         raise ConfigError(f"the analysis (benchmark.analysis) is not available: {err}") from None
+    from benchmark.analysis import parallel
     from benchmark.runner import outputs
 
+    parallel.chosen_workers()
     profile_dir = store.profile_to_read(results, profile, report)
     out = Path(out) if out is not None else profile_dir / FIGURES_FOLDER
     store.check_writable(out, "figures")
