@@ -1,5 +1,9 @@
-"""Shared test set-up: headless rendering (must be set before MuJoCo picks a GL backend), and the
-one smoke run that the README flow and the results gate both read."""
+"""Shared test set-up: headless rendering (must be set before MuJoCo picks a GL backend), the one
+smoke run that the README flow and the results gate both read, and the session's analysis cache.
+``tox -e test`` runs the tests on two pytest-xdist workers with ``--dist loadfile``: a file's tests
+stay together on one worker, in their order (a module fixture, such as a learning check's trained
+model, is made once); each worker is a process of its own and every test seeds what it draws, so
+the workers change no result, only which process runs a file."""
 
 import os
 from pathlib import Path
@@ -7,6 +11,16 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def analysis_cache(tmp_path_factory) -> Path:
+    """The session's own cache of frames read from logs (``benchmark.analysis.logcache``), for this
+    process and the commands it starts: the checkout's ``.cache/`` is left alone, and the logs a
+    test reads twice are read from the logs once."""
+    folder = tmp_path_factory.mktemp("analysis-cache")
+    os.environ["MRPL_ANALYSIS_CACHE"] = str(folder)
+    return folder
 
 
 @pytest.fixture(scope="session")
