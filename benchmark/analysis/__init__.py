@@ -107,12 +107,6 @@ def _claims(results: Results, out_dir: Path) -> list[Path]:
     return [out_dir / name for name in claims.WRITTEN]
 
 
-def _heading(stem: str) -> str:
-    """'fig7-loosegrasp' -> 'Fig. 7 (pegs14-loosegrasp)'; 'fig3' -> 'Fig. 3'."""
-    number, _, reading = stem.removeprefix("fig").partition("-")
-    return f"Fig. {number} (pegs14-{reading})" if reading else f"Fig. {number}"
-
-
 def _write_index(
     results: Results,
     out_dir: Path,

@@ -24,8 +24,6 @@ MAX_CELL_WORDS = 40
 MAX_PARAGRAPH_WORDS = 120
 ISSUE_REFERENCE = re.compile(r"\bissues? ?#?\d+|\bthe issue's\b|#\d{1,4}\b", re.IGNORECASE)
 LINK = re.compile(r"\]\(([^)\s]+)\)")
-WRITTEN_ON_OTHER_BRANCHES = {"docs/environments.md", "docs/adding_a_suite.md"}
-"""Pages the README links that other branches of this release write (the integrator merges them)."""
 
 
 def _outside_code(text: str) -> list[str]:
@@ -128,9 +126,6 @@ def test_every_link_into_the_repository_resolves(document: Path) -> None:
             continue
         path, _, anchor = target.partition("#")
         page = (document.parent / path).resolve() if path else document
-        relative = page.relative_to(REPO).as_posix() if page.is_relative_to(REPO) else str(page)
-        if relative in WRITTEN_ON_OTHER_BRANCHES:
-            continue
         if not page.exists():
             broken.append(target)
         elif anchor and page.suffix == ".md" and anchor not in _anchors(page):

@@ -10,8 +10,8 @@ everything), so on a platform known to reproduce the file the comparison is exac
 ``tests/expected/smoke_platform.json`` lists those platforms: the one that wrote the file and any
 other that has since reproduced every metric of it exactly. On another platform floating-point
 kernels may differ; then the physics-only methods (he-ng, he-dg, random-search, he-probe,
-he-spiral) must still agree within 1e-9 and the learners, whose training amplifies any last-bit
-difference, are reported but not compared.
+he-spiral, he-spiral-trials) must still agree within 1e-9 and the learners, whose training
+amplifies any last-bit difference, are reported but not compared.
 
 After an intended change of results, rewrite the expected files with
 ``MRPL_UPDATE_EXPECTED=1 pytest tests/gate`` and commit them with the change that caused them. On
@@ -38,7 +38,7 @@ from benchmark.runner.manifest import cpu_fields, cpu_model
 REPO = Path(__file__).resolve().parents[2]
 EXPECTED = REPO / "tests" / "expected" / "smoke_metrics.csv"
 PLATFORM = REPO / "tests" / "expected" / "smoke_platform.json"
-PHYSICS_ONLY = {"he-ng", "he-dg", "random-search", "he-probe", "he-spiral"}
+PHYSICS_ONLY = {"he-ng", "he-dg", "random-search", "he-probe", "he-spiral", "he-spiral-trials"}
 
 
 def platform_fingerprint() -> dict[str, str]:
