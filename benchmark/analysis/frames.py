@@ -13,7 +13,7 @@ the +-1 mm / +-1 deg grasp that ``pegs14-loosegrasp`` now draws, so it is read a
 Every cell also ran one reading of the reward (config.json's ``"reward"``): ``estimated`` (the
 paper's text: r = -||s||, from the state the robot observes) or ``true-distance`` (the authors'
 code: the exact distance to the true hole). A cell whose config.json records none was made before
-the readings existed and ran ``true-distance`` (``LEGACY_REWARD``: every shipped reference cell);
+the readings existed and ran ``true-distance`` (``LEGACY_REWARD``: the shipped ``results/long`` cells);
 ``reward_caption`` says which reading the cells of the suites a figure or table shows ran.
 """
 
