@@ -29,12 +29,12 @@ FINDINGS: tuple[str, ...] = ("mrpl", "mrpl-demogoal", "mrpl-demogoal-ten", "mrpl
 """The learned methods whose zero-trial success the README's verdict table sets against each
 baseline: the paper's MRPL and our extension that fuses one demonstration without simulator
 knowledge (reading the demonstration's end state, or its TEN's reading of the demonstration)."""
-FINDINGS_NOTES: dict[str, str] = {
-    "mrpl": " (the paper's)",
-    "mrpl-demogoal": " (our extension, no simulator knowledge)",
-    "mrpl-demogoal-ten": " (the same model, z from its TEN)",
-    "mrpl-spiral": " (our extension, the residual over the spiral search)",
-}
+FINDINGS_NOTES: tuple[tuple[str, str], ...] = (
+    ("mrpl", " (the paper's)"),
+    ("mrpl-demogoal", " (our extension, no simulator knowledge)"),
+    ("mrpl-demogoal-ten", " (the same model, z from its TEN)"),
+    ("mrpl-spiral", " (our extension, the residual over the spiral search)"),
+)
 """What the verdict table says after each of ``FINDINGS``' names."""
 PROBE = "he-probe"
 """The probe that learns nothing and reads the goal off the reward where the reward carries it."""

@@ -10,8 +10,10 @@ Windows start processes differently) or only one CPU is usable, the parts run in
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
 import sys
 from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
@@ -20,6 +22,8 @@ from typing import Any
 from benchmark.errors import UserError
 
 WORKERS_ENV = "MRPL_FIGURE_WORKERS"
+_PR_SET_PDEATHSIG = 1
+"""prctl(2)'s option that signals a process when its parent ends."""
 
 Part = tuple[Callable[..., Any], tuple[Any, ...]]
 """A function and the arguments that follow the shared ones (the results and the output folder)."""
@@ -59,13 +63,23 @@ def run(shared: tuple[Any, ...], parts: Mapping[str, Part]) -> dict[str, Any]:
     _shared = shared
     try:
         context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(count, mp_context=context) as pool:
+        with ProcessPoolExecutor(count, mp_context=context, initializer=_die_with_parent) as pool:
             futures = {
                 name: pool.submit(_call, function, arguments) for name, (function, arguments) in parts.items()
             }
             return {name: future.result() for name, future in futures.items()}
     finally:
         _shared = ()
+
+
+def _die_with_parent() -> None:
+    """A worker ends when the figures process does (Linux's parent-death signal): a ``figures`` killed
+    mid-drawing must leave no worker behind still writing into its staging folder."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() == 1:  # the parent died before the signal was armed
+            os._exit(1)
 
 
 def _call(function: Callable[..., Any], arguments: tuple[Any, ...]) -> Any:

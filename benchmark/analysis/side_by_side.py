@@ -180,7 +180,7 @@ FINDINGS_ROWS = {
 
 
 def _method_question(method: str) -> str:
-    note = lineups.FINDINGS_NOTES.get(method, "")
+    note = dict(lineups.FINDINGS_NOTES).get(method, "")
     return f"{display_name(method)}{note} at zero trial minus each baseline (points)"
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -107,6 +108,8 @@ def test_reads_a_real_pytest_benchmark_file(tmp_path):
         cwd=tmp_path,
         check=True,
         capture_output=True,
+        # not an xdist worker's environment: pytest-benchmark switches itself off under xdist
+        env={k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")},
     )
     data = bench_gate.load(out)
     assert list(bench_gate.values(data, "median")) == ["test_tiny.py::test_tiny"]
