@@ -213,16 +213,20 @@ class SpiralPolicy:
     than ``surface_uncertainty`` above the nominal surface, from there down by ``press`` per step).
     A peg lifted out of the hole (the force guard) is back to searching."""
 
-    def __init__(self, config: SpiralConfig, goals: dict[int, np.ndarray]) -> None:
+    def __init__(
+        self, config: SpiralConfig, goals: dict[int, np.ndarray], plan: SearchPlan | None = None
+    ) -> None:
         self.config = config
         self.goals = {int(k): np.asarray(v, float).reshape(3) for k, v in goals.items()}
+        self.plan = plan
+        """How each row's search is laid out (None: from the spiral's centre, unrotated)."""
         self._goal: np.ndarray | None = None
 
     def reset(self, task_ids: Sequence[int]) -> None:
         missing = [t for t in task_ids if int(t) not in self.goals]
         if missing:
             raise KeyError(f"SpiralPolicy has no goal for tasks {missing}")
-        self.start(np.array([self.goals[int(t)] for t in task_ids]))
+        self.start(np.array([self.goals[int(t)] for t in task_ids]), self.plan)
 
     def start(self, goals: np.ndarray, plan: SearchPlan | None = None) -> None:
         """Start a batch with one goal (N, 3) per row, every row's search laid out by ``plan``
@@ -331,20 +335,6 @@ def arc_reached(config: SpiralConfig, goal: np.ndarray, trial: Trajectory, plan:
     return float(policy._arc[0])
 
 
-class _PlannedSpiral(SpiralPolicy):
-    """A SpiralPolicy whose rows search as one ``SearchPlan`` lays out."""
-
-    def __init__(self, config: SpiralConfig, goals: dict[int, np.ndarray], plan: SearchPlan) -> None:
-        super().__init__(config, goals)
-        self._plan = plan
-
-    def reset(self, task_ids: Sequence[int]) -> None:
-        missing = [t for t in task_ids if int(t) not in self.goals]
-        if missing:
-            raise KeyError(f"SpiralPolicy has no goal for tasks {missing}")
-        self.start(np.array([self.goals[int(t)] for t in task_ids]), self._plan)
-
-
 class SpiralTrialsAdapter(Adapter):
     """HE-Spiral continued across trials: each trial's search laid out by ``SearchPlan.after`` the
     one before it."""
@@ -356,7 +346,7 @@ class SpiralTrialsAdapter(Adapter):
         self._plan = SearchPlan()
 
     def policy(self) -> Policy:
-        return _PlannedSpiral(self._config, {self._task_id: self._goal}, self._plan)
+        return SpiralPolicy(self._config, {self._task_id: self._goal}, self._plan)
 
     def observe(self, trial: Trajectory) -> None:
         if trial.task_id != self._task_id:

@@ -190,17 +190,29 @@ def _trial_policy(
     return policy, env, rng
 
 
-def _strip(env, policy, strip_count: int) -> np.ndarray:
-    """One episode of ``policy`` in ``env`` as ``strip_count`` frames side by side."""
-    from tasks import render
-
+def _driven(env, policy, record: EpisodeRecord | None = None):
+    """``env`` as ``policy`` sees it (recorded into ``record``, its rewards told to a policy that reads
+    them) and the one-state act function that drives it."""
+    if record is not None:
+        env = _RecordingEnv(env, record)
     observer = reward_observer(policy)
     if observer is not None:
         env = _RewardTellingEnv(env, observer)
+
+    def act(state_vector, step):
+        return policy.act(state_vector[None, :], step)[0]
+
+    return env, act
+
+
+def _strip(env, act, strip_count: int) -> np.ndarray:
+    """One episode of ``act`` in ``env`` as ``strip_count`` frames, spread over it, side by side."""
+    from tasks import render
+
     timestep = env.reset()
     pictures, step = [render.frame(env)], 0
     while not timestep.last():
-        timestep = env.step(policy.act(timestep.observation["state"][None, :], step)[0])
+        timestep = env.step(act(timestep.observation["state"], step))
         step += 1
         pictures.append(render.frame(env))
     return side_by_side([pictures[i] for i in strip_indices(len(pictures) - 1, strip_count)])
@@ -229,7 +241,8 @@ def render_beside(
     second, other_env, _ = _trial_policy(
         results, profile, suite_name, methods[1], seed, task, trial, device, reset_rng=rng
     )
-    top, bottom = _strip(env, first, strip_count), _strip(other_env, second, strip_count)
+    top = _strip(*_driven(env, first), strip_count)
+    bottom = _strip(*_driven(other_env, second), strip_count)
     white = np.full((SEPARATOR, top.shape[1], top.shape[2]), 255, dtype=top.dtype)
     import imageio.v2 as imageio
 
@@ -261,34 +274,22 @@ def render_policy(
     out = Path(out)
     frames = check_request(out, trial, frames, strip_count)
     policy, env, _ = _trial_policy(results, profile, suite_name, method, seed, task, trial, device)
-    if record is not None:
-        env = _RecordingEnv(env, record)
-    observer = reward_observer(policy)
-    if observer is not None:
-        env = _RewardTellingEnv(env, observer)
-
-    def act(state_vector, step):
-        return policy.act(state_vector[None, :], step)[0]
-
+    env, act = _driven(env, policy, record)
     from tasks import render
 
     out.parent.mkdir(parents=True, exist_ok=True)
     if frames is None:
         return render.episode_video(env, act, out)
+    if frames == "strip":
+        import imageio.v2 as imageio
+
+        imageio.imwrite(out, _strip(env, act, strip_count), format="png")
+        return out
     timestep = env.reset()
     if frames == "start":
         return render.snapshot(env, out)
-    pictures = [render.frame(env)] if frames == "strip" else []
     step = 0
     while not timestep.last():
         timestep = env.step(act(timestep.observation["state"], step))
         step += 1
-        if frames == "strip":
-            pictures.append(render.frame(env))
-    if frames == "end":
-        return render.snapshot(env, out)
-    import imageio.v2 as imageio
-
-    chosen = [pictures[i] for i in strip_indices(len(pictures) - 1, strip_count)]
-    imageio.imwrite(out, side_by_side(chosen), format="png")
-    return out
+    return render.snapshot(env, out)

@@ -359,6 +359,29 @@ def test_render_start_end_and_strip_of_frames(finished, tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_render_beside_draws_two_methods_from_one_reset(finished, tmp_path, capsys):
+    """``--beside``: the first method's strip above the second's, both from the first one's reset:
+    the strips' first frames (the reset) are the same picture, their episodes are not."""
+    import imageio.v2 as imageio
+
+    root, _ = finished
+    common = ["render", "--profile", "smoke", "--results", str(root), "--seed", "0", "--strip-count", "3"]
+    alone = tmp_path / "alone.png"
+    assert main([*common, "--method", "mrpl", "--frames", "strip", "--out", str(alone)]) == 0
+    out = tmp_path / "beside.png"
+    pair = ["--method", "mrpl", "--beside", "he-ng"]
+    assert main([*common, *pair, "--out", str(out)]) == 0
+    top, both = imageio.imread(alone), imageio.imread(out)
+    height, width = top.shape[:2]
+    assert both.shape[:2] == (2 * height + 4, width)
+    assert (both[:height] == top).all()  # the first method's trial, as render draws it alone
+    frame = (width - 2 * 4) // 3
+    assert (both[height + 4 :, :frame] == top[:, :frame]).all()  # the same reset
+    assert not (both[height + 4 :] == top).all()  # another policy's episode
+    assert main([*common, *pair, "--out", str(tmp_path / "x.mp4")]) == 2
+    assert "writes a .png" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     "extra, words",
     [
