@@ -202,15 +202,15 @@ class TCRPPolicy:
         if gate is None:
             self._bases.append(base)
             return u + base
-        # The residual acts only on the rows the base opens to it; on the others the base acts alone,
-        # and the row is stored with the residual that was drawn (base column base - u), so that the
-        # critic learns that there the residual changes nothing.
+        # The residual acts only on the rows the base opens to it, as far as its ``limit`` lets it; on
+        # the others the base acts alone. Every row is stored with the residual that was drawn (base
+        # column: the action sent minus it), so that the critic learns what the drawn residual did,
+        # nothing where the gate was closed or the limit held it.
         acts = np.asarray(gate, dtype=bool)[:, None]
         limit = getattr(self._base, "limit", None)
-        if limit is not None:
-            u = limit(u)
-        self._bases.append(np.where(acts, base, base - u))
-        action = base + np.where(acts, u, 0.0)
+        sent = u if limit is None else limit(u)
+        action = base + np.where(acts, sent, 0.0)
+        self._bases.append(action - u)
         told = getattr(self._base, "executed", None)
         if told is not None:
             told(action)

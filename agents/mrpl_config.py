@@ -15,6 +15,8 @@ from typing import Literal
 
 import numpy as np
 
+from tasks.controllers import ACTION_LIMIT
+
 
 @dataclass(frozen=True)
 class MRPLConfig:
@@ -223,3 +225,33 @@ class SpiralResidualConfig(DemoGoalConfig):
     for MRPL-DemoGoal."""
 
     deterministic_adaptation: bool = True
+    approach_press_max: float = 0.0004
+    """How far below the peg (or below the spiral's hover height, while above it) the residual may
+    put the set-point while the spiral approaches the board (m). At the wrist's 10 kN/m a blocked
+    peg then presses with at most ~4 N, under the executor's 10 N force guard, so a hastened
+    descent that meets the board stops on it (the spiral's blocked test finds the surface) instead
+    of being lifted 3 mm; over the hole it descends this far a step instead of the spiral's 0.25 mm.
+    Chosen on the ``sim`` train tasks only, with the descent at this bound as a scripted stand-in
+    for the residual (400 episodes each; success / mean insertion step): 0.4 mm 0.988 / 19.6,
+    0.5 mm 0.972 / 18.0, 0.6 mm 0.965 / 17.8, 0.8 mm 0.978 / 17.2, the spiral 0.99 / 28.8 at 200
+    episodes; ``tools.tune_spiral``'s rule (the best success, then the fewest steps within one
+    standard error of it) keeps 0.4 mm."""
+    approach_lateral: bool = False
+    """Whether the residual may also move the peg sideways while approaching (False: only its
+    descent). The demonstration's goal is all a state can say about where the hole is before
+    contact, and pi_H already aims there. (The first version, with a sideways residual and an
+    unbounded descent, lost 19 points of zero-trial success to the spiral on ``pegs14``; which of
+    the two cost them was not measured apart.)"""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        bound = self.approach_press_max
+        if not (isinstance(bound, (int, float)) and math.isfinite(bound) and 0 < bound <= ACTION_LIMIT):
+            raise ValueError(
+                "SpiralResidualConfig.approach_press_max must be a number in "
+                f"(0, {ACTION_LIMIT}] m, got {bound!r}"
+            )
+        if not isinstance(self.approach_lateral, bool):
+            raise ValueError(
+                f"SpiralResidualConfig.approach_lateral must be true or false, got {self.approach_lateral!r}"
+            )

@@ -38,6 +38,7 @@ from agents.privileged import LATENT_UNIT, PrivilegedAdapter, end_estimate
 from agents.probe_baselines import SearchPlan, SpiralConfig, SpiralPolicy
 from agents.variants import SpiralResidualVariant
 from tasks.policy import Policy
+from tasks.scene import HOLE_DEPTH
 from tasks.trajectory import Trajectory
 
 LIFT = 0.001
@@ -60,14 +61,26 @@ def spiral_goals(z: torch.Tensor) -> np.ndarray:
 class SpiralBase(SpiralPolicy):
     """The spiral over explicit per-row goals (from z), each row's search laid out by ``plan``, and
     what it lets a residual do (``TCRPPolicy``): act while the spiral approaches the board
-    (``gate``), never holding the peg up there (``limit``), until the force guard has lifted the peg
-    once; the spiral's blocked test counts only a descent of at most ``BLOCKED_TEST_MAX``
+    (``gate``), hastening its descent down to ``press_max`` below the peg (or below the hover
+    height while above it) but never holding the peg up, and sideways only when ``lateral``
+    (``limit``); the spiral's blocked test counts only a descent of at most ``BLOCKED_TEST_MAX``
     (``executed``)."""
 
-    def __init__(self, goals: np.ndarray, plan: SearchPlan | None = None) -> None:
+    def __init__(
+        self,
+        goals: np.ndarray,
+        plan: SearchPlan | None = None,
+        *,
+        press_max: float = SpiralResidualConfig.approach_press_max,
+        lateral: bool = SpiralResidualConfig.approach_lateral,
+    ) -> None:
         super().__init__(SPIRAL, {})
         self._rows = np.asarray(goals, float)
         self._plan = plan
+        self._press_max = float(press_max)
+        self._lateral = bool(lateral)
+        self._z = np.zeros(len(self._rows))
+        self._out = np.zeros((len(self._rows), 3))
 
     def reset(self, task_ids) -> None:
         if len(task_ids) != len(self._rows):
@@ -81,12 +94,22 @@ class SpiralBase(SpiralPolicy):
         z = np.asarray(obs, dtype=float)[:, 2]
         lifted = z - self._last_z > LIFT
         self.surface = np.where(lifted, np.fmin(self.surface, self._last_z), self.surface)
-        return super().act(obs, step)
+        self._z = z
+        self._out = super().act(obs, step)
+        return self._out
 
     def limit(self, u: np.ndarray) -> np.ndarray:
-        """The residual as it may act: while approaching it may hasten the descent but never hold the
-        peg up, or a mean action could hover above the board for the whole episode."""
-        return np.where(self.approaching[:, None] & (np.arange(3) == 2), np.minimum(u, 0.0), u)
+        """The residual as it may act on the approaching rows: a descent no deeper than ``press_max``
+        below the peg (below the hover height while above it), never a rise (a mean action could
+        hover above the board for the whole episode), and no sideways move unless ``lateral``."""
+        u = np.array(u, dtype=float)
+        rows = self.approaching
+        hover = HOLE_DEPTH + self.config.surface_uncertainty
+        deepest = np.minimum(self._z, hover) - self._press_max - self._z - self._out[:, 2]
+        u[rows, 2] = np.minimum(np.maximum(u[rows, 2], deepest[rows]), 0.0)
+        if not self._lateral:
+            u[rows, :2] = 0.0
+        return u
 
     def executed(self, action: np.ndarray) -> None:
         super().executed(action)
@@ -110,7 +133,7 @@ class SpiralResidualAdapter(PrivilegedAdapter):
     def policy_for(self, z: torch.Tensor) -> Policy:
         self._last_z = z.clone()
         plan = self._plan
-        return self._tcrp(z, base=lambda rows: SpiralBase(spiral_goals(rows), plan))
+        return self._tcrp(z, base=lambda rows: self._agent.base_policy(rows, plan))
 
     def _tcrp(self, z: torch.Tensor, base) -> Policy:
         agent = self._agent
@@ -149,8 +172,11 @@ class SpiralResidualAgent(DemoGoalAgent):
     ) -> None:
         super().__init__(config or SpiralResidualConfig(), variant=variant, seed=seed, device=device)
 
-    def base_policy(self, z: torch.Tensor) -> Policy:
-        return SpiralBase(spiral_goals(z))
+    def base_policy(self, z: torch.Tensor, plan: SearchPlan | None = None) -> Policy:
+        cfg = self.config
+        return SpiralBase(
+            spiral_goals(z), plan, press_max=cfg.approach_press_max, lateral=cfg.approach_lateral
+        )
 
     def adapter(self, task_id: int, demonstration: Trajectory | None) -> Adapter:
         return SpiralResidualAdapter(self, task_id, demonstration)

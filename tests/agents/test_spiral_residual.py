@@ -21,6 +21,7 @@ from agents.probe_baselines import GOLDEN_ANGLE, SearchPlan, SpiralConfig, Spira
 from agents.replay import COLUMNS
 from agents.spiral_residual import SpiralBase, spiral_goals
 from tasks import controllers, suites
+from tasks.scene import HOLE_DEPTH
 
 
 @pytest.fixture(scope="module")
@@ -38,11 +39,13 @@ def test_registration():
 
 
 def test_the_residual_acts_only_while_the_spiral_approaches(sim):
-    """On every row the executed action is the spiral's plus the residual where the spiral is
-    approaching, and the spiral's alone elsewhere; the replay rows store, on those other rows, the
-    residual that was drawn, so that u = executed - base holds on every row."""
+    """The executed action is the spiral's alone on the rows where the spiral is not approaching;
+    where it approaches, the residual only hastens the descent (the spiral's sideways move, a z no
+    higher than the spiral's and no deeper than ``approach_press_max`` below the peg or the hover
+    height). Every replay row stores the residual that was drawn: u = executed - base."""
     train = sim[0]
     agent = agents.make("mrpl-spiral", seed=0, **TINY)
+    press_max = agent.config.approach_press_max
     sampler = _sampler(train, 0, tasks=2)
     z = {t: torch.tensor([0.5, -0.3]) for t in sampler.task_ids}
     policy = TCRPPolicy(agent, z, torch.Generator().manual_seed(0), deterministic=False)
@@ -50,21 +53,27 @@ def test_the_residual_acts_only_while_the_spiral_approaches(sim):
     bases = policy.row_bases(trajectories)
     replay = SpiralBase(spiral_goals(torch.stack([z[t] for t in sampler.task_ids])))
     replay.reset(sampler.task_ids)
-    opened = closed = 0
+    hover = HOLE_DEPTH + replay.config.surface_uncertainty
+    limit = controllers.ACTION_LIMIT
+    opened = closed = hastened = 0
     for step in range(max(len(t) for t in trajectories)):
         obs = np.stack([t.obs[min(step, len(t) - 1)] for t in trajectories])
-        spiral = replay.act(obs, step)
+        spiral = np.clip(replay.act(obs, step), -limit, limit)
+        replay.executed(np.stack([t.actions[min(step, len(t) - 1)] for t in trajectories]))
         for i, t in enumerate(trajectories):
             if step >= len(t):
                 continue
+            sent = t.actions[step]
             if replay.gate[i]:
                 opened += 1
-                np.testing.assert_allclose(bases[i][step], spiral[i], atol=1e-12)
+                np.testing.assert_allclose(sent[:2], spiral[i, :2], atol=1e-12)
+                deepest = max(min(obs[i, 2], hover) - press_max - obs[i, 2], -limit)
+                assert deepest - 1e-12 <= sent[2] <= spiral[i, 2] + 1e-12
+                hastened += sent[2] < spiral[i, 2] - 1e-6
             else:
                 closed += 1
-                executed = np.clip(spiral[i], -controllers.ACTION_LIMIT, controllers.ACTION_LIMIT)
-                np.testing.assert_allclose(t.actions[step], executed, atol=1e-9)
-    assert opened > 0 and closed > 0
+                np.testing.assert_allclose(sent, spiral[i], atol=1e-9)
+    assert opened > 0 and closed > 0 and hastened > 0
     rows = transition_rows(trajectories[0], residual=True, base=bases[0])
     np.testing.assert_allclose(rows[:, COLUMNS["base"]], bases[0])
     np.testing.assert_allclose(rows[:, COLUMNS["action"]], trajectories[0].actions - bases[0])
