@@ -3,12 +3,15 @@ pi_H (our extension; not privileged).
 
 MRPL's idea is a residual pi_phi that corrects a hand-engineered controller. Its controller, pi_H,
 aims at one point and stops there; when the demonstration's goal is off by more than the clearance
-the residual alone must find the hole. Here the controller is HE-Spiral
-(``agents.probe_baselines.SpiralPolicy``, with its shipped settings): pi_H to the goal, a guarded
-descent onto the board and an Archimedean spiral around the goal, pressed into the board. The
-residual learns what the spiral leaves on the table: where a board is and how fast to get there
-(the spiral descends 0.25 mm a step once near the board and moves nothing in z during pi_H's four
-alignment steps), and what the contact states say about the hole.
+the residual alone must find the hole.
+Here the controller is HE-Spiral (``agents.probe_baselines.SpiralPolicy``, with its shipped
+settings): pi_H to the goal, a guarded descent onto the board and an Archimedean spiral around the
+goal, pressed into the board. The residual learns what the spiral leaves on the table: how fast to
+get to the board (the spiral moves nothing in z during pi_H's alignment steps and descends 0.25 mm
+a step from 1 mm above the board's nominal surface). It acts only while the spiral approaches, only
+on the descent, and never deeper than ``SpiralResidualConfig.approach_press_max`` below the peg, so
+that a blocked peg presses under the force guard and the spiral's blocked test still finds the
+board (``SpiralBase``).
 
 Everything else is ``agents.demogoal`` (the recipe's training data, z and the TEN): the policy and
 critics are trained with z what a recorded demonstration of the training task reveals, and the
