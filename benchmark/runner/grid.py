@@ -58,8 +58,14 @@ def planned_method(profile: Profile, method: str) -> PlannedMethod:
     return PlannedMethod(method, settings, declared.recipe if declared.trains else None)
 
 
+OUTPUT_PATHS = (":(exclude)results", ":(exclude)paper_figures")
+"""What ``code_version`` leaves out of the dirty check (git pathspecs): the run's own outputs."""
+
+
 def code_version() -> dict[str, Any]:
-    """The git commit of the code and whether the working tree differs from it (None outside git)."""
+    """The git commit of the code and whether the working tree's code differs from it (None outside
+    git). Results folders and the figures are outputs, not code: a run that replaces cells of
+    ``results/`` or redraws ``paper_figures/`` leaves the flag as the code has it."""
 
     def git(*args: str) -> str | None:
         try:
@@ -70,7 +76,7 @@ def code_version() -> dict[str, Any]:
             return None
 
     commit = git("rev-parse", "HEAD")
-    status = git("status", "--porcelain", "--untracked-files=no")
+    status = git("status", "--porcelain", "--untracked-files=no", "--", ".", *OUTPUT_PATHS)
     return {"commit": commit, "dirty": None if status is None else bool(status)}
 
 
