@@ -98,7 +98,7 @@ def transition_rows(trajectory: Trajectory, residual: bool, base: np.ndarray | N
         base = np.zeros_like(trajectory.actions)
     elif base is None:
         base = base_actions(trajectory)
-    done = trajectory.success.astype(float)[:, None]
+    done = trajectory.terminals()[:, None]  # the episode-end reading's terminal state only
     rows = np.concatenate(
         [
             trajectory.obs,

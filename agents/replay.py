@@ -20,7 +20,7 @@ COLUMNS: dict[str, slice] = {
     "action": slice(3, 6),  # the agent's own action: u = u' - pi_H(s, t) for residual agents
     "reward": slice(6, 7),
     "next_obs": slice(7, 10),
-    "done": slice(10, 11),  # 1 where the episode ended by success (no bootstrap beyond it)
+    "done": slice(10, 11),  # 1 where the episode ended in a terminal state (``Trajectory.terminals``)
     "base": slice(11, 14),  # pi_H(s, t) that was added to the action (zeros without residual)
 }
 """Column layout of a stored transition."""

@@ -17,10 +17,12 @@ one-row ``tasks.episode.Episodes`` over the env's own physics, so one reset step
 * Privileged quantities (the true offset of the tip to its inserted position, the true goal, the
   grasp error) are never observed: ``env.last_info["true_rel_pos"]`` after a step and
   ``env.privileged_info()`` at any time after a reset hold them, for analysis only.
-* Reward: minus the Euclidean distance (m) from the peg tip to its fully inserted position.
-* Success: the tip within ``SUCCESS_DEPTH`` = 5 mm of full depth and inside the hole. By default
-  (``terminate_on_success``) the episode ends there: a LAST step with discount 0. Otherwise it
-  ends after ``max_steps`` = 50 steps with discount 1 (a time limit, not a terminal state).
+* Reward: the task's reward reading (``tasks.episode.REWARD_READINGS``).
+* Success: the tip within ``SUCCESS_DEPTH`` = 5 mm of full depth and inside the hole. On a task of
+  the ``terminal`` episode-end reading (``tasks.episode.EPISODE_ENDS``, every suite but
+  ``sim-authors``) the episode ends there: a LAST step with discount 0. On a ``fixed-horizon`` one
+  (``sim-authors``), and on any episode that does not succeed, it ends after ``max_steps`` = 50
+  steps with discount 1 (a time limit, not a terminal state).
 * Initial state: the peg tip 10 mm above the rim, horizontally at the assumed goal plus a seeded
   U(-0.5, 0.5) mm offset per axis, at rest. The same convention holds for every suite, so a
   policy trained on ``sim`` sees the same start on ``pegs14``.

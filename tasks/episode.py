@@ -18,8 +18,12 @@ through :class:`Episodes`, so they cannot disagree on what a step does. The rule
   the Euclidean distance (m) from the peg tip to its true fully inserted position; it leaks the goal
   (four states that are not coplanar and their rewards place it exactly by least squares).
 * Success: the tip within ``SUCCESS_DEPTH`` = 5 mm of full depth and inside the hole.
-* End: at success when ``terminate_on_success`` (a terminal state, dm_env discount 0), else after
-  ``max_steps`` steps (a time limit, discount 1). Ended episodes stop stepping.
+* End: one of two readings (:data:`EPISODE_ENDS`), declared by the task's suite and decided by
+  :func:`ends_at_success` alone. ``terminal`` (the default): the episode ends at its first success,
+  a terminal state (dm_env discount 0), else after ``max_steps`` steps (a time limit, discount 1).
+  ``fixed-horizon`` (the authors' released code, whose ``done`` is always False): every episode runs
+  its ``max_steps`` steps and ends at the time limit (discount 1), never in a terminal state; its
+  success is the last step's, its insertion step the first success. Ended episodes stop stepping.
 
 Privileged quantities (the true offset to the inserted position, the true goal in the state
 frame, the grasp error) are computed here but never form part of a state; callers expose them as
@@ -51,12 +55,37 @@ REWARD_READINGS = {
 }
 """The reward readings a task may declare, each with the one-line description captions show."""
 
+TERMINAL = "terminal"
+FIXED_HORIZON = "fixed-horizon"
+EPISODE_ENDS = {
+    TERMINAL: "the episode ends at its first success, a terminal state (dm_env discount 0)",
+    FIXED_HORIZON: "every episode runs its 50 steps, no terminal state; success is the last step's "
+    "(the authors' code)",
+}
+"""The episode-end readings a task may declare, each with the one-line description captions show."""
+
 
 def check_reward_reading(reading: object) -> str:
     """``reading`` if it names a reward reading, else a one-line ValueError naming the known ones."""
     if reading not in REWARD_READINGS:
         raise ValueError(f"unknown reward reading {reading!r}; known: {', '.join(REWARD_READINGS)}")
     return str(reading)
+
+
+def check_episode_end(reading: object) -> str:
+    """``reading`` if it names an episode-end reading, else a one-line ValueError naming the known ones."""
+    if reading not in EPISODE_ENDS:
+        raise ValueError(f"unknown episode-end reading {reading!r}; known: {', '.join(EPISODE_ENDS)}")
+    return str(reading)
+
+
+def ends_at_success(episode_end: str) -> bool:
+    """Whether an episode of this episode-end reading ends at its first success (a terminal state).
+
+    The one place that decides it: the rollouts, the dm_env, the gymnasium env, the demonstrations,
+    the replay's terminal flags (through ``Trajectory.terminal``) and the evaluation all follow it.
+    """
+    return check_episode_end(episode_end) == TERMINAL
 
 
 def reward(true_distance: np.ndarray, state: np.ndarray, true_rel: np.ndarray) -> np.ndarray:
@@ -89,9 +118,15 @@ class TaskSpec:
     start_offset: float = 0.5 * MM
     start_height: float = 10.0 * MM
     max_steps: int = MAX_STEPS
-    terminate_on_success: bool = True
     reward: str = ESTIMATED
     """The reward reading (:data:`REWARD_READINGS`); a suite sets it for all its tasks."""
+    episode_end: str = TERMINAL
+    """The episode-end reading (:data:`EPISODE_ENDS`); a suite sets it for all its tasks."""
+
+    @property
+    def terminate_on_success(self) -> bool:
+        """Whether an episode of this task ends at its first success (:func:`ends_at_success`)."""
+        return ends_at_success(self.episode_end)
 
     def __post_init__(self) -> None:
         for name in ("state_noise", "grasp_error", "grasp_yaw", "start_offset"):
@@ -104,6 +139,7 @@ class TaskSpec:
         if len(self.fixed_noise) not in (2, 3) or not np.all(np.isfinite(self.fixed_noise)):
             raise ValueError(f"TaskSpec.fixed_noise must be 2 or 3 finite numbers, got {self.fixed_noise!r}")
         check_reward_reading(self.reward)
+        check_episode_end(self.episode_end)
         if len(self.hole_error) != 2:
             raise ValueError(f"TaskSpec.hole_error must have 2 entries, got {self.hole_error!r}")
 
@@ -229,13 +265,13 @@ class Episodes:
         self.tare = np.asarray(tare)
         self.limit = np.array([s.max_steps for s in specs_])
         self.max_steps = int(self.limit.max())
-        self.stop_on_success = np.array([s.terminate_on_success for s in specs_])
+        self.stop_on_success = np.array([ends_at_success(s.episode_end) for s in specs_])
         self.count_warnings = count_warnings
         self.inits = list(inits)
         self.filt = np.zeros((n, 6))
         self.length = np.zeros(n, dtype=np.int64)
         self.alive = np.ones(n, dtype=bool)
-        self.terminal = np.zeros(n, dtype=bool)  # ended in a terminal state (success, terminate_on_success)
+        self.terminal = np.zeros(n, dtype=bool)  # ended in a terminal state (success on a terminal task)
         self.insertion_step = np.zeros(n, dtype=np.int64)  # 1-based step of the first success, 0: none yet
         self.wrench = np.zeros((n, 6))
         self.peak_force = np.zeros(n)

@@ -31,7 +31,9 @@ suite's tasks are drawn from, 0 as in the benchmark) pick the task.
 * Observation: the paper's 3-D state (float64, times ``scale``) in a Box of +-``STATE_BOUND`` m.
 * Action: a displacement (times ``scale``) in a Box of +-``ACTION_LIMIT`` m; larger ones are clipped.
 * Reward: the suite's reward (a distance, times ``scale``).
-* ``terminated``: the peg was inserted (a terminal state); ``truncated``: the 50-step time limit.
+* ``terminated``: the peg was inserted on a ``terminal`` task (a terminal state); ``truncated``: the
+  50-step time limit, which ends every episode of a ``fixed-horizon`` task (``sim-authors``: the
+  episode-end reading of ``tasks.episode.EPISODE_ENDS``, decided by the dm_env it wraps).
 * ``info``: ``success``, ``insertion_step``, ``peak_force``, ``wrench``, ``guard``, ``lifted``,
   ``substeps``, ``warnings``, ``action`` (the executed u'), in the dm_env's SI units (m, N) in
   either scale. The privileged quantities

@@ -3,8 +3,8 @@
 All episodes of one ``rollouts`` call start together: row i belongs to task ``task_ids[i //
 episodes]`` (task-major order). Every step the policy maps the (N, 3) states to displacements,
 which are clipped and executed by Algorithm 3 on every still-running episode in one call of the
-executor. Episodes that ended (success, or 50 steps) stop stepping; their rows are still passed
-to the policy, and their actions are ignored.
+executor. Episodes that ended (success on a ``terminal`` task, or 50 steps) stop stepping; their rows
+are still passed to the policy, and their actions are ignored.
 
 The episode rules (state, reward, success, termination, time limit) are those of
 ``tasks.episode.Episodes``, which the dm_env steps too; this module builds the simulations and
@@ -314,6 +314,7 @@ def _run_groups(
                     "true_rel_pos": rel[:T, i].copy(),
                     "wrench": wrench[:T, i].copy(),
                 },
+                terminal=bool(eps.terminal[i]),
             )
         )
     return trajs

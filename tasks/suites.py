@@ -39,6 +39,11 @@ Reward readings (``tasks.episode.REWARD_READINGS``): each suite declares one in 
 :class:`SuiteInfo`, and :func:`load` sets it on every task it builds (the one source). Every suite
 but ``sim-authors`` uses ``estimated``, the paper's text: r = -||s||, the norm of the state.
 
+Episode-end readings (``tasks.episode.EPISODE_ENDS``) are declared beside them, the same way: every
+suite but ``sim-authors`` uses ``terminal`` (an episode ends at its first success, a terminal state);
+``sim-authors`` uses ``fixed-horizon``, the authors' code (``done`` is always False there): every
+episode runs its 50 steps, success is the last step's and the insertion step the first success.
+
 Every random stream is derived from the suite seed and the task's identity with
 ``numpy.random.SeedSequence`` over stable integers (never Python's ``hash``).
 
@@ -72,7 +77,15 @@ import numpy as np
 from tasks import pegs
 from tasks.controllers import ExpertPolicy
 from tasks.env import MM, PegInHoleEnv, TaskSpec, draw_episode
-from tasks.episode import ESTIMATED, TRUE_DISTANCE, EpisodeFrame, check_reward_reading
+from tasks.episode import (
+    ESTIMATED,
+    FIXED_HORIZON,
+    TERMINAL,
+    TRUE_DISTANCE,
+    EpisodeFrame,
+    check_episode_end,
+    check_reward_reading,
+)
 from tasks.rollout import RolloutSampler, run_episodes
 from tasks.runtime import DEFAULT_RUNTIME
 from tasks.trajectory import Trajectory
@@ -99,6 +112,11 @@ class Suite:
             raise ValueError(f"suite {name!r} mixes reward readings {sorted(readings)}; a suite has one")
         self.reward = readings.pop() if readings else ESTIMATED
         """The suite's reward reading (``tasks.episode.REWARD_READINGS``)."""
+        ends = {spec.episode_end for spec in tasks.values()}
+        if len(ends) > 1:
+            raise ValueError(f"suite {name!r} mixes episode-end readings {sorted(ends)}; a suite has one")
+        self.episode_end = ends.pop() if ends else TERMINAL
+        """The suite's episode-end reading (``tasks.episode.EPISODE_ENDS``)."""
         self.task_ids = sorted(tasks)
         self._demos: dict[int, Trajectory] = {}
 
@@ -244,6 +262,10 @@ class SuiteInfo:
     reward: str = ESTIMATED
     """The suite's reward reading (``tasks.episode.REWARD_READINGS``): set on every task it builds,
     recorded in each of its cells' config.json and manifest, shown in every caption."""
+    episode_end: str = TERMINAL
+    """The suite's episode-end reading (``tasks.episode.EPISODE_ENDS``), declared like ``reward``: set on
+    every task it builds (``tasks.episode.ends_at_success`` reads it on every path), recorded in each
+    of its cells' config.json and manifest, shown in every caption."""
     description: str = ""
     """What the suite draws, in one line: shown beside its name in tables, figures and reports."""
     tags: tuple[str, ...] = ()
@@ -253,6 +275,7 @@ class SuiteInfo:
 
     def __post_init__(self) -> None:
         check_reward_reading(self.reward)
+        check_episode_end(self.episode_end)
         if "\n" in self.description:
             raise ValueError(f"suite {self.name!r}: its description must be one line")
         if isinstance(self.tags, str) or not all(isinstance(t, str) for t in self.tags):
@@ -408,6 +431,7 @@ SUITES: dict[str, SuiteInfo] = {
         _sim_authors,
         trained_on="sim-authors",
         reward=TRUE_DISTANCE,
+        episode_end=FIXED_HORIZON,
         description="the authors' code's task: a constant -1 mm noise and the true-distance reward",
         tags=(reading_of("sim"), AUTHORS_TASK),
     ),
@@ -471,5 +495,8 @@ def load(name: str, split: str = "test", seed: int = 0) -> Suite:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
         raise ValueError(f"suite seed must be an int, got {seed!r}")
     suite = entry.build(split, int(seed))
-    tasks = {t: dataclasses.replace(spec, reward=entry.reward) for t, spec in suite.tasks.items()}
+    tasks = {
+        t: dataclasses.replace(spec, reward=entry.reward, episode_end=entry.episode_end)
+        for t, spec in suite.tasks.items()
+    }
     return Suite(suite.name, suite.split, suite.seed, tasks)

@@ -17,8 +17,11 @@ class Trajectory:
 
     ``actions`` are the displacements that were *executed* (u' in the paper, after clipping to the
     action range). A residual agent recovers its own part as ``u = u' - pi_H(s, t)``.
-    ``success[t]`` says whether the peg was inserted after step t; an episode stops at the first
-    success, so only its last entry can be True.
+    ``success[t]`` says whether the peg was inserted after step t. On a ``terminal`` task (the
+    episode-end reading, ``tasks.episode.EPISODE_ENDS``) an episode stops at its first success, so
+    only its last entry can be True; on a ``fixed-horizon`` one every step runs and any may be.
+    ``terminal`` says whether the episode ended in a terminal state (its success on a ``terminal``
+    task): the replay's "done" flag, never set on a ``fixed-horizon`` episode.
     ``info`` holds per-step arrays for analysis (e.g. ``peak_force`` (T,), ``true_rel_pos`` (T, 3),
     ``wrench`` (T, 6)); learning code must not read it.
     """
@@ -30,6 +33,7 @@ class Trajectory:
     next_obs: np.ndarray
     success: np.ndarray
     info: dict[str, np.ndarray] = field(default_factory=dict)
+    terminal: bool = False
 
     def __post_init__(self) -> None:
         n = len(self.rewards)
@@ -47,14 +51,24 @@ class Trajectory:
 
     @property
     def succeeded(self) -> bool:
-        """True when the peg was inserted at some step of the episode."""
-        return bool(np.any(self.success))
+        """True when the peg was inserted at the episode's last step: the success of either episode-end
+        reading (a ``terminal`` episode's last step is its first success, if any; a ``fixed-horizon``
+        episode is scored at its last step, as the authors' evaluation is)."""
+        return bool(len(self.success)) and bool(self.success[-1])
 
     @property
     def insertion_step(self) -> int | None:
-        """Number of env steps until insertion (1-based), or None when the episode failed."""
+        """Number of env steps until the first insertion (1-based), or None when the peg never was."""
         hits = np.flatnonzero(self.success)
         return int(hits[0]) + 1 if len(hits) else None
+
+    def terminals(self) -> np.ndarray:
+        """The (T,) float "done" flags of the replay: 1 at the last step of an episode that ended in a
+        terminal state, else 0 (a ``fixed-horizon`` step is never terminal: its value bootstraps)."""
+        done = np.zeros(len(self), dtype=float)
+        if self.terminal and len(self):
+            done[-1] = 1.0
+        return done
 
     def transitions(self) -> np.ndarray:
         """The (T, 10) context rows (s, u', r, s') used by the task encoder."""

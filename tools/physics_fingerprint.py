@@ -108,8 +108,8 @@ def rollout_stats(suite_name: str, policy: str, episodes: int) -> dict:
         trajs = suite.oracle().expert_rollouts(sampler, suite.task_ids, episodes)
     else:
         trajs = sampler.rollouts(suite.task_ids, _policy(suite, policy), episodes)
-    success = np.array([bool(t.success.any()) for t in trajs])
-    insertion = np.array([int(np.argmax(t.success)) + 1 for t in trajs if t.success.any()])
+    success = np.array([t.succeeded for t in trajs])  # the suite's episode-end reading scores it
+    insertion = np.array([t.insertion_step for t in trajs if t.succeeded])
     per_label: dict[str, list[int]] = {}
     for t, s in zip(trajs, success, strict=True):
         per_label.setdefault(suite.label(t.task_id), [0, 0])

@@ -15,6 +15,12 @@ paper's text: r = -||s||, from the state the robot observes) or ``true-distance`
 code: the exact distance to the true hole). A cell whose config.json records none was made before
 the readings existed and ran ``true-distance`` (``LEGACY_REWARD``: the shipped ``results/long`` cells);
 ``reward_caption`` says which reading the cells of the suites a figure or table shows ran.
+
+Every cell also ran one reading of the episode's end (config.json's ``"episode_end"``,
+``tasks.episode.EPISODE_ENDS``): ``terminal`` (an episode ends at its first success) or
+``fixed-horizon`` (the authors' code: every episode runs 50 steps, success is the last step's). A
+cell whose config.json records none was made before the readings existed, when every episode ended
+at its first success (``LEGACY_EPISODE_END``); ``reward_caption`` names the episode end too.
 """
 
 from __future__ import annotations
@@ -62,6 +68,20 @@ def reward_of(config: dict) -> str:
     return str(config.get("reward", LEGACY_REWARD))
 
 
+EPISODE_ENDS = {
+    "terminal": "an episode ends at its first success",
+    "fixed-horizon": "every episode runs its 50 steps, success read at the last (the authors' code)",
+}
+"""The readings of the episode's end a cell may record, with what each means for a trial."""
+LEGACY_EPISODE_END = "terminal"
+"""The episode-end reading of a cell whose config.json records none (made before the readings existed)."""
+
+
+def episode_end_of(config: dict) -> str:
+    """The episode-end reading a cell's config.json records, ``LEGACY_EPISODE_END`` when it records none."""
+    return str(config.get("episode_end", LEGACY_EPISODE_END))
+
+
 class IncompleteCellWarning(UserWarning):
     """A cell folder without its ``DONE`` marker (still running, crashed or killed): skipped."""
 
@@ -78,6 +98,8 @@ class Cell:
     """The reward reading the cell ran (``reward_of`` its config.json)."""
     reward_recorded: bool = False
     """Whether config.json records it (False: a cell made before the readings, read as ``LEGACY_REWARD``)."""
+    episode_end: str = LEGACY_EPISODE_END
+    """The episode-end reading the cell ran (``episode_end_of`` its config.json)."""
 
 
 @dataclass
@@ -127,8 +149,10 @@ class Results:
         return dict(sorted(out.items()))
 
     def reward_caption(self, suites=None) -> str:
-        """'Reward: true-distance (...)', for a caption: the reading the cells of ``suites`` ran, with a
-        count per reading when they differ, and a note when a cell predates the record."""
+        """'Reward: true-distance (...). Episode end: ...', for a caption: the reward reading the cells of
+        ``suites`` ran, with a count per reading when they differ and a note when a cell predates the
+        record, then their episode-end reading (``episode_end_caption``): every caption that names
+        the reward names the episode end."""
         readings = self.rewards(suites)
         if not readings:
             return "Reward: no finished cells."
@@ -138,11 +162,32 @@ class Results:
             if legacy
             else ""
         )
+        ends = self.episode_end_caption(suites)
         if len(readings) == 1:
             (reading,) = readings
-            return f"Reward: {reading}, {REWARD_READINGS.get(reading, 'an unknown reading')}{note}."
+            return f"Reward: {reading}, {REWARD_READINGS.get(reading, 'an unknown reading')}{note}. {ends}"
         parts = ", ".join(f"{r} ({len(c)} cells)" for r, c in readings.items())
-        return f"Rewards MIXED: {parts}{note}."
+        return f"Rewards MIXED: {parts}{note}. {ends}"
+
+    def episode_ends(self, suites=None) -> dict[str, list[Cell]]:
+        """The episode-end readings of the cells of ``suites`` (all when None), each with its cells."""
+        out: dict[str, list[Cell]] = {}
+        for cell in self.cells:
+            if suites is None or cell.suite in suites:
+                out.setdefault(cell.episode_end, []).append(cell)
+        return dict(sorted(out.items()))
+
+    def episode_end_caption(self, suites=None) -> str:
+        """'Episode end: terminal (...).', for a caption: the reading the cells of ``suites`` ran, with a
+        count per reading when they differ ('' when no cell is finished: the reward says so)."""
+        ends = self.episode_ends(suites)
+        if not ends:
+            return ""
+        if len(ends) == 1:
+            (end,) = ends
+            return f"Episode end: {end}, {EPISODE_ENDS.get(end, 'an unknown reading')}."
+        parts = ", ".join(f"{e} ({len(c)} cells)" for e, c in ends.items())
+        return f"Episode ends MIXED: {parts}."
 
 
 def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
@@ -170,9 +215,15 @@ def scan_cells(profile_dir: Path) -> tuple[list[Cell], list[Path]]:
 
 
 def _reward(cell: Cell) -> Cell:
-    """``cell`` with the reward reading its config.json records (``LEGACY_REWARD`` when none)."""
+    """``cell`` with the reward and episode-end readings its config.json records (the legacy ones when
+    none)."""
     config = read_config(cell.path)
-    return dataclasses.replace(cell, reward=reward_of(config), reward_recorded="reward" in config)
+    return dataclasses.replace(
+        cell,
+        reward=reward_of(config),
+        reward_recorded="reward" in config,
+        episode_end=episode_end_of(config),
+    )
 
 
 def _reading(cell: Cell) -> Cell:

@@ -90,6 +90,7 @@ def cell_config(
 
     suite = task_suites.info(cell.suite)
     config["reward"] = suite.reward  # the reward reading: a cell made under another one is stale
+    config["episode_end"] = suite.episode_end  # the episode-end reading: likewise
     grasp = suite.grasp
     if grasp is not None:  # a pegs cell records which grasp error it ran (the analysis reads it)
         config["grasp"] = grasp

@@ -32,6 +32,7 @@ def manifest(spec: CellSpec, started: float, resumed_from: int | None) -> dict[s
         "seed": spec.cell.seed,
         "cell_seed": spec.seed,
         "reward": spec.config.get("reward"),
+        "episode_end": spec.config.get("episode_end"),
         "packages": package_versions(),
         "code": spec.code,
         "host": socket.gethostname(),

@@ -271,6 +271,9 @@ def check_config(
     vouched = existing is not None and _config_vouched(folder)
     if vouched and existing.get("reward") != config.get("reward"):
         raise StoreError(stale_reading(cell, folder, existing.get("reward"), config.get("reward")))
+    wanted_end = episode_end_reading(config)
+    if vouched and episode_end_reading(existing) != wanted_end:
+        raise StoreError(stale_episode_end(cell, folder, existing.get("episode_end"), wanted_end))
     if vouched:
         raise StoreError(
             f"cell {cell} in {folder} was computed with another config ({diff}); "
@@ -307,14 +310,42 @@ def stale_reading(cell: CellId, folder: Path, recorded: str | None, wanted: str 
     )
 
 
+LEGACY_EPISODE_END = "terminal"
+"""The episode-end reading of a cell whose config.json records none: made before the readings existed,
+when every episode ended at its first success. Such a cell matches a config that records
+``terminal`` (it ran exactly that), so the shipped cells of ``terminal`` suites stay valid."""
+
+
+def episode_end_reading(config: dict[str, Any]) -> str:
+    """The episode-end reading a cell's config.json says it ran (``LEGACY_EPISODE_END`` where none)."""
+    return str(config.get("episode_end") or LEGACY_EPISODE_END)
+
+
+def stale_episode_end(cell: CellId, folder: Path, recorded: str | None, wanted: str) -> str:
+    """The one-line refusal of a cell made under another episode-end reading than the run asks for."""
+    made = (
+        f"{recorded!r}"
+        if recorded
+        else f"{LEGACY_EPISODE_END!r} (it records none: made before the episode-end readings)"
+    )
+    return (
+        f"cell {cell} in {folder} is stale: it was made under episode-end reading {made}, this run uses "
+        f"{wanted!r}; use another --results folder or remove that cell"
+    )
+
+
 def _config_difference(path: Path, config: dict[str, Any]) -> tuple[Any, str | None]:
-    """The config.json at ``path`` (None if unreadable) and its first difference from ``config``."""
+    """The config.json at ``path`` (None if unreadable) and its first difference from ``config``; a
+    config.json that records no episode end is compared as recording ``LEGACY_EPISODE_END``."""
     try:
         existing = json.loads(path.read_text())
     except (OSError, ValueError):
         return None, "config.json is unreadable"  # a damaged config, whatever it was
     wanted = json.loads(canonical_json(config))
-    return existing, None if existing == wanted else _first_difference(existing, wanted)
+    compared = existing
+    if isinstance(existing, dict) and "episode_end" in wanted and "episode_end" not in existing:
+        compared = {**existing, "episode_end": LEGACY_EPISODE_END}
+    return existing, None if compared == wanted else _first_difference(compared, wanted)
 
 
 def finished_under_other_config(folder: Path, config: dict[str, Any]) -> str | None:

@@ -368,6 +368,35 @@ def test_the_reward_reading_is_read_and_captioned(smoke_store, generated, tmp_pa
     assert recorded <= {True, False}
 
 
+def test_the_episode_end_is_recorded_read_and_captioned_beside_the_reward(smoke_store, generated, tmp_path):
+    """Cells record their episode-end reading in config.json and manifest.json; one that records none
+    predates the readings and ran ``terminal``. Every caption that names the reward names it."""
+    out, _, _ = generated
+    results = load_results(smoke_store)
+    for cell in results.cells:
+        assert json.loads((cell.path / "config.json").read_text())["episode_end"] == "terminal"
+        assert json.loads((cell.path / "manifest.json").read_text())["episode_end"] == "terminal"
+    index = (out / "index.md").read_text()
+    assert index.count("Episode end: terminal") == index.count("Reward: estimated") >= 4
+    for name in ("table1.md", "claims.md", "sensitivity.md"):
+        assert "Reward: " in (text := (out / name).read_text()) and "Episode end: terminal" in text
+    copy = tmp_path / "results"
+    shutil.copytree(smoke_store, copy)
+    cell = copy / "smoke" / "sim" / "he-ng" / "seed=0"
+    config = json.loads((cell / "config.json").read_text())
+    config.pop("episode_end")
+    (cell / "config.json").write_text(json.dumps(config))
+    assert {c.episode_end for c in load_results(copy).cells} == {"terminal"}  # absent: terminal
+    config["episode_end"] = "fixed-horizon"
+    (cell / "config.json").write_text(json.dumps(config))
+    mixed = load_results(copy)
+    caption = mixed.reward_caption(["sim"])
+    assert "Episode ends MIXED: fixed-horizon (1 cells), terminal (" in caption
+    assert mixed.reward_caption(["pegs14"]).endswith(
+        "Episode end: terminal, an episode ends at its first success."
+    )
+
+
 def test_gains_are_the_seed_differences_of_the_logged_evaluations(smoke_store):
     """MAML's gain over its start, recomputed from train.csv: per seed, the mean eval success over the
     last two evaluations minus iteration 0's, its t-interval over the 3 seeds."""

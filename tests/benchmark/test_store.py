@@ -96,6 +96,33 @@ def test_a_finished_cell_of_another_reward_reading_is_refused_as_stale(tmp_path)
     assert store.reward_reading(json.loads((folder / "config.json").read_text())) == "true-distance"
 
 
+def test_a_finished_cell_of_another_episode_end_is_refused_as_stale(tmp_path):
+    """A cell recording no episode end ran ``terminal`` (the only behaviour before the readings): it
+    stays valid for a ``terminal`` run and is refused, in one line, by a ``fixed-horizon`` one; a
+    recorded ``fixed-horizon`` cell is refused by a ``terminal`` run."""
+    folder = store.cell_dir(tmp_path, CELL)
+    store.write_atomic(folder / "config.json", store.canonical_json({"run": {}, "reward": "true-distance"}))
+    store.mark_done(folder, ["config.json"])
+    terminal = {"run": {}, "reward": "true-distance", "episode_end": "terminal"}
+    assert store.check_config(folder, terminal, CELL, replace=[].append) is False
+    assert store.finished_under_other_config(folder, terminal) is None
+    fixed = {**terminal, "episode_end": "fixed-horizon"}
+    with pytest.raises(store.StoreError) as error:
+        store.check_config(folder, fixed, CELL, replace=[].append)
+    message = str(error.value)
+    assert "\n" not in message and "is stale" in message
+    assert "episode-end reading 'terminal' (it records none" in message and "uses 'fixed-horizon'" in message
+    assert (folder / store.DONE).exists()
+    other = store.cell_dir(tmp_path / "other", CELL)
+    store.write_atomic(other / "config.json", store.canonical_json(fixed))
+    store.mark_done(other, ["config.json"])
+    assert store.check_config(other, fixed, CELL) is False
+    refused = r"stale: .*episode-end reading 'fixed-horizon', .*uses 'terminal'"
+    with pytest.raises(store.StoreError, match=refused):
+        store.check_config(other, terminal, CELL)
+    assert store.episode_end_reading({}) == "terminal"
+
+
 def test_unfinished_cell_with_another_config_is_replaced_with_a_notice(tmp_path):
     """A cell that never finished (e.g. it failed on a bad setting) must not block the corrected rerun,
     and its checkpoints, trained under the other config, must not be resumed from."""

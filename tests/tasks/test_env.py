@@ -9,6 +9,7 @@ from dm_env import test_utils
 
 from tasks import controllers, suites
 from tasks.env import SUCCESS_DEPTH, PegInHoleEnv, TaskSpec
+from tasks.episode import FIXED_HORIZON
 
 ALL_TASKS = [("sim", split, t) for split in ("train", "test") for t in suites.load("sim", split).task_ids]
 ALL_TASKS += [("pegs14", "test", t) for t in suites.load("pegs14").task_ids]
@@ -103,10 +104,10 @@ def test_privileged_info_needs_a_reset_and_reseed_repeats_the_draws():
     assert np.array_equal(env.privileged_info()["grasp_error"], grasp) and np.any(grasp != 0)
 
 
-def test_terminate_on_success_can_be_switched_off():
+def test_the_fixed_horizon_episode_end_runs_every_step():
     s = suites.load("sim", "test")
     spec = s.spec(s.task_ids[0])
-    env = PegInHoleEnv(TaskSpec(spec.peg, spec.label, spec.hole_error, terminate_on_success=False), 0)
+    env = PegInHoleEnv(TaskSpec(spec.peg, spec.label, spec.hole_error, episode_end=FIXED_HORIZON), 0)
     ts, k = env.reset(), 0
     while not ts.last():
         ts = env.step(controllers.pi_h(ts.observation["state"], k, env.expert_goal()))

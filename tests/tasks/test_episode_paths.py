@@ -13,7 +13,7 @@ import pytest
 
 from tasks import controllers, executor, suites
 from tasks.env import PegInHoleEnv
-from tasks.episode import EpisodeFrame
+from tasks.episode import FIXED_HORIZON, EpisodeFrame
 from tasks.rollout import run_episodes
 
 
@@ -129,8 +129,8 @@ def test_env_and_the_oracles_expert_rollouts_agree(name, task):
 
 @pytest.mark.parametrize("name,task", [("sim", 41), ("pegs14", 6)])  # T-2: T-0.6's grasp yaw may jam
 def test_env_and_serial_run_episodes_agree_without_termination_at_success(name, task):
-    """The time-limit rule too: with ``terminate_on_success`` off both paths run all 50 steps."""
-    spec = dataclasses.replace(suites.load(name, "test").spec(task), terminate_on_success=False)
+    """The time-limit rule too: under the ``fixed-horizon`` episode end both paths run all 50 steps."""
+    spec = dataclasses.replace(suites.load(name, "test").spec(task), episode_end=FIXED_HORIZON)
     env = PegInHoleEnv(spec, 5)
     env_ep = _env_episode(env, lambda env: _Jittered(1, env.expert_goal()[None], scale=1e-3))
     goal = EpisodeFrame([spec], [env.task.init]).true_goal_state()
