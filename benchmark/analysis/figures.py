@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
@@ -84,23 +85,19 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: b
     rows = curves[curves["statistic"] == statistic]
     for method in sort_methods(rows["method"].unique()):
         own = rows[rows["method"] == method].sort_values("x")
+        x = own["x"].to_numpy(float)
         few = len(own) <= 30
-        sns.lineplot(
-            data=own,
-            x="x",
-            y="point",
-            ax=ax,
+        _line(
+            ax,
+            x,
+            own["point"].to_numpy(float),
             color=color(method),
             label=display_name(method),
             linestyle=line_style(method),
             marker=marker(method) if few else None,
-            markersize=4,
-            markeredgewidth=0,
-            errorbar=None,
-            estimator=None,
         )
         ax.fill_between(
-            own["x"].to_numpy(float),
+            x,
             own["low"].to_numpy(float),
             own["high"].to_numpy(float),
             color=color(method),
@@ -109,6 +106,24 @@ def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: b
         )
     if integer_x:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def _line(ax, x: np.ndarray, y: np.ndarray, **style) -> None:
+    """The line ``sns.lineplot(x=x, y=y, estimator=None, errorbar=None, markersize=4,
+    markeredgewidth=0, **style)`` draws, drawn as it draws it but without its per-call cost (a data
+    frame, its plotter and an axes legend per call, most of Fig. 7's time): the points with a
+    missing or infinite coordinate dropped, sorted by x then y, one ``Axes.plot`` with its marker
+    edge, then the axis labels it sets where none is set yet (its variables' names, shown where the
+    axis shows tick labels; every figure here names its own afterwards). The legend it adds is
+    replaced by each figure's own (``_legend``) or removed, so it is not drawn here."""
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    order = np.lexsort((y, x))
+    ax.plot(x[order], y[order], markersize=4, markeredgewidth=0, markeredgecolor="w", **style)
+    if not ax.get_xlabel():
+        ax.set_xlabel("x", visible=any(t.get_visible() for t in ax.get_xticklabels()))
+    if not ax.get_ylabel():
+        ax.set_ylabel("point", visible=any(t.get_visible() for t in ax.get_yticklabels()))
 
 
 def _no_data(ax, what: str) -> None:
