@@ -108,13 +108,14 @@ def compute(results: Results, paper: pd.DataFrame | None = None, suite: str | No
     labels = set(trials["label"])
     pegs = list(PEGS14) + sorted(labels - set(PEGS14))
     methods = sort_methods(trials["method"].unique())
+    after = _after_mask(trials, ("method", *SESSION_KEYS))
     records = []
     for method in methods:
         for peg in pegs:
-            own = trials[(trials["method"] == method) & (trials["label"] == peg)]
-            if own.empty:
+            where = ((trials["method"] == method) & (trials["label"] == peg)).to_numpy()
+            if not where.any():
                 continue
-            records.append(_peg_row(method, peg, own))
+            records.append(_peg_row(method, peg, trials[where], after[where]))
     rows = pd.DataFrame(records, columns=_ROW_COLUMNS[1:])
     paper = load_paper_table() if paper is None else paper
     paper_columns = {
@@ -172,10 +173,20 @@ def after_first_insertion(trials: pd.DataFrame) -> pd.DataFrame:
     A session is one (seed, task, session): its trials up to and including the first success are the
     adaptation; a session with no success keeps all its trials, each a failure (failed throughout).
     """
-    keys = [k for k in ("seed", "task", "label", "session") if k in trials]
+    return trials[_after_mask(trials, SESSION_KEYS)]
+
+
+SESSION_KEYS = ("seed", "task", "label", "session")
+"""The columns that tell one adaptation session from another (those a frame holds)."""
+
+
+def _after_mask(trials: pd.DataFrame, keys: tuple[str, ...]) -> np.ndarray:
+    """Per row, whether ``after_first_insertion`` keeps it, the sessions told apart by ``keys``
+    (``("method", *SESSION_KEYS)``: a whole suite's trials in one group-by, for ``compute``)."""
+    keys = tuple(k for k in keys if k in trials)
     success_trial = trials["trial"].where(trials["success"] == 1)
     first = success_trial.groupby([trials[k] for k in keys]).transform("min")
-    return trials[first.isna() | (trials["trial"] > first)]
+    return (first.isna() | (trials["trial"] > first)).to_numpy()
 
 
 def _seed_mean(trials: pd.DataFrame, value: str) -> tuple[stats.Interval, float]:
@@ -188,8 +199,8 @@ def _seed_mean(trials: pd.DataFrame, value: str) -> tuple[stats.Interval, float]
     return interval, interval.point
 
 
-def _peg_row(method: str, peg: str, own: pd.DataFrame) -> dict:
-    after = after_first_insertion(own)
+def _peg_row(method: str, peg: str, own: pd.DataFrame, after_mask: np.ndarray) -> dict:
+    after = own[after_mask]
     rate, rate_point = _seed_mean(after, "success")
     rate_all, rate_all_point = _seed_mean(own, "success")
     steps_interval, steps = _seed_mean(after, "insertion_step")
@@ -244,16 +255,30 @@ def _paper_methods(table: TableI) -> set[str]:
     return set(table.paper["method"])
 
 
-def _cell(table: TableI, method: str, peg: str):
-    """Our row of ``method`` on ``peg``, or None when the store has none."""
-    rows = table.rows
-    found = rows[(rows["method"] == method) & (rows["peg"] == peg) & rows["n_seeds"].notna()]
-    return None if found.empty else found.iloc[0]
+def _first_rows(frame: pd.DataFrame, where: np.ndarray | None = None) -> dict[tuple, pd.Series]:
+    """(method, peg) -> the first row of ``frame`` (among ``where``) with that method and peg."""
+    first: dict[tuple, int] = {}
+    keys = zip(frame["method"].tolist(), frame["peg"].tolist(), strict=True)
+    for position, key in enumerate(keys):
+        if key not in first and (where is None or where[position]):
+            first[key] = position
+    return {key: frame.iloc[position] for key, position in first.items()}
 
 
-def _paper(table: TableI, method: str, peg: str, key: str):
-    found = table.paper[(table.paper["method"] == method) & (table.paper["peg"] == peg)]
-    return None if found.empty else found.iloc[0][key]
+class _Lookup:
+    """Our row and the paper's of each (method, peg) of a table, found once for every cell of its grid."""
+
+    def __init__(self, table: TableI):
+        self.ours = _first_rows(table.rows, table.rows["n_seeds"].notna().to_numpy())
+        self.theirs = _first_rows(table.paper)
+
+    def cell(self, method: str, peg: str):
+        """Our row of ``method`` on ``peg``, or None when the store has none."""
+        return self.ours.get((method, peg))
+
+    def paper(self, method: str, peg: str, key: str):
+        found = self.theirs.get((method, peg))
+        return None if found is None else found[key]
 
 
 GROUPS = (
@@ -273,10 +298,11 @@ EXTENDED_GROUPS = (
 def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[str, str, list[str]]]:
     """Rows (group, row label, one cell per peg) in the paper's layout."""
     out = []
+    found = _Lookup(table)
     newline = r"\\" if latex else "<br>"
     for group, key, digits in GROUPS if with_paper else EXTENDED_GROUPS:
         for method in methods:
-            ours = [_cell(table, method, p) for p in table.pegs]
+            ours = [found.cell(method, p) for p in table.pegs]
             out.append(
                 (
                     group,
@@ -285,7 +311,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
                 )
             )
             if with_paper and method in _paper_methods(table):
-                paper = [_paper(table, method, p, key) for p in table.pegs]
+                paper = [found.paper(method, p, key) for p in table.pegs]
                 diff = [c[f"{key}_diff"] if c is not None else None for c in ours]
                 out.append((group, f"{display_name(method)} (paper)", [_number(v, digits) for v in paper]))
                 out.append(
@@ -297,7 +323,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
                 )
     group = f"Zero-trial insertion (rate ≥ {ZERO_TRIAL_MARK:.0%}; rate %)"
     for method in methods:
-        ours = [_cell(table, method, p) for p in table.pegs]
+        ours = [found.cell(method, p) for p in table.pegs]
         cells = []
         for c in ours:
             if c is None:
@@ -311,7 +337,7 @@ def _grid(table: TableI, methods, latex: bool, with_paper: bool) -> list[tuple[s
                 (
                     group,
                     f"{display_name(method)} (paper)",
-                    [_mark(_paper(table, method, p, "zero_trial"), latex) for p in table.pegs],
+                    [_mark(found.paper(method, p, "zero_trial"), latex) for p in table.pegs],
                 )
             )
     return out
@@ -363,13 +389,20 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     """``table1.{csv,md,tex}`` (the paper's pegs: MRPL and PEARL beside the paper) and
     ``table1_extended.*`` (every method on every grasp reading, with the all-trials reading and the
     bracket row)."""
-    table = compute(results)
+    computed: dict[str, TableI] = {}
+
+    def reading_of(suite: str) -> TableI:  # each reading computed once, however often it is shown
+        if suite not in computed:
+            computed[suite] = compute(results, suite=suite)
+        return computed[suite]
+
+    table = reading_of(suite_roles.paper_pegs())
     stand_in = ""
     paper_reading, *others = suite_roles.peg_readings()
     for other in others if not table.methods else ():
         # Results made before pegs14's grasp followed the clearance hold only the loose reading: the
         # table shows the first other reading they hold, titled as such, rather than a grid of dashes.
-        reading = compute(results, suite=other)
+        reading = reading_of(other)
         if reading.methods:
             table = reading
             stand_in = (
@@ -398,7 +431,7 @@ def write(results: Results, out_dir: Path) -> tuple[TableI, list[Path]]:
     md.write_text(table.markdown, encoding="utf-8")
     tex = out_dir / "table1.tex"
     tex.write_text(latex(table, methods, True, title) + _tex_note(note), encoding="utf-8")
-    readings = [compute(results, suite=s) for s in suite_roles.peg_readings()]
+    readings = [reading_of(s) for s in suite_roles.peg_readings()]
     frames, mds, texs = [], [], []
     for reading in readings:
         title = (
