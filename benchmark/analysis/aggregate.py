@@ -96,32 +96,81 @@ def score_matrix(
     """
     if frame.empty:
         raise ValueError(f"no rows to build a score matrix of {value!r}")
-    run_keys = [grouped.key_codes(frame[column]) for column in run]
-    task_codes, tasks = grouped.key_codes(frame[task])
-    run_sizes = [len(keys) for _, keys in run_keys]
-    run_codes = grouped.joint_codes([codes for codes, _ in run_keys], run_sizes)
-    cell_codes = grouped.joint_codes([run_codes, task_codes], [int(np.prod(run_sizes)), len(tasks)])
-    present_runs = np.unique(run_codes[cell_codes >= 0])
-    runs = [tuple(_unravel(code, run_keys)) for code in present_runs]
-    cells = len(present_runs) * len(tasks)
-    row_of = np.searchsorted(present_runs, run_codes)
-    cell_codes = np.where(cell_codes >= 0, row_of * len(tasks) + task_codes, -1)
-    rows_per_cell = np.bincount(cell_codes[cell_codes >= 0], minlength=cells)
-    if (rows_per_cell == 0).any():
-        first = int(np.flatnonzero(rows_per_cell == 0)[0])
-        raise ValueError(
-            f"unbalanced results: run {runs[first // len(tasks)]} has no rows for task "
-            f"{tasks[first % len(tasks)]!r} ({value})"
-        )
-    values = grouped.group_means(frame[value].to_numpy(), cell_codes, cells).reshape(len(runs), len(tasks))
-    seeds = {r[0] for r in runs}
-    sessions = None
-    if "session" in frame and "session" not in run:
-        session_codes, session_keys = grouped.key_codes(frame["session"])
-        pairs = grouped.joint_codes([run_codes, session_codes], [int(np.prod(run_sizes)), len(session_keys)])
-        distinct = np.unique(pairs[pairs >= 0]) // max(len(session_keys), 1)
-        sessions = int(np.bincount(np.unique(distinct, return_inverse=True)[1]).max(initial=0))
-    return Matrix(values, runs, tasks, len(seeds), sessions)
+    return _matrices(frame, value, run, task, [np.arange(len(frame))])[0]
+
+
+def score_matrices(
+    frame: pd.DataFrame, value: str, by: str, run: tuple[str, ...] = ADAPT_RUN, task: str = "task"
+) -> list[tuple[object, Matrix]]:
+    """``(key, score_matrix(rows of key))`` for each key of column ``by`` in sorted order (as a sorted
+    group-by lists them, rows of a missing key left out), with the same bits, in one pass: the key
+    columns are coded once and every group's means are summed in one ``grouped.group_means``."""
+    if frame.empty:
+        return []
+    codes, keys = grouped.key_codes(frame[by])
+    order = np.argsort(codes, kind="stable")
+    counts = np.bincount(codes[codes >= 0], minlength=len(keys))
+    starts = np.concatenate(([0], np.cumsum(counts)))[:-1] + int((codes < 0).sum())
+    groups = [order[start : start + count] for start, count in zip(starts, counts, strict=True)]
+    return list(zip(keys, _matrices(frame, value, run, task, groups), strict=True))
+
+
+def _subset_codes(coded: tuple[np.ndarray, list], rows: np.ndarray) -> tuple[np.ndarray, list]:
+    """``grouped.key_codes`` of the column's rows ``rows``, from the codes of the whole column."""
+    codes, keys = coded
+    sub = codes[rows]
+    used = np.unique(sub[sub >= 0])
+    positions = np.full(len(keys) + 1, -1, dtype=np.intp)
+    positions[used] = np.arange(len(used))
+    return positions[sub], [keys[i] for i in used]
+
+
+def _matrices(
+    frame: pd.DataFrame, value: str, run: tuple[str, ...], task: str, groups: list[np.ndarray]
+) -> list[Matrix]:
+    """``score_matrix`` of each group of rows (positions in ``frame``, ascending, none empty)."""
+    run_coded = [grouped.key_codes(frame[column]) for column in run]
+    task_coded = grouped.key_codes(frame[task])
+    with_sessions = "session" in frame and "session" not in run
+    session_coded = grouped.key_codes(frame["session"]) if with_sessions else None
+    values_all = frame[value].to_numpy()
+    shapes, parts, offset = [], [], 0
+    for rows in groups:
+        run_keys = [_subset_codes(coded, rows) for coded in run_coded]
+        task_codes, tasks = _subset_codes(task_coded, rows)
+        run_sizes = [len(keys) for _, keys in run_keys]
+        run_codes = grouped.joint_codes([codes for codes, _ in run_keys], run_sizes)
+        cell_codes = grouped.joint_codes([run_codes, task_codes], [int(np.prod(run_sizes)), len(tasks)])
+        present_runs = np.unique(run_codes[cell_codes >= 0])
+        runs = [tuple(_unravel(code, run_keys)) for code in present_runs]
+        cells = len(present_runs) * len(tasks)
+        row_of = np.searchsorted(present_runs, run_codes)
+        cell_codes = np.where(cell_codes >= 0, row_of * len(tasks) + task_codes, -1)
+        rows_per_cell = np.bincount(cell_codes[cell_codes >= 0], minlength=cells)
+        if (rows_per_cell == 0).any():
+            first = int(np.flatnonzero(rows_per_cell == 0)[0])
+            raise ValueError(
+                f"unbalanced results: run {runs[first // len(tasks)]} has no rows for task "
+                f"{tasks[first % len(tasks)]!r} ({value})"
+            )
+        seeds = {r[0] for r in runs}
+        sessions = None
+        if session_coded is not None:
+            session_codes, session_keys = _subset_codes(session_coded, rows)
+            pairs = grouped.joint_codes(
+                [run_codes, session_codes], [int(np.prod(run_sizes)), len(session_keys)]
+            )
+            distinct = np.unique(pairs[pairs >= 0]) // max(len(session_keys), 1)
+            sessions = int(np.bincount(np.unique(distinct, return_inverse=True)[1]).max(initial=0))
+        shapes.append((runs, tasks, len(seeds), sessions, offset, cells))
+        parts.append((rows, np.where(cell_codes >= 0, cell_codes + offset, -1)))
+        offset += cells
+    rows = np.concatenate([r for r, _ in parts])
+    means = grouped.group_means(values_all[rows], np.concatenate([c for _, c in parts]), offset)
+    return [
+        Matrix(means[start : start + cells].reshape(len(runs), len(tasks)), runs, tasks, n_seeds, sessions)
+        for runs, tasks, n_seeds, sessions, start, cells in shapes
+    ]
 
 
 def _unravel(code: int, keys: list[tuple[np.ndarray, list]]) -> list:
@@ -178,8 +227,7 @@ def adaptation_curves(
     for method in chosen:
         own = rows[rows["method"] == method]
         offset = demonstrations_used(method) if shift else 0
-        for trial, at_trial in own.groupby("trial", sort=True):
-            matrix = score_matrix(at_trial, metric)
+        for trial, matrix in score_matrices(own, metric, "trial"):
             for name in statistics:
                 interval = interval_of(name, matrix.values, metric)
                 out.append(_row(method, interval, matrix, name, trial=int(trial), x=int(trial) + offset))
