@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from benchmark.analysis import grouped
-from benchmark.analysis.aggregate import score_matrix
+from benchmark.analysis.aggregate import score_matrices, score_matrix
 
 
 def pandas_matrix(frame: pd.DataFrame, value: str, run: tuple[str, ...], task: str):
@@ -51,6 +51,23 @@ def test_score_matrix_has_the_bits_of_the_pandas_group_by(seed: int, task_kind: 
     assert matrix.values.tobytes() == values.tobytes()
     assert (matrix.runs, matrix.tasks, matrix.n_sessions) == (runs, tasks, sessions)
     assert matrix.n_seeds == len(runs)
+
+
+@pytest.mark.parametrize("task_kind", ["int", "float", "label"])
+@pytest.mark.parametrize("seed", range(6))
+def test_score_matrices_are_each_groups_score_matrix_bit_for_bit(seed: int, task_kind: str) -> None:
+    frame = random_frame(seed, task_kind)
+    # trials that lack a seed or a task, and rows without a trial, as the groups of a real frame may
+    frame = frame[~((frame["trial"] == 1) & (frame["seed"] == frame["seed"].max()))]
+    frame = frame[~((frame["trial"] == 2) & (frame["task"] == sorted(frame["task"].unique())[0]))]
+    stray = frame.iloc[:3].assign(trial=np.nan)
+    frame = pd.concat([stray, frame.astype({"trial": float})], ignore_index=True)
+    got = score_matrices(frame, "value", "trial")
+    want = [(key, score_matrix(rows, "value")) for key, rows in frame.groupby("trial", sort=True)]
+    assert [key for key, _ in got] == [key for key, _ in want]
+    for (_, a), (_, b) in zip(got, want, strict=True):
+        assert a.values.tobytes() == b.values.tobytes()
+        assert (a.runs, a.tasks, a.n_seeds, a.n_sessions) == (b.runs, b.tasks, b.n_seeds, b.n_sessions)
 
 
 def test_group_means_sum_as_pandas_does_with_infinities() -> None:
