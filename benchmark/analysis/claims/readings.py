@@ -97,7 +97,17 @@ def as_reading(results: Results, suite: str, base: str | None = None) -> Results
     default, or its pegs), so that every claim about ``base`` can be checked under another reading of
     its noise (or grasp error)."""
     base = base or suite_roles.paper_sim()
-    return results if suite == base else _swap(results, "suite", base, suite)
+    if suite == base:
+        return results
+    if _swapped["of"] is not results:  # one swap per reading, shared by every claim checked on it
+        _swapped["of"], _swapped["by"] = results, {}
+    if (suite, base) not in _swapped["by"]:
+        _swapped["by"][(suite, base)] = _swap(results, "suite", base, suite)
+    return _swapped["by"][(suite, base)]
+
+
+_swapped: dict = {"of": None, "by": {}}
+"""``as_reading``'s results of the last results it read, by (suite, base)."""
 
 
 def as_method_reading(results: Results, method: str) -> Results:

@@ -7,6 +7,9 @@ are needed for an interval.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 import pandas as pd
 
@@ -22,11 +25,35 @@ MIN_SEEDS = 3
 of freedom (t = 12.7) and says next to nothing."""
 
 
+_memo: list[tuple[tuple[pd.DataFrame, pd.DataFrame], dict]] = []
+"""What the selectors computed from the last few results read, with their frames (held, to tell them
+apart): every claim, under every reading (``readings.as_reading``), asks for the same methods' rows
+and training matrices again."""
+MEMO_RESULTS = 4
+
+
+def _memoised(results: Results, key: tuple, compute: Callable[[], Any]) -> Any:
+    """``compute()``, once per ``key`` for each of the last ``MEMO_RESULTS`` results (by their frames)."""
+    frames = (results.trials, results.train)
+    values = next((v for f, v in _memo if f[0] is frames[0] and f[1] is frames[1]), None)
+    if values is None:
+        values = {}
+        _memo.insert(0, (frames, values))
+        del _memo[MEMO_RESULTS:]
+    if key not in values:
+        values[key] = compute()
+    return values[key]
+
+
 def _trials(results: Results, suite: str, method: str) -> pd.DataFrame:
-    rows = results.trials[(results.trials["suite"] == suite) & (results.trials["method"] == method)]
-    if rows.empty:
+    trials = results.trials
+    groups = _memoised(
+        results, ("trials by suite and method",), lambda: trials.groupby(["suite", "method"]).indices
+    )
+    positions = groups.get((suite, method))
+    if positions is None or len(positions) == 0:
         raise NotEnoughData(f"no finished {suite} cells of {display_name(method)}")
-    return rows
+    return trials.iloc[positions]
 
 
 def checked(matrix: Matrix, what: str) -> Matrix:
@@ -82,6 +109,11 @@ def training_matrix(results: Results, method: str, which: str, horizon: float | 
     """(seeds, tasks) of the final eval return, of its mean over [0, horizon] env steps (``"auc"``), or
     of the mean over [0, horizon] of its gain over its own iteration-0 value (``"gain"``: what training
     added, whatever level pi_H started the curve at)."""
+    key = ("training", method, which, horizon)
+    return _memoised(results, key, lambda: _training_matrix(results, method, which, horizon))
+
+
+def _training_matrix(results: Results, method: str, which: str, horizon: float | None) -> Matrix:
     train = results.train
     rows = train[
         (train["suite"] == suite_roles.paper_sim())
