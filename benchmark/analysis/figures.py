@@ -83,29 +83,54 @@ def save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
 def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: bool = True) -> None:
     """One line per method (the point estimate) over its CI band; x is trials unless ``integer_x``."""
     rows = curves[curves["statistic"] == statistic]
-    for method in sort_methods(rows["method"].unique()):
-        own = rows[rows["method"] == method].sort_values("x")
-        x = own["x"].to_numpy(float)
-        few = len(own) <= 30
-        _line(
-            ax,
-            x,
-            own["point"].to_numpy(float),
-            color=color(method),
-            label=display_name(method),
-            linestyle=line_style(method),
-            marker=marker(method) if few else None,
-        )
-        ax.fill_between(
-            x,
-            own["low"].to_numpy(float),
-            own["high"].to_numpy(float),
-            color=color(method),
-            alpha=0.2,
-            linewidth=0,
-        )
+    methods = sort_methods(rows["method"].unique())
+    with _limits_once(ax, bool(methods)):
+        for method in methods:
+            _curve(ax, rows[rows["method"] == method].sort_values("x"), method)
     if integer_x:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+@contextlib.contextmanager
+def _limits_once(ax, drawing: bool):
+    """Autoscaling paused while ``drawing`` adds the curves, and asked for once after them.
+
+    ``fill_between`` brings the view limits up to date as it adds its band, and with Fig. 7's 14 shared
+    panels each band rescaled all 14 (most of the panels' drawing time). The limits autoscaling
+    gives depend only on the data limits every artist still updates, so one autoscale after the
+    last curve (when the figure is drawn, as before) gives the same limits."""
+    scalex, scaley = ax.get_autoscalex_on(), ax.get_autoscaley_on()
+    if drawing:
+        ax.autoscale(False)
+    try:
+        yield
+    finally:
+        if drawing:
+            ax.autoscale(scalex, axis="x")
+            ax.autoscale(scaley, axis="y")
+
+
+def _curve(ax, own: pd.DataFrame, method: str) -> None:
+    """One method's line over its band."""
+    x = own["x"].to_numpy(float)
+    few = len(own) <= 30
+    _line(
+        ax,
+        x,
+        own["point"].to_numpy(float),
+        color=color(method),
+        label=display_name(method),
+        linestyle=line_style(method),
+        marker=marker(method) if few else None,
+    )
+    ax.fill_between(
+        x,
+        own["low"].to_numpy(float),
+        own["high"].to_numpy(float),
+        color=color(method),
+        alpha=0.2,
+        linewidth=0,
+    )
 
 
 def _line(ax, x: np.ndarray, y: np.ndarray, **style) -> None:
