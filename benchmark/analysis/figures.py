@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
@@ -82,33 +83,72 @@ def save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
 def _draw_curves(ax, curves: pd.DataFrame, statistic: str = "mean", integer_x: bool = True) -> None:
     """One line per method (the point estimate) over its CI band; x is trials unless ``integer_x``."""
     rows = curves[curves["statistic"] == statistic]
-    for method in sort_methods(rows["method"].unique()):
-        own = rows[rows["method"] == method].sort_values("x")
-        few = len(own) <= 30
-        sns.lineplot(
-            data=own,
-            x="x",
-            y="point",
-            ax=ax,
-            color=color(method),
-            label=display_name(method),
-            linestyle=line_style(method),
-            marker=marker(method) if few else None,
-            markersize=4,
-            markeredgewidth=0,
-            errorbar=None,
-            estimator=None,
-        )
-        ax.fill_between(
-            own["x"].to_numpy(float),
-            own["low"].to_numpy(float),
-            own["high"].to_numpy(float),
-            color=color(method),
-            alpha=0.2,
-            linewidth=0,
-        )
+    methods = sort_methods(rows["method"].unique())
+    with _limits_once(ax, bool(methods)):
+        for method in methods:
+            _curve(ax, rows[rows["method"] == method].sort_values("x"), method)
     if integer_x:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+@contextlib.contextmanager
+def _limits_once(ax, drawing: bool):
+    """Autoscaling paused while ``drawing`` adds the curves, and asked for once after them.
+
+    ``fill_between`` brings the view limits up to date as it adds its band, and with Fig. 7's 14 shared
+    panels each band rescaled all 14 (most of the panels' drawing time). The limits autoscaling
+    gives depend only on the data limits every artist still updates, so one autoscale after the
+    last curve (when the figure is drawn, as before) gives the same limits."""
+    scalex, scaley = ax.get_autoscalex_on(), ax.get_autoscaley_on()
+    if drawing:
+        ax.autoscale(False)
+    try:
+        yield
+    finally:
+        if drawing:
+            ax.autoscale(scalex, axis="x")
+            ax.autoscale(scaley, axis="y")
+
+
+def _curve(ax, own: pd.DataFrame, method: str) -> None:
+    """One method's line over its band."""
+    x = own["x"].to_numpy(float)
+    few = len(own) <= 30
+    _line(
+        ax,
+        x,
+        own["point"].to_numpy(float),
+        color=color(method),
+        label=display_name(method),
+        linestyle=line_style(method),
+        marker=marker(method) if few else None,
+    )
+    ax.fill_between(
+        x,
+        own["low"].to_numpy(float),
+        own["high"].to_numpy(float),
+        color=color(method),
+        alpha=0.2,
+        linewidth=0,
+    )
+
+
+def _line(ax, x: np.ndarray, y: np.ndarray, **style) -> None:
+    """The line ``sns.lineplot(x=x, y=y, estimator=None, errorbar=None, markersize=4,
+    markeredgewidth=0, **style)`` draws, drawn as it draws it but without its per-call cost (a data
+    frame, its plotter and an axes legend per call, most of Fig. 7's time): the points with a
+    missing or infinite coordinate dropped, sorted by x then y, one ``Axes.plot`` with its marker
+    edge, then the axis labels it sets where none is set yet (its variables' names, shown where the
+    axis shows tick labels; every figure here names its own afterwards). The legend it adds is
+    replaced by each figure's own (``_legend``) or removed, so it is not drawn here."""
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    order = np.lexsort((y, x))
+    ax.plot(x[order], y[order], markersize=4, markeredgewidth=0, markeredgecolor="w", **style)
+    if not ax.get_xlabel():
+        ax.set_xlabel("x", visible=any(t.get_visible() for t in ax.get_xticklabels()))
+    if not ax.get_ylabel():
+        ax.set_ylabel("point", visible=any(t.get_visible() for t in ax.get_yticklabels()))
 
 
 def _no_data(ax, what: str) -> None:
