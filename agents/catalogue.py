@@ -14,6 +14,7 @@ Importing this module imports no method module (nor torch): only ``agents.varian
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,7 +47,8 @@ _MRPL = ("agents.mrpl:MRPLAgent", "agents.mrpl_config:MRPLConfig")
 _PRIVILEGED = ("agents.privileged:PrivilegedAgent", "agents.mrpl_config:PrivilegedConfig")
 _DEMOGOAL = ("agents.demogoal:DemoGoalAgent", "agents.mrpl_config:DemoGoalConfig")
 _SPIRAL_RESIDUAL = ("agents.spiral_residual:SpiralResidualAgent", "agents.mrpl_config:SpiralResidualConfig")
-_HAND_ENGINEERED = "agents.baselines:HandEngineeredConfig"
+HAND_ENGINEERED = "agents.baselines:HandEngineeredConfig"
+"""The config of the baselines that aim pi_H at a goal (HE-NG, HE-DG) and of the bracket told the true one."""
 
 BUILTINS: tuple[Row, ...] = (
     Row("mrpl", *_MRPL, recipe="mrpl", uses_demonstration=True, variant=MRPLVariant(residual=True)),
@@ -173,11 +175,11 @@ BUILTINS: tuple[Row, ...] = (
         trains=False,
         role="baseline",
     ),
-    Row("he-ng", "agents.baselines:HENGAgent", _HAND_ENGINEERED, trains=False, role="baseline"),
+    Row("he-ng", "agents.baselines:HENGAgent", HAND_ENGINEERED, trains=False, role="baseline"),
     Row(
         "he-dg",
         "agents.baselines:HEDGAgent",
-        _HAND_ENGINEERED,
+        HAND_ENGINEERED,
         trains=False,
         uses_demonstration=True,
         role="baseline",
@@ -201,7 +203,7 @@ BUILTINS: tuple[Row, ...] = (
     Row(
         "true-aim",
         "agents.baselines:TrueAimAgent",
-        _HAND_ENGINEERED,
+        HAND_ENGINEERED,
         trains=False,
         privileged=True,
         role="bracket",
@@ -225,4 +227,24 @@ def row(name: str) -> Row:
     raise KeyError(f"unknown method '{name}' (built-in methods: {', '.join(r.name for r in BUILTINS)})")
 
 
-__all__ = ["BUILTINS", "Row", "row"]
+ZERO_TRIAL_BASELINES: tuple[str, ...] = ("he-probe", "he-spiral", "he-ng", "he-dg")
+"""The baselines whose zero-trial is all they do (no search across trials), in the order
+``tools/measure_baselines.py`` measures them and ``results/baselines/zero_trial.csv`` lists them."""
+
+
+def matching(test: Callable[[Row], bool]) -> list[str]:
+    """The built-in methods whose row passes ``test``, in listing order: how a tool picks the
+    methods it works on by their roles, flags and variants rather than by name."""
+    return [r.name for r in BUILTINS if test(r)]
+
+
+def only(test: Callable[[Row], bool]) -> str:
+    """The one built-in method whose row passes ``test`` (a LookupError when none or several do)."""
+    found = matching(test)
+    if len(found) != 1:
+        passed = ", ".join(found) or "none"
+        raise LookupError(f"{len(found)} built-in methods pass the test ({passed}); one must")
+    return found[0]
+
+
+__all__ = ["BUILTINS", "HAND_ENGINEERED", "ZERO_TRIAL_BASELINES", "Row", "matching", "only", "row"]

@@ -22,9 +22,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from agents import catalogue
+from tasks import suites
 from tasks.runtime import DEFAULT_RUNTIME
 
-METHODS = ("mrpl-privileged", "mrpl")
+METHODS = tuple(
+    sorted(
+        catalogue.matching(lambda r: any(a.ablation_of == r.name for a in catalogue.BUILTINS)),
+        key=lambda name: not catalogue.row(name).privileged,
+    )
+)
+"""The methods with a TEN whose ablations are run: MRPL-Privileged first, then the paper's MRPL."""
 READINGS = ("mean", "sample")
 
 
@@ -36,7 +44,6 @@ def zero_trials(
     from benchmark.runner import sessions
     from benchmark.runner.seeds import CellSeeds
     from benchmark.store import CellId, cell_dir, load_trained_state, read_config
-    from tasks import suites
 
     config = read_config(cell_dir(profile_dir, CellId(suite_name, method, seed)))
     privileged = registry.info(method).privileged
@@ -73,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         type=Path,
         help="a results profile folder, e.g. results/default, or a folder holding one (as figures reads)",
     )
-    parser.add_argument("--suite", default="sim")
+    parser.add_argument("--suite", default=suites.the(suites.PAPER_TEXT))
     parser.add_argument("--methods", nargs="+", default=list(METHODS), help="methods with a TEN")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--sessions", type=int, default=5)

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents import catalogue
 from benchmark import store
 from benchmark.runner import sessions
 from benchmark.runner.seeds import sequence_seed
@@ -42,8 +43,9 @@ COLUMNS = (
     "mean_insertion_step",
     "median_insertion_step",
 )
-DEFAULT_SUITES = ("sim", "sim-authors", "pegs14")
-DEFAULT_METHODS = ("he-probe", "he-spiral", "he-ng", "he-dg")
+DEFAULT_SUITES = tuple(suites.the(tag) for tag in (suites.PAPER_TEXT, suites.AUTHORS_TASK, suites.PAPER_PEGS))
+"""The paper's simulated suite, the authors' code's task and the paper's pegs (by their tags)."""
+DEFAULT_METHODS = catalogue.ZERO_TRIAL_BASELINES
 
 
 def zero_trials(method: str, suite: suites.Suite, per_task: int, seed: int) -> list:

@@ -1,11 +1,12 @@
 """Count the string constants that equal a registered suite's or method's name, per file.
 
-``python -m tools.name_literals [PATH ...]`` (default: ``benchmark/analysis``) walks each Python file's
-syntax tree and counts every string constant, docstrings left out, equal to a name of
+``python -m tools.name_literals [PATH ...]`` (default: ``CHECKED``, the analysis and the tools) walks
+each Python file's syntax tree and counts every string constant, docstrings left out, equal to a name of
 ``tasks.suites.names()`` or ``agents.registry.names()``; names inside longer strings (captions,
 f-strings) are not counted. It prints one line per file that holds any, then the totals. The
-analysis keeps such names in its declared data modules only (``DATA_MODULES``);
-``tests/analysis/test_name_literals.py`` holds it to that.
+analysis keeps such names in its declared data modules only (``DATA_MODULES``), and the tools hold
+none (they pick suites by tag and methods by role from ``agents.catalogue``);
+``tests/analysis/test_name_literals.py`` holds both to that.
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ DATA_MODULES = (
 )
 """The analysis's declared data modules: the claims' named comparisons, the built-ins' styles, the
 paper's own lists and the analysis's named lineups."""
+CHECKED = ("benchmark/analysis", "tools")
+"""What holds no suite or method name outside ``DATA_MODULES``: the analysis and the tools (the
+names' own declarations are ``tasks/suites.py`` and ``agents/catalogue.py``)."""
 
 
 def _docstrings(tree: ast.AST) -> set[int]:
@@ -70,7 +74,7 @@ def files(paths: list[Path]) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("paths", nargs="*", type=Path, default=[Path("benchmark/analysis")])
+    parser.add_argument("paths", nargs="*", type=Path, default=[Path(c) for c in CHECKED])
     args = parser.parse_args(argv)
     names = registered_names()
     total: Counter = Counter()

@@ -39,6 +39,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from agents import catalogue
 from tasks import controllers, executor, pegs, scene, suites
 from tasks.episode import EpisodeInit, Episodes, apply_episode, draw_episode, reset_data
 from tasks.scene import HOLE_DEPTH, STIFFNESS, compile_scene
@@ -50,25 +51,38 @@ QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9, 0.99)
 PEN_EPISODES = 3
 PEGS_06 = ("S-0.6", "R-0.6", "SC-0.6", "T-0.6", "H-0.6", "G-0.6", "USB", "RJ45")
 
-# (suite, policy) -> episodes per task. Test splits: sim has 20 tasks, pegs14 14.
+
+def _hand_engineered(uses_demonstration: bool) -> str:
+    """The baseline that aims pi_H (the hand-engineered config): at the assumed goal (HE-NG) or at
+    the demonstration's end (HE-DG)."""
+    return catalogue.only(
+        lambda r: (
+            r.role == "baseline"
+            and r.config == catalogue.HAND_ENGINEERED
+            and r.uses_demonstration == uses_demonstration
+        )
+    )
+
+
+HE_NG, HE_DG = _hand_engineered(False), _hand_engineered(True)
+EXPERT = "expert"
+"""pi_H on each episode's true goal (``TaskOracle.expert_rollouts``)."""
+_SIM, _PEGS = suites.the(suites.PAPER_TEXT), suites.the(suites.PAPER_PEGS)
+
+# (suite, policy) -> episodes per task. Test splits: sim has 20 tasks, pegs14 14. Per base suite
+# (by its tag) the episodes of (expert, HE-NG, HE-DG) on it and on each other reading of it; the
+# bases first, then the readings in listing order.
+_EPISODES = {_SIM: ((5, 10, 10), (3, 5, 5)), _PEGS: ((15, 15, 15), (5, 8, 8))}
+_BASE_OF = {r: base for base in _EPISODES for r in suites.readings(base) if r != base}
+_ORDER = [(base, own) for base, (own, _) in _EPISODES.items()] + [
+    (r, _EPISODES[_BASE_OF[r]][1]) for r in suites.names() if r in _BASE_OF
+]
 FULL = {
-    ("sim", "expert"): 5,
-    ("sim", "he-ng"): 10,
-    ("sim", "he-dg"): 10,
-    ("pegs14", "expert"): 15,
-    ("pegs14", "he-ng"): 15,
-    ("pegs14", "he-dg"): 15,
-    ("sim-tasknoise", "expert"): 3,
-    ("sim-tasknoise", "he-ng"): 5,
-    ("sim-tasknoise", "he-dg"): 5,
-    ("pegs14-loosegrasp", "expert"): 5,
-    ("pegs14-loosegrasp", "he-ng"): 8,
-    ("pegs14-loosegrasp", "he-dg"): 8,
-    ("sim-authors", "expert"): 3,
-    ("sim-authors", "he-ng"): 5,
-    ("sim-authors", "he-dg"): 5,
+    (suite, policy): episodes
+    for suite, counts in _ORDER
+    for policy, episodes in zip((EXPERT, HE_NG, HE_DG), counts, strict=True)
 }
-QUICK = {("pegs14", "expert"): 3, ("sim", "he-ng"): 2}
+QUICK = {(_PEGS, EXPERT): 3, (_SIM, HE_NG): 2}
 
 
 def physics_settings() -> dict:
@@ -92,9 +106,9 @@ def physics_settings() -> dict:
 
 
 def _policy(suite: suites.Suite, name: str):
-    if name == "he-ng":
+    if name == HE_NG:
         return controllers.HandEngineeredPolicy()
-    if name == "he-dg":
+    if name == HE_DG:
         goals = {t: controllers.demonstration_goal(suite.demonstration(t)) for t in suite.task_ids}
         return controllers.HandEngineeredPolicy(goals=goals)
     raise KeyError(name)
@@ -104,7 +118,7 @@ def rollout_stats(suite_name: str, policy: str, episodes: int) -> dict:
     """Success, insertion steps and peak forces of ``policy`` on the fixed resets of ``suite_name``."""
     suite = suites.load(suite_name, "test", 0)
     sampler = suite.sampler(RESET_SEED)
-    if policy == "expert":
+    if policy == EXPERT:
         trajs = suite.oracle().expert_rollouts(sampler, suite.task_ids, episodes)
     else:
         trajs = sampler.rollouts(suite.task_ids, _policy(suite, policy), episodes)
@@ -206,7 +220,7 @@ def probe_geometries(quick: bool) -> dict:
 
 def episode_penetration(episodes: int = PEN_EPISODES) -> dict:
     """The deepest contact (um) over every substep of HE-NG episodes on each 0.6 mm peg of ``pegs14``."""
-    suite = suites.load("pegs14", "test", 0)
+    suite = suites.load(_PEGS, "test", 0)
     out = {}
     for tid in suite.task_ids:
         spec = suite.spec(tid)
@@ -305,7 +319,7 @@ def compare(expected: dict, measured: dict) -> list[str]:
             problems.append(f"{key}: not measured")
             continue
         policy = key.split("/")[1]
-        if policy == "expert":
+        if policy == EXPERT:
             for label, (won, n) in e["success_per_label"].items():
                 got = m["success_per_label"][label][0]
                 if abs(got - won) > EXPERT_EPISODES_PER_PEG:

@@ -34,12 +34,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents import registry
+from agents import catalogue, registry
 from agents.mrpl import MRPLAgent, MRPLConfig, TCRPPolicy
 from agents.mrpl_learner import ToldLatents
+from agents.variants import MRPLVariant
 from benchmark import store
 from tasks import point_robot as pr
 
+PEARL = catalogue.only(
+    lambda r: r.role == "method" and not r.uses_demonstration and isinstance(r.variant, MRPLVariant)
+)
+"""PEARL: the learned method of MRPL's class that reads no demonstration (the check's learner)."""
 OYSTER_REWARD_SCALE = 100.0
 """oyster's ``reward_scale`` for the point robot, per oyster unit of reward."""
 TRIALS = 3
@@ -114,7 +119,7 @@ class ToldGoalAgent(MRPLAgent):
     """
 
     def __init__(self, config: MRPLConfig, goals: np.ndarray, seed: int) -> None:
-        pearl = registry.info("pearl")
+        pearl = registry.info(PEARL)
         super().__init__(config, variant=pearl.variant, seed=seed)
         self.name, self.recipe, self.uses_demonstration = pearl.name, pearl.recipe, pearl.uses_demonstration
         self.goals = torch.as_tensor(np.asarray(goals), dtype=torch.float32)
@@ -232,7 +237,7 @@ def train_and_evaluate(check: CheckConfig, log=print, on_row=None) -> list[dict[
     if check.told_goal:
         agent: MRPLAgent = ToldGoalAgent(config, goals, check.seed)
     else:
-        agent = registry.make("pearl", seed=check.seed, settings=config)
+        agent = registry.make(PEARL, seed=check.seed, settings=config)
     train_rng = np.random.default_rng(np.random.SeedSequence([check.seed, _TRAIN_STREAM]))
     sampler = pr.PointRobotSampler(goals, pr.TRAIN_IDS, train_rng)
     rows: list[dict[str, float]] = []

@@ -33,10 +33,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from agents import catalogue
+from tasks import suites
 from tasks.runtime import DEFAULT_RUNTIME
 
-BRACKET = "oracle-trials"
-TEN = "mrpl-privileged"
+BRACKET = catalogue.only(lambda r: getattr(r.variant, "adaptation", None) == "trials-estimate")
+"""The privileged bracket told the mean of its trials' end states (``oracle-trials``)."""
+TEN = catalogue.row(BRACKET).recipe
+"""The recipe whose trained model (and TEN) the bracket uses (``mrpl-privileged``)."""
 POLICIES = ("mean", "midrange", "truth")
 ESTIMATES = ("mean", "midrange", "ten")
 
@@ -55,7 +59,6 @@ def cell_sessions(profile_dir: Path, suite_name: str, seed: int, sessions_n: int
     from benchmark.runner import sessions
     from benchmark.runner.seeds import CellSeeds
     from benchmark.store import CellId, cell_dir, load_trained_state, read_config
-    from tasks import suites
     from tasks.rollout import rollouts_together
 
     config = read_config(cell_dir(profile_dir, CellId(suite_name, BRACKET, seed)))
@@ -131,7 +134,7 @@ def cell_sessions(profile_dir: Path, suite_name: str, seed: int, sessions_n: int
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("profile_dir", type=Path, help="a results profile folder, e.g. results/default")
-    parser.add_argument("--suite", default="sim")
+    parser.add_argument("--suite", default=suites.the(suites.PAPER_TEXT))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--sessions", type=int, default=5)
     parser.add_argument("--trials", type=int, default=8)

@@ -29,7 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
+from agents import catalogue
 from agents.demogoal import DemoGoalConfig
+from agents.variants import DemoGoalVariant
 from benchmark import store
 from benchmark.runner.seeds import sequence_seed
 from benchmark.runner.sessions import make_agent, zero_trials
@@ -37,7 +39,9 @@ from benchmark.store import CellId
 from tasks import suites
 from tools.tune_spiral import winner
 
-METHOD, SUITE, SPLIT, SUITE_SEED, PROFILE = "mrpl-demogoal", "sim", "train", 0, "default"
+METHOD = catalogue.only(lambda r: isinstance(r.variant, DemoGoalVariant) and r.recipe == r.name)
+"""The demonstration-goal recipe's owner (``mrpl-demogoal``), whose adaptation noise is swept."""
+SUITE, SPLIT, SUITE_SEED, PROFILE = suites.the(suites.PAPER_TEXT), "train", 0, "default"
 COLUMNS = ("seed", "scale", "episodes", "success", "success_se", "mean_insertion_step", "chosen")
 
 

@@ -38,7 +38,7 @@ from tasks import suites
 from tasks.controllers import demonstration_goal
 
 MM = 1e-3
-SUITE, SPLIT, SUITE_SEED = "sim", "train", 0
+SUITE, SPLIT, SUITE_SEED = suites.the(suites.PAPER_TEXT), "train", 0
 COLUMNS = (
     "stage",
     "press_mm",

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,7 +45,31 @@ from benchmark.store import (
     read_rows,
 )
 
-LEGACY_READINGS = {"pegs14": "pegs14-loosegrasp"}
+
+class _LegacyReadings(Mapping):
+    """The paper's pegs (the suite tagged ``PAPER_PEGS``) -> their reading whose grasp is the loose
+    one (``tasks.suites.GRASP_LOOSE``): what a cell of the pegs that records no grasp ran. Read from
+    the suite registry when first asked (importing the analysis imports no simulator)."""
+
+    def _readings(self) -> dict[str, str]:
+        from benchmark.analysis import suite_roles
+        from tasks import suites
+
+        pegs = suite_roles.paper_pegs()
+        loose = [r for r in suite_roles.peg_readings() if suites.SUITES[r].grasp == suites.GRASP_LOOSE]
+        return {pegs: loose[0]} if loose and loose[0] != pegs else {}
+
+    def __getitem__(self, suite: str) -> str:
+        return self._readings()[suite]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._readings())
+
+    def __len__(self) -> int:
+        return len(self._readings())
+
+
+LEGACY_READINGS: Mapping[str, str] = _LegacyReadings()
 """A cell of the key suite whose config.json records no ``grasp`` ran the value's grasp reading."""
 
 
