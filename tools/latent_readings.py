@@ -42,19 +42,14 @@ def zero_trials(
     """The zero-trial outcomes of one cell's sessions with z read as ``reading``."""
     from agents import registry
     from benchmark.runner import sessions
-    from benchmark.runner.seeds import CellSeeds
-    from benchmark.store import CellId, cell_dir, load_trained_state, read_config
+    from tools.run_cells import rerun
 
-    config = read_config(cell_dir(profile_dir, CellId(suite_name, method, seed)))
+    cell = rerun(profile_dir, suite_name, method, seed, "latent_readings")
+    config, suite, state, seeds = cell.config, cell.suite, cell.state, cell.seeds
     privileged = registry.info(method).privileged
     method_config = dict(config["method_config"])
     if privileged:
         method_config["latent_at_adaptation"] = reading
-    iterations = int(config["run"]["iterations"])
-    suite = suites.load(suite_name, "test", int(config["run"]["task_seed"]))
-    owner = CellId(suite_name, registry.recipe_of(method), seed)
-    state = load_trained_state(profile_dir, owner, iterations, "latent_readings")
-    seeds = CellSeeds.of(seed, suite_name, method, config.get("recipe"))
     wins = []
     for session in range(sessions_n):
         agent = sessions.adaptation_agent(

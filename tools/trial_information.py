@@ -54,21 +54,15 @@ def _estimate(ends: list[torch.Tensor], how: str) -> torch.Tensor:
 
 def cell_sessions(profile_dir: Path, suite_name: str, seed: int, sessions_n: int, trials: int) -> list[dict]:
     """One row per (policy, session, task, trial): success and each estimate's error (mm)."""
-    from agents import registry
     from agents.privileged import end_estimate
     from benchmark.runner import sessions
-    from benchmark.runner.seeds import CellSeeds
-    from benchmark.store import CellId, cell_dir, load_trained_state, read_config
     from tasks.rollout import rollouts_together
+    from tools.run_cells import rerun
 
-    config = read_config(cell_dir(profile_dir, CellId(suite_name, BRACKET, seed)))
-    ten_config = read_config(cell_dir(profile_dir, CellId(suite_name, TEN, seed)))
-    iterations = int(config["run"]["iterations"])
-    suite = suites.load(suite_name, "test", int(config["run"]["task_seed"]))
-    owner = CellId(suite_name, registry.recipe_of(BRACKET), seed)
-    state = load_trained_state(profile_dir, owner, iterations, "trial_information")
-    seeds = CellSeeds.of(seed, suite_name, BRACKET, config.get("recipe"))
-    ten_seeds = CellSeeds.of(seed, suite_name, TEN, ten_config.get("recipe"))
+    cell = rerun(profile_dir, suite_name, BRACKET, seed, "trial_information")
+    ten = rerun(profile_dir, suite_name, TEN, seed, "trial_information", trained=False)
+    config, suite, state, seeds = cell.config, cell.suite, cell.state, cell.seeds
+    ten_config, ten_seeds = ten.config, ten.seeds
     rows: list[dict] = []
     for policy_name in POLICIES:
         for session in range(sessions_n):
