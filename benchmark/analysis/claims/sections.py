@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from benchmark.analysis import budgets, frames, roles, sensitivity, stats, suite_roles
 from benchmark.analysis.claims.data import CLAIMS, METHOD_READINGS, ZERO_TRIAL_REFERENCES
+from benchmark.analysis.claims.prose import prose
 from benchmark.analysis.claims.readings import (
     about_mrpl,
     as_method_reading,
@@ -62,14 +63,11 @@ def method_readings(results: Results) -> list[str]:
     columns = [(m, r) for r in noise for m in METHOD_READINGS]
     not_run = Verdict(NOT_RUN, "no finished cells of this reading in these results")
     lines = [
-        "## The paper's MRPL under both readings of the method",
-        "",
-        "The paper's text adapts MRPL with pi_H on the assumed goal, the demonstration reaching it only "
-        "through the task encoder (`mrpl`); the authors' released code (`useDemo`, set for MRPL) also aims "
-        "pi_H at the demonstration's goal, HE-DG's aim, and adds the same residual policy (`mrpl-demo-aim`, "
-        "the same trained model). Each claim about MRPL is checked with each standing for MRPL (in the "
-        "statistics, 'MRPL' is then the reading of the column); the last column says which reading the "
-        f"`{first}` verdict needs. " + " ".join(f"`{m}`: {text}." for m, text in METHOD_READINGS.items()),
+        *prose(
+            "claims_method_readings.md",
+            first=first,
+            readings=" ".join(f"`{m}`: {text}." for m, text in METHOD_READINGS.items()),
+        ),
         "",
         "| claim | " + "".join(f"`{m}` on `{r}` | " for m, r in columns) + f"the `{first}` verdict needs |",
         "|---|" + "---|" * len(columns) + "---|",
@@ -223,13 +221,7 @@ def by_role(results: Results) -> list[str]:
     role (a user's method included), its zero-trial success, and its difference from each baseline
     of ``ZERO_TRIAL_REFERENCES`` the results hold there."""
     lines = [
-        "## Every method at zero trial, by role",
-        "",
-        "Zero-trial success (%) on the unseen test tasks of every method these results hold, listed by the "
-        "role its registration declares (a method added with `--import` included), with its 95 % t-interval "
-        "over seeds, and its difference from each baseline the zero-trial claims set methods against (paired "
-        "where the two share their trained models, Welch's otherwise): **above** when the interval lies "
-        "above 0, **not above** when it lies at or below 0, **unresolved** when it straddles 0.",
+        *prose("claims_by_role.md"),
     ]
     for suite in suite_roles.sim_readings():
         present = roles.on_suite(results, suite)

@@ -6,8 +6,6 @@ side-by-side of two profiles."""
 
 from __future__ import annotations
 
-import string
-from importlib import resources
 from pathlib import Path
 
 import pandas as pd
@@ -15,23 +13,15 @@ import pandas as pd
 from benchmark.analysis import gains
 from benchmark.analysis.claims import sections
 from benchmark.analysis.claims.data import CLAIMS, EXTENSION_CLAIMS
+from benchmark.analysis.claims.prose import prose
 from benchmark.analysis.claims.readings import counts_by_column, evaluate_readings, reading_columns
 from benchmark.analysis.claims.verdicts import NO_DATA, NOT_REPRODUCED, NOT_RUN, REPRODUCED, Claim, Verdict
 from benchmark.analysis.frames import Results
 from benchmark.analysis.percent import CSV_FLOAT_FORMAT
 
 ByClaim = list[tuple[Claim, list[tuple[str, Verdict]]]]
-PROSE = "data"
-"""The folder of ``benchmark`` that holds the reports' prose (``claims_intro.md``, ...): templates whose
-``$name`` fields the writer fills in from the results, so the prose is documentation, not code."""
 VERDICT_COLUMNS = ("claim", "text", "suite", "reward", "verdict", "flags")
 """The columns of ``verdicts.csv`` (``reward``: the reading(s) the suite's cells ran)."""
-
-
-def prose(template: str, **fields: object) -> list[str]:
-    """The lines of prose template ``benchmark/data/<template>`` with its ``$name`` fields filled in."""
-    text = resources.files("benchmark").joinpath(f"{PROSE}/{template}").read_text(encoding="utf-8")
-    return string.Template(text).substitute({k: str(v) for k, v in fields.items()}).rstrip("\n").split("\n")
 
 
 def summary(results: Results, by_claim: ByClaim) -> list[str]:
