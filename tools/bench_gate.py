@@ -124,7 +124,7 @@ def machine_difference(baseline: dict, current: dict) -> str | None:
     return None
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m tools.bench_gate", description=__doc__.splitlines()[0])
     parser.add_argument("current", type=Path, help="pytest-benchmark JSON of this run")
     parser.add_argument(
@@ -145,7 +145,11 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="store CURRENT as the baseline (after checking it reads) and exit 0",
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
     if args.threshold < 0:
         print(f"bench_gate: --threshold must be non-negative, got {args.threshold}", file=sys.stderr)
         return 2
@@ -173,6 +177,12 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         print(f"bench_gate: {error}", file=sys.stderr)
         return 2
+    return _report(baseline, current, comparisons, dropped, added, args)
+
+
+def _report(baseline: dict, current: dict, comparisons, dropped, added, args) -> int:
+    """Print the rates, the regressions past the threshold, the benchmarks dropped and added, and a
+    summary; 1 when any regressed."""
     for name, b, c, ratio in rate_ratios(baseline, current):
         print(f"rate {name}: {b:.4g} -> {c:.4g} ({ratio:.2f}x)")
     limit = 1.0 + args.threshold

@@ -54,74 +54,77 @@ def _estimate(ends: list[torch.Tensor], how: str) -> torch.Tensor:
 
 def cell_sessions(profile_dir: Path, suite_name: str, seed: int, sessions_n: int, trials: int) -> list[dict]:
     """One row per (policy, session, task, trial): success and each estimate's error (mm)."""
-    from agents.privileged import end_estimate
-    from benchmark.runner import sessions
-    from tasks.rollout import rollouts_together
     from tools.run_cells import rerun
 
     cell = rerun(profile_dir, suite_name, BRACKET, seed, "trial_information")
-    ten = rerun(profile_dir, suite_name, TEN, seed, "trial_information", trained=False)
-    config, suite, state, seeds = cell.config, cell.suite, cell.state, cell.seeds
-    ten_config, ten_seeds = ten.config, ten.seeds
+    ten_cell = rerun(profile_dir, suite_name, TEN, seed, "trial_information", trained=False)
+    return [
+        row
+        for policy_name in POLICIES
+        for session in range(sessions_n)
+        for row in _session(cell, ten_cell, policy_name, session, seed, trials)
+    ]
+
+
+def _session(cell, ten_cell, policy_name: str, session: int, seed: int, trials: int) -> list[dict]:
+    """The rows of session ``session`` of the bracket's cell, each trial told ``policy_name``'s z,
+    the TEN (of the bracket's trained model) reading the same trials beside it."""
+    from agents.privileged import end_estimate
+    from benchmark.runner import sessions
+
+    suite, device = cell.suite, DEFAULT_RUNTIME.device
+    agent = sessions.adaptation_agent(
+        BRACKET, cell.seeds, session, device, dict(cell.config["method_config"]), cell.state, suite
+    )
+    ten_agent = sessions.adaptation_agent(
+        TEN, ten_cell.seeds, session, device, dict(ten_cell.config["method_config"]), cell.state, suite
+    )
+    runs, ten_adapters, ends, truths = [], [], [], []
+    for task in sessions.adaptation_tasks(suite, cell.config["run"]["test_tasks"]):
+        demonstration = suite.demonstration(task)
+        runs.append(
+            sessions.adaptation_session(
+                agent, suite, task, cell.seeds, session, demonstration, DEFAULT_RUNTIME.sim_threads
+            )
+        )
+        ten_adapters.append(ten_agent.adapter(task, demonstration))
+        ends.append([end_estimate(demonstration)])
+        truths.append(agent.true_latents([task])[0])
     rows: list[dict] = []
-    for policy_name in POLICIES:
-        for session in range(sessions_n):
-            agent = sessions.adaptation_agent(
-                BRACKET, seeds, session, DEFAULT_RUNTIME.device, dict(config["method_config"]), state, suite
-            )
-            ten_agent = sessions.adaptation_agent(
-                TEN,
-                ten_seeds,
-                session,
-                DEFAULT_RUNTIME.device,
-                dict(ten_config["method_config"]),
-                state,
-                suite,
-            )
-            runs, ten_adapters, ends, truths = [], [], [], []
-            for task in sessions.adaptation_tasks(suite, config["run"]["test_tasks"]):
-                demonstration = suite.demonstration(task)
-                runs.append(
-                    sessions.adaptation_session(
-                        agent, suite, task, seeds, session, demonstration, DEFAULT_RUNTIME.sim_threads
-                    )
-                )
-                ten_adapters.append(ten_agent.adapter(task, demonstration))
-                ends.append([end_estimate(demonstration)])
-                truths.append(agent.true_latents([task])[0])
-            for k in range(trials):
-                estimates = [
-                    {
-                        "mean": _estimate(e, "mean"),
-                        "midrange": _estimate(e, "midrange"),
-                        "ten": ten.posterior_mean()[:2],
-                    }
-                    for e, ten in zip(ends, ten_adapters, strict=True)
-                ]
-                told = [
-                    t if policy_name == "truth" else est[policy_name]
-                    for est, t in zip(estimates, truths, strict=True)
-                ]
-                requests = [
-                    (run.sampler, [run.task_id], run.adapter.policy_for(z.clone()), 1)
-                    for run, z in zip(runs, told, strict=True)
-                ]
-                for i, (trajectory,) in enumerate(rollouts_together(requests)):
-                    row = {
-                        "seed": seed,
-                        "policy": policy_name,
-                        "session": session,
-                        "task": runs[i].task_id,
-                        "trial": k,
-                        "success": float(trajectory.succeeded),
-                    }
-                    for name in ESTIMATES:
-                        row[f"error_{name}_mm"] = float((estimates[i][name] - truths[i]).norm())
-                    rows.append(row)
-                    runs[i].adapter.observe(trajectory)
-                    ten_adapters[i].observe(trajectory)
-                    if trajectory.succeeded:
-                        ends[i].append(end_estimate(trajectory))
+    for k in range(trials):
+        base = {"seed": seed, "policy": policy_name, "session": session}
+        rows += _trial(k, base, runs, ten_adapters, ends, truths)
+    return rows
+
+
+def _trial(k: int, base: dict, runs: list, ten_adapters: list, ends: list, truths: list) -> list[dict]:
+    """Trial ``k`` of every task of one session: each policy told its z, the rows, then every adapter
+    (and the estimates' end states) fed the trial."""
+    from agents.privileged import end_estimate
+    from tasks.rollout import rollouts_together
+
+    estimates = [
+        {"mean": _estimate(e, "mean"), "midrange": _estimate(e, "midrange"), "ten": ten.posterior_mean()[:2]}
+        for e, ten in zip(ends, ten_adapters, strict=True)
+    ]
+    told = [
+        t if base["policy"] == "truth" else est[base["policy"]]
+        for est, t in zip(estimates, truths, strict=True)
+    ]
+    requests = [
+        (run.sampler, [run.task_id], run.adapter.policy_for(z.clone()), 1)
+        for run, z in zip(runs, told, strict=True)
+    ]
+    rows = []
+    for i, (trajectory,) in enumerate(rollouts_together(requests)):
+        row = {**base, "task": runs[i].task_id, "trial": k, "success": float(trajectory.succeeded)}
+        for name in ESTIMATES:
+            row[f"error_{name}_mm"] = float((estimates[i][name] - truths[i]).norm())
+        rows.append(row)
+        runs[i].adapter.observe(trajectory)
+        ten_adapters[i].observe(trajectory)
+        if trajectory.succeeded:
+            ends[i].append(end_estimate(trajectory))
     return rows
 
 
