@@ -186,6 +186,27 @@ class MAMLAgent(Agent):
         self.env_steps += sum(len(t) for t in trajectories)
         return [trajectories[i * k : (i + 1) * k] for i in range(len(tasks))]
 
+    def _inner_step(
+        self,
+        tasks: list,
+        per_task: list,
+        current: dict[int | None, Params],
+        theta: Params,
+        inner_batches: list[list[TaskBatch]],
+    ) -> dict[int | None, Params]:
+        """One inner gradient step per task from its current parameters (``theta`` for a task not yet
+        adapted) on the trajectories just sampled, each task's batch appended to ``inner_batches``."""
+        new_current: dict[int | None, Params] = {}
+        for i, (task, trajs) in enumerate(zip(tasks, per_task, strict=True)):
+            batch = self.batch(trajs)
+            inner_batches[i].append(batch)
+            params = current.get(task, theta)
+            with torch.enable_grad():
+                leaf = {n: p.detach().requires_grad_(True) for n, p in params.items()}
+                adapted = inner_step(self.module, leaf, batch, self.config.fast_lr, create_graph=False)
+            new_current[task] = {n: p.detach() for n, p in adapted.items()}
+        return new_current
+
     def train_iteration(self, sampler: Sampler) -> dict[str, float]:
         """One meta-iteration: sample, adapt per task, sample again, one TRPO step on ``theta``."""
         cfg = self.config
@@ -205,16 +226,7 @@ class MAMLAgent(Agent):
             if step == 0:
                 pre_returns = [t.episode_return for trajs in per_task for t in trajs]
                 pre_success = [t.succeeded for trajs in per_task for t in trajs]
-            new_current: dict[int | None, Params] = {}
-            for i, (task, trajs) in enumerate(zip(tasks, per_task, strict=True)):
-                batch = self.batch(trajs)
-                inner_batches[i].append(batch)
-                params = current.get(task, theta)
-                with torch.enable_grad():
-                    leaf = {n: p.detach().requires_grad_(True) for n, p in params.items()}
-                    adapted = inner_step(self.module, leaf, batch, cfg.fast_lr, create_graph=False)
-                new_current[task] = {n: p.detach() for n, p in adapted.items()}
-            current = new_current
+            current = self._inner_step(tasks, per_task, current, theta, inner_batches)
         t0 = time.perf_counter()
         post = self._sample(sampler, tasks, current)
         sample_s += time.perf_counter() - t0

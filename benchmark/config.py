@@ -13,11 +13,8 @@ silently run the default instead. A field's docstring (the string literal after 
 
 from __future__ import annotations
 
-import ast
 import dataclasses
-import inspect
 import json
-import textwrap
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -27,6 +24,12 @@ from typing import Any
 from agents.typecheck import build, checked
 from benchmark.errors import UserError
 from benchmark.runner.seeds import PUBLISHED_SEEDS
+from benchmark.settings_meta import ADAPTATION as ADAPTATION
+from benchmark.settings_meta import SHAPES_RESULTS as SHAPES_RESULTS
+from benchmark.settings_meta import TRAINING as TRAINING
+from benchmark.settings_meta import field_help as field_help
+from benchmark.settings_meta import results_settings as results_settings
+from benchmark.settings_meta import run_setting as run_setting
 from tasks.runtime import DEFAULT_RUNTIME
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
@@ -34,42 +37,6 @@ PROFILE_DIR = Path(__file__).with_name("profiles")
 
 class ConfigError(UserError):
     """A bad setting; its message is one line that names the setting."""
-
-
-SHAPES_RESULTS = "shapes_results"
-"""The metadata key of every :class:`RunConfig` field: which results the field's value shapes."""
-ADAPTATION = "adaptation"
-"""Shapes every cell's results (its adaptation): recorded in every cell's config.json."""
-TRAINING = "training"
-"""Shapes a trained model: recorded in the config.json of every cell that trains or loads one."""
-
-
-def run_setting(default: Any, *, shapes: tuple[str, ...]) -> Any:
-    """A :class:`RunConfig` field with its ``default`` and what it ``shapes`` (``ADAPTATION``,
-    ``TRAINING``, both, or ``()``: nothing, like the threads of the simulation).
-
-    What a field shapes decides whether config.json records it, and so whether a change of it
-    makes a finished cell stale (``benchmark.store.check_config`` refuses a finished cell whose
-    config.json differs): a field must say, so that a new one is never left out silently.
-    """
-    unknown = set(shapes) - {ADAPTATION, TRAINING}
-    if unknown:
-        raise ValueError(f"unknown results a run setting shapes: {sorted(unknown)}")
-    return field(default=default, metadata={SHAPES_RESULTS: tuple(shapes)})
-
-
-def results_settings(run_class: type, uses_model: bool) -> list[str]:
-    """The run settings a cell's results depend on, by name in sorted order: those that shape
-    adaptation and, for a cell that trains or loads a model (``uses_model``), those that shape the
-    model; read from the fields' :data:`SHAPES_RESULTS` metadata (:func:`run_setting`)."""
-    wanted = {ADAPTATION, TRAINING} if uses_model else {ADAPTATION}
-    names = []
-    for item in dataclasses.fields(run_class):
-        if SHAPES_RESULTS not in item.metadata:
-            raise TypeError(f"run setting {item.name} does not say what it shapes (use run_setting)")
-        if wanted & set(item.metadata[SHAPES_RESULTS]):
-            names.append(item.name)
-    return sorted(names)
 
 
 @dataclass(frozen=True)
@@ -155,36 +122,6 @@ class Profile:
     name: str
     run: RunConfig
     method_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-
-
-def field_help(cls: type) -> dict[str, str]:
-    """The docstring of every field of dataclass ``cls``: the string literal written after it.
-
-    Read from the source with ``ast`` because Python keeps no attribute docstrings at run time.
-    Inherited fields are looked up in the base classes. Fields without one get an empty string.
-    """
-    docs: dict[str, str] = {}
-    for klass in reversed(cls.__mro__):
-        if not dataclasses.is_dataclass(klass):
-            continue
-        try:
-            source = textwrap.dedent(inspect.getsource(klass))
-        except (OSError, TypeError):
-            continue
-        node = ast.parse(source).body[0]
-        if not isinstance(node, ast.ClassDef):
-            continue
-        body = node.body
-        for stmt, after in zip(body, body[1:] + [None], strict=True):
-            if (
-                isinstance(stmt, ast.AnnAssign)
-                and isinstance(stmt.target, ast.Name)
-                and isinstance(after, ast.Expr)
-                and isinstance(after.value, ast.Constant)
-                and isinstance(after.value.value, str)
-            ):
-                docs[stmt.target.id] = " ".join(after.value.value.split())
-    return {f.name: docs.get(f.name, "") for f in dataclasses.fields(cls)}
 
 
 # ---------------------------------------------------------------------------------------------

@@ -274,15 +274,7 @@ def _run_groups(
     a = np.zeros((n, 3))
     observers = [reward_observer(policy) for policy, _, _ in groups]
     for t in range(T_max):
-        acted = []
-        for k, (policy, start, stop) in enumerate(groups):
-            if not eps.alive[start:stop].any():
-                continue
-            part = np.asarray(policy.act(obs[t, start:stop].copy(), t), dtype=float)
-            if part.shape != (stop - start, 3):
-                raise ValueError(f"policy.act returned shape {part.shape}, expected {(stop - start, 3)}")
-            a[start:stop] = part
-            acted.append(k)
+        acted = _act(groups, eps.alive, obs[t], t, a)
         out = eps.step(a)
         for k in acted:  # the policies that acted on this step read its rewards, if they want them
             if observers[k] is not None:
@@ -298,22 +290,38 @@ def _run_groups(
         peak[t, live] = out.peak_force[live]
         if eps.done:
             break
-    trajs = []
-    for i in range(n):
-        T = eps.length[i]
-        trajs.append(
-            Trajectory(
-                task_id=rows[i],
-                obs=obs[:T, i].copy(),
-                actions=act[:T, i].copy(),
-                rewards=rew[:T, i].copy(),
-                next_obs=obs[1 : T + 1, i].copy(),
-                success=suc[:T, i].copy(),
-                info={
-                    "peak_force": peak[:T, i].copy(),
-                    "true_rel_pos": rel[:T, i].copy(),
-                    "wrench": wrench[:T, i].copy(),
-                },
-            )
-        )
-    return trajs
+    return [_trajectory(rows[i], eps.length[i], i, obs, act, rew, suc, rel, wrench, peak) for i in range(n)]
+
+
+def _act(
+    groups: list[tuple[Policy, int, int]], alive: np.ndarray, obs_t: np.ndarray, t: int, a: np.ndarray
+) -> list[int]:
+    """Step ``t``'s actions into ``a``: each policy of ``groups`` with a live row acts on its rows'
+    states ``obs_t``; the indices of the policies that acted."""
+    acted = []
+    for k, (policy, start, stop) in enumerate(groups):
+        if not alive[start:stop].any():
+            continue
+        part = np.asarray(policy.act(obs_t[start:stop].copy(), t), dtype=float)
+        if part.shape != (stop - start, 3):
+            raise ValueError(f"policy.act returned shape {part.shape}, expected {(stop - start, 3)}")
+        a[start:stop] = part
+        acted.append(k)
+    return acted
+
+
+def _trajectory(task_id: int, T: int, i: int, obs, act, rew, suc, rel, wrench, peak) -> Trajectory:
+    """Row ``i``'s first ``T`` steps of the rollout's buffers as a trajectory of task ``task_id``."""
+    return Trajectory(
+        task_id=task_id,
+        obs=obs[:T, i].copy(),
+        actions=act[:T, i].copy(),
+        rewards=rew[:T, i].copy(),
+        next_obs=obs[1 : T + 1, i].copy(),
+        success=suc[:T, i].copy(),
+        info={
+            "peak_force": peak[:T, i].copy(),
+            "true_rel_pos": rel[:T, i].copy(),
+            "wrench": wrench[:T, i].copy(),
+        },
+    )

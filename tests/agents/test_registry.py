@@ -428,3 +428,17 @@ def test_no_class_or_table_declares_a_methods_flags_outside_the_catalogue() -> N
             if path == STYLES and keyed == builtins:
                 continue
             assert len(keyed) < 4, f"{path.name}: a table keyed by method names {sorted(keyed)}"
+
+
+def test_the_catalogue_picks_methods_by_their_rows():
+    """What the tools pick by role, flags and variant (``catalogue.matching`` / ``only``), and the
+    zero-trial baselines they measure: baselines that learn nothing."""
+    assert catalogue.matching(lambda r: r.role == "bracket" and r.recipe == r.name) == [
+        "mrpl-privileged",
+        "oracle",
+    ]
+    assert catalogue.only(lambda r: r.name == "maml") == "maml"
+    with pytest.raises(LookupError, match="2 built-in methods"):
+        catalogue.only(lambda r: r.role == "bracket" and r.recipe == r.name)
+    for name in catalogue.ZERO_TRIAL_BASELINES:
+        assert catalogue.row(name).role == "baseline" and not catalogue.row(name).trains
