@@ -22,9 +22,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from agents import catalogue
+from tasks import suites
 from tasks.runtime import DEFAULT_RUNTIME
 
-METHODS = ("mrpl-privileged", "mrpl")
+METHODS = tuple(
+    sorted(
+        catalogue.matching(lambda r: any(a.ablation_of == r.name for a in catalogue.BUILTINS)),
+        key=lambda name: not catalogue.row(name).privileged,
+    )
+)
+"""The methods with a TEN whose ablations are run: MRPL-Privileged first, then the paper's MRPL."""
 READINGS = ("mean", "sample")
 
 
@@ -34,20 +42,14 @@ def zero_trials(
     """The zero-trial outcomes of one cell's sessions with z read as ``reading``."""
     from agents import registry
     from benchmark.runner import sessions
-    from benchmark.runner.seeds import CellSeeds
-    from benchmark.store import CellId, cell_dir, load_trained_state, read_config
-    from tasks import suites
+    from tools.run_cells import rerun
 
-    config = read_config(cell_dir(profile_dir, CellId(suite_name, method, seed)))
+    cell = rerun(profile_dir, suite_name, method, seed, "latent_readings")
+    config, suite, state, seeds = cell.config, cell.suite, cell.state, cell.seeds
     privileged = registry.info(method).privileged
     method_config = dict(config["method_config"])
     if privileged:
         method_config["latent_at_adaptation"] = reading
-    iterations = int(config["run"]["iterations"])
-    suite = suites.load(suite_name, "test", int(config["run"]["task_seed"]))
-    owner = CellId(suite_name, registry.recipe_of(method), seed)
-    state = load_trained_state(profile_dir, owner, iterations, "latent_readings")
-    seeds = CellSeeds.of(seed, suite_name, method, config.get("recipe"))
     wins = []
     for session in range(sessions_n):
         agent = sessions.adaptation_agent(
@@ -73,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         type=Path,
         help="a results profile folder, e.g. results/default, or a folder holding one (as figures reads)",
     )
-    parser.add_argument("--suite", default="sim")
+    parser.add_argument("--suite", default=suites.the(suites.PAPER_TEXT))
     parser.add_argument("--methods", nargs="+", default=list(METHODS), help="methods with a TEN")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--sessions", type=int, default=5)
