@@ -18,7 +18,6 @@ MODULE_LINES = 400
 FUNCTION_LINES = 60
 
 LONG_MODULES = {
-    "agents/mrpl.py": 534,
     "benchmark/analysis/table.py": 532,
     "tasks/suites.py": 502,
 }
