@@ -18,15 +18,10 @@ MODULE_LINES = 400
 FUNCTION_LINES = 60
 
 LONG_MODULES = {
-    "benchmark/analysis/table.py": 532,
     "tasks/suites.py": 502,
 }
 """The modules still over ``MODULE_LINES``, with their line counts."""
-LONG_FUNCTIONS = {
-    "benchmark/analysis/table.py::_note": 69,
-    "benchmark/analysis/__init__.py::_write_index": 68,
-    "benchmark/analysis/table.py::write": 70,
-}
+LONG_FUNCTIONS: dict[str, int] = {}
 """The functions still over ``FUNCTION_LINES``, with their line counts."""
 
 
