@@ -68,15 +68,14 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import zlib
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from tasks import pegs
 from tasks.controllers import ExpertPolicy
-from tasks.env import MM, PegInHoleEnv, TaskSpec, draw_episode
+from tasks.env import PegInHoleEnv, TaskSpec, draw_episode
 from tasks.episode import (
     ESTIMATED,
     FIXED_HORIZON,
@@ -86,19 +85,40 @@ from tasks.episode import (
     check_episode_end,
     check_reward_reading,
 )
+from tasks.oracle import TaskOracle
 from tasks.rollout import RolloutSampler, run_episodes
 from tasks.runtime import DEFAULT_RUNTIME
+from tasks.suite_tasks import (
+    AUTHORS_NOISE as AUTHORS_NOISE,
+)
+from tasks.suite_tasks import (
+    GRASP_LOOSE,
+    GRASP_WITHIN_CLEARANCE,
+    LOOSE_GRASP,
+    grasp_within_clearance,
+    pegs14_tasks,
+    sim_tasks,
+)
+from tasks.suite_tasks import (
+    HOLE_ERROR as HOLE_ERROR,
+)
+from tasks.suite_tasks import (
+    SIM_TEST as SIM_TEST,
+)
+from tasks.suite_tasks import (
+    SIM_TRAIN as SIM_TRAIN,
+)
+from tasks.suite_tasks import (
+    STATE_NOISE as STATE_NOISE,
+)
+from tasks.suite_tasks import (
+    half_width as half_width,
+)
+from tasks.suite_tasks import seed_tag as _tag
 from tasks.trajectory import Trajectory
 
-SIM_TRAIN, SIM_TEST = 40, 20
-HOLE_ERROR = 2.0 * MM
-STATE_NOISE = 1.0 * MM
 NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]*")
 """What a suite name may be: it names a folder of the results store."""
-
-
-def _tag(text: str) -> int:
-    return zlib.crc32(text.encode())
 
 
 class Suite:
@@ -175,60 +195,6 @@ class Suite:
         return RolloutSampler(self.tasks, self.task_ids, rng, batched=batched, threads=threads)
 
 
-class TaskOracle:
-    """What the simulator knows about tasks and a real method would not: handed only to methods that
-    declare themselves privileged (see ``agents.registry``), never part of an observation.
-
-    ``goal_offset(task_id)``: the task's fixed goal offset in the state frame (m, 2-D): the true
-    fully inserted position is at ``-goal_offset`` (plus any per-reset noise) in the state. It is
-    the hole-position error minus the task's fixed state noise. ``reset_uncertainty(task_id)``:
-    the half-width (m) of the per-reset state noise, which a demonstration of the task cannot
-    reveal because each reset draws it anew (0 where the noise is fixed per task).
-    """
-
-    def __init__(self, tasks: dict[int, TaskSpec]) -> None:
-        self._tasks = dict(tasks)
-
-    def merged(self, *others: TaskOracle) -> TaskOracle:
-        """One oracle over this one's tasks and those of ``others`` (e.g. the train and test splits)."""
-        tasks = dict(self._tasks)
-        for other in others:
-            tasks.update(other._tasks)
-        return TaskOracle(tasks)
-
-    @property
-    def task_ids(self) -> list[int]:
-        return sorted(self._tasks)
-
-    def _spec(self, task_id: int) -> TaskSpec:
-        try:
-            return self._tasks[int(task_id)]
-        except KeyError:
-            raise KeyError(f"the task oracle knows no task {task_id!r} (it knows {self.task_ids})") from None
-
-    def goal_offset(self, task_id: int) -> np.ndarray:
-        spec = self._spec(task_id)
-        return np.asarray(spec.hole_error, dtype=float) - np.asarray(spec.fixed_noise[:2], dtype=float)
-
-    def reset_uncertainty(self, task_id: int) -> float:
-        return float(self._spec(task_id).state_noise)
-
-    def expert_rollouts(
-        self, sampler: RolloutSampler, task_ids: Sequence[int], episodes: int = 1
-    ) -> list[Trajectory]:
-        """``sampler.rollouts(task_ids, expert, episodes)`` for the expert (pi_H aimed at each
-        episode's true goal): the same resets from the sampler's generator, the same env steps
-        counted; the goals come from this oracle's task specs and the drawn resets."""
-        if not isinstance(sampler, RolloutSampler):
-            raise TypeError(
-                f"expert_rollouts needs a tasks.rollout.RolloutSampler, got {type(sampler).__name__}"
-            )
-        known = {int(t): self._spec(t) for t in task_ids}  # an unknown task fails before any draw
-        rows, specs_, inits = sampler._draw(task_ids, episodes)
-        goals = EpisodeFrame([known[t] for t in rows], inits).true_goal_state()
-        return sampler._run(rows, specs_, inits, ExpertPolicy(goals))
-
-
 PAPER_TEXT = "paper-text"
 """Tag of the paper's simulated suite as its text reads it: Fig. 3 and Fig. 4, the claims about simulation."""
 PAPER_PEGS = "paper-pegs"
@@ -286,48 +252,9 @@ class SuiteInfo:
         return self.trained_on == self.name
 
 
-def _sim_draws(seed: int) -> Iterable[tuple[int, str, float, np.ndarray]]:
-    """The 60 tasks of the simulated suite (shape, size, hole error), shared by both noise readings."""
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("sim"), _tag("tasks")]))
-    for tid in range(SIM_TRAIN + SIM_TEST):
-        shape = "circle" if rng.uniform() < 0.5 else "square"
-        size = rng.uniform(15 * MM, 16 * MM)
-        err = rng.uniform(-HOLE_ERROR, HOLE_ERROR, size=2)
-        yield tid, shape, size, err
-
-
-AUTHORS_NOISE = (-1.0 * MM, -1.0 * MM, -1.0 * MM)
-"""The authors' state noise: ``np.random.uniform(-r, -r)`` with r = 1 mm, i.e. -1 mm on each axis."""
-
-
 def _sim_split(name: str, split: str, seed: int, noise: str) -> Suite:
-    """The ``sim`` tasks of ``split`` under a noise reading: ``reset`` (drawn at every reset),
-    ``task`` (drawn once per task) or ``authors`` (the authors' constant offset)."""
-    if split not in ("train", "test"):
-        raise KeyError(f"suite {name!r} has splits 'train' and 'test', not {split!r}")
-    noise_rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("sim"), _tag("task-noise")]))
-    tasks = {}
-    for tid, shape, size, err in _sim_draws(seed):
-        fixed = noise_rng.uniform(-STATE_NOISE, STATE_NOISE, size=2)
-        in_split = tid < SIM_TRAIN if split == "train" else tid >= SIM_TRAIN
-        if not in_split:
-            continue
-        peg, label = pegs.sim_peg(shape, size), f"sim-{shape}"
-        if noise == "authors":
-            tasks[tid] = TaskSpec(
-                peg, label, hole_error=(err[0], err[1]), state_noise=0.0, fixed_noise=AUTHORS_NOISE
-            )
-        elif noise == "task":
-            tasks[tid] = TaskSpec(
-                peg,
-                label,
-                hole_error=(err[0], err[1]),
-                state_noise=0.0,
-                fixed_noise=(float(fixed[0]), float(fixed[1])),
-            )
-        else:
-            tasks[tid] = TaskSpec(peg, label, hole_error=(err[0], err[1]), state_noise=STATE_NOISE)
-    return Suite(name, split, seed, tasks)
+    """The ``sim`` tasks of ``split`` under a noise reading (``tasks.suite_tasks.sim_tasks``)."""
+    return Suite(name, split, seed, sim_tasks(name, split, seed, noise))
 
 
 def _sim(split: str, seed: int) -> Suite:
@@ -342,49 +269,10 @@ def _sim_authors(split: str, seed: int) -> Suite:
     return _sim_split("sim-authors", split, seed, noise="authors")
 
 
-LOOSE_GRASP = (1.0 * MM, float(np.deg2rad(1.0)))
-"""``pegs14-loosegrasp``'s grasp error for every peg: +-1 mm per horizontal axis, +-1 deg of yaw."""
-GRASP_WITHIN_CLEARANCE = "within the clearance: +-c/2 per axis, yaw +-c/(2w)"
-GRASP_LOOSE = "+-1 mm per axis, yaw +-1 deg"
-"""What each pegs suite's cells record as their ``grasp`` in config.json. A ``pegs14`` cell with no
-record was made before the grasp followed the clearance, with +-1 mm / +-1 deg (the analysis reads
-it as ``pegs14-loosegrasp``: ``benchmark.analysis.frames``)."""
-
-
-def half_width(peg: pegs.PegSpec) -> float:
-    """The larger half-extent of the peg's cross-section (m): 8 mm for a 16 mm square, 6 mm for USB."""
-    return float(max(np.max(np.abs(p)) for p in peg.pieces))
-
-
-def grasp_within_clearance(peg: pegs.PegSpec) -> tuple[float, float]:
-    """The grasp error bounds (position per axis in m, yaw in rad) of a peg picked from a board of its
-    own clearance c: position c/2 (the per-side gap) and yaw c/(2w) (the yaw at which a corner at the
-    half-width w takes up that gap); see the module docstring."""
-    gap = peg.clearance / 2
-    return gap, gap / half_width(peg)
-
-
 def _pegs14_tasks(
     name: str, split: str, seed: int, grasp: Callable[[pegs.PegSpec], tuple[float, float]]
 ) -> Suite:
-    if split != "test":
-        raise KeyError(f"suite {name!r} has only split 'test', not {split!r}")
-    # Both grasp readings draw the same hole errors: the tasks differ only in the grasp.
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), _tag("pegs14"), _tag("tasks")]))
-    tasks = {}
-    for tid, label in enumerate(pegs.PEGS14_LABELS):
-        err = rng.uniform(-HOLE_ERROR, HOLE_ERROR, size=2)
-        peg = pegs.peg(label)
-        position, yaw = grasp(peg)
-        tasks[tid] = TaskSpec(
-            peg,
-            label,
-            hole_error=(err[0], err[1]),
-            state_noise=0.0,
-            grasp_error=position,
-            grasp_yaw=yaw,
-        )
-    return Suite(name, split, seed, tasks)
+    return Suite(name, split, seed, pegs14_tasks(name, split, seed, grasp))
 
 
 def _pegs14(split: str, seed: int) -> Suite:

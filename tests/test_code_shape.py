@@ -17,9 +17,7 @@ MEASURED = ("agents", "tasks", "benchmark", "tools")
 MODULE_LINES = 400
 FUNCTION_LINES = 60
 
-LONG_MODULES = {
-    "tasks/suites.py": 502,
-}
+LONG_MODULES: dict[str, int] = {}
 """The modules still over ``MODULE_LINES``, with their line counts."""
 LONG_FUNCTIONS: dict[str, int] = {}
 """The functions still over ``FUNCTION_LINES``, with their line counts."""
