@@ -231,11 +231,11 @@ class SpiralResidualConfig(DemoGoalConfig):
     peg then presses with at most ~4 N, under the executor's 10 N force guard, so a hastened
     descent that meets the board stops on it (the spiral's blocked test finds the surface) instead
     of being lifted 3 mm; over the hole it descends this far a step instead of the spiral's 0.25 mm.
-    Chosen on the ``sim`` train tasks only, with the descent at this bound as a scripted stand-in
-    for the residual (400 episodes each; success / mean insertion step): 0.4 mm 0.988 / 19.6,
-    0.5 mm 0.972 / 18.0, 0.6 mm 0.965 / 17.8, 0.8 mm 0.978 / 17.2, the spiral 0.99 / 28.8 at 200
-    episodes; ``tools.tune_spiral``'s rule (the best success, then the fewest steps within one
-    standard error of it) keeps 0.4 mm."""
+    Chosen on the ``sim`` train tasks only by ``tools/tune_spiral_descent.py``, with a descent held
+    at the bound standing in for the residual (400 episodes each; success / mean insertion step in
+    ``results/spiral_residual_tuning/sim-train.csv``): 0.4 mm 0.988 / 19.6, 0.5 mm 0.973 / 18.0,
+    0.6 mm 0.965 / 17.8, 0.8 mm 0.978 / 17.2, the spiral alone 0.975 / 28.1; ``tools.tune_spiral``'s
+    rule (the best success, then the fewest steps within one standard error of it) keeps 0.4 mm."""
     approach_lateral: bool = False
     """Whether the residual may also move the peg sideways while approaching (False: only its
     descent). The demonstration's goal is all a state can say about where the hole is before

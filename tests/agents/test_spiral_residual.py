@@ -142,3 +142,16 @@ def test_the_trials_variant_aims_at_the_mean_end_of_its_successes(sim):
     still = plain.adapter(task, demo)
     still.observe(trial)
     assert torch.equal(still.latent(), first) and still._plan == SearchPlan()
+
+
+def test_the_shipped_bound_is_the_one_its_sweep_chose():
+    """``approach_press_max`` is the row ``tools/tune_spiral_descent.py`` marked chosen."""
+    import csv
+    from pathlib import Path
+
+    from agents.mrpl_config import SpiralResidualConfig
+
+    sweep = Path(__file__).resolve().parents[2] / "results" / "spiral_residual_tuning" / "sim-train.csv"
+    chosen = [row for row in csv.DictReader(sweep.open()) if row["chosen"] == "1"]
+    assert len(chosen) == 1
+    assert float(chosen[0]["press_max_mm"]) * 1e-3 == pytest.approx(SpiralResidualConfig.approach_press_max)
