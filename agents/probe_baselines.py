@@ -235,9 +235,11 @@ class SpiralPolicy:
         n = len(goals)
         plan = plan or SearchPlan()
         self._goal = goals.copy()
-        self._arc = np.full(n, plan.arc)
+        self._arc = np.zeros(n)
         """Arc length of the spiral searched so far (m)."""
         self._turn = plan.rotation
+        self._pitch = self.config.pitch * plan.scale
+        self._arc_step = self.config.arc_step * plan.scale
         self._last_z = np.full(n, np.nan)
         self._guarded = np.zeros(n, dtype=bool)  # the last step was a guarded descent
         self._near = np.zeros(n, dtype=bool)  # the last step approached from below the hover height
@@ -273,8 +275,8 @@ class SpiralPolicy:
         self._near = approach & ~above
         # search: the next point of the spiral around the goal, pressed into the board
         if search.any():
-            arc = self._arc[search] + cfg.arc_step
-            target = spiral_point(arc, cfg.pitch)
+            arc = self._arc[search] + self._arc_step
+            target = spiral_point(arc, self._pitch)
             if self._turn:
                 c, s_ = np.cos(self._turn), np.sin(self._turn)
                 target = target @ np.array([[c, s_], [-s_, c]])
@@ -301,43 +303,42 @@ class SpiralPolicy:
 
 
 GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
-"""The turn (rad) between successive passes of a search resumed across trials: the spiral's turns
+"""The turn (rad) between successive passes of a search repeated across trials: the spiral's turns
 (and points) of each new pass fall between all earlier ones, as the golden angle spaces seeds."""
+FINE_SEARCH = 0.5
+"""The scale of the spiral (its pitch and arc step, as a fraction of ``SpiralConfig``'s) once a trial
+of the session has failed. A failed trial's states show the spiral sliding over its region without
+dropping in: on a tight clearance the peg crosses the hole faster than it falls into it (HE-Spiral's
+steps were tuned where the clearance is 1-2 mm). Halving was fixed beforehand, not swept; what it
+measured against resuming the coarse search is in ``tools/tune_spiral_trials.py``."""
 
 
 @dataclass(frozen=True)
 class SearchPlan:
-    """Where a trial's spiral search begins: ``arc`` metres along the spiral, the whole spiral
-    turned by ``rotation`` radians about its centre."""
+    """How a trial's spiral search is laid out: the whole spiral turned by ``rotation`` radians about
+    its centre, its pitch and arc step ``scale`` times ``SpiralConfig``'s."""
 
-    arc: float = 0.0
     rotation: float = 0.0
+    scale: float = 1.0
 
-    def after(self, config: SpiralConfig, goal: np.ndarray, trial: Trajectory) -> SearchPlan:
-        """The plan of the next trial after ``trial`` (searched with this plan around ``goal``): after
-        a success the search starts afresh; after a failure it resumes where the trial's own states
-        say it stopped (``arc_reached``), on a spiral turned by the golden angle, so that the next
-        trial covers what the ones before it left unsearched. The frame moves between resets by
-        the state noise, so "unsearched" holds up to that noise."""
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.rotation) and np.isfinite(self.scale) and 0 < self.scale <= 1):
+            raise ValueError(f"SearchPlan needs a finite rotation and a scale in (0, 1], got {self}")
+
+    def after(self, trial: Trajectory) -> SearchPlan:
+        """The plan of the next trial after ``trial`` (searched with this plan): after a success the
+        same search again; after a failure the search starts again from its centre on a spiral
+        ``FINE_SEARCH`` as coarse (the finer pass covers the gaps the coarser one stepped over),
+        turned by the golden angle so that no pass retraces an earlier one (the frame moves between
+        resets by the state noise, so this holds up to that noise)."""
         if trial.succeeded:
-            return SearchPlan()
-        return SearchPlan(arc_reached(config, goal, trial, self), self.rotation + GOLDEN_ANGLE)
-
-
-def arc_reached(config: SpiralConfig, goal: np.ndarray, trial: Trajectory, plan: SearchPlan) -> float:
-    """How far along the spiral (m) a search around ``goal`` (3,) laid out by ``plan`` had come by the
-    end of ``trial``: the spiral replayed on the trial's own states (the policy is a function of the
-    states it saw, so the replay retraces it exactly)."""
-    policy = SpiralPolicy(config, {})
-    policy.start(np.asarray(goal, float).reshape(1, 3), plan)
-    for step, obs in enumerate(trial.obs):
-        policy.act(obs[None], step)
-    return float(policy._arc[0])
+            return self
+        return SearchPlan(self.rotation + GOLDEN_ANGLE, min(self.scale, FINE_SEARCH))
 
 
 class SpiralTrialsAdapter(Adapter):
     """HE-Spiral continued across trials: each trial's search laid out by ``SearchPlan.after`` the
-    one before it."""
+    one before it (finer and turned once a trial has failed)."""
 
     def __init__(self, config: SpiralConfig, task_id: int, goal: np.ndarray) -> None:
         self._config = config
@@ -351,7 +352,7 @@ class SpiralTrialsAdapter(Adapter):
     def observe(self, trial: Trajectory) -> None:
         if trial.task_id != self._task_id:
             raise ValueError(f"adapter of task {self._task_id} got a trial of task {trial.task_id}")
-        self._plan = self._plan.after(self._config, self._goal, trial)
+        self._plan = self._plan.after(trial)
 
 
 class ProbeAgent(_NonLearningAgent):

@@ -19,9 +19,10 @@ spiral of each rollout is centred on the goal that z names (``base_policy``), so
 the residual against the base that was really added (``TCRPPolicy.row_bases``). At adaptation z is
 the test demonstration's end state and actions are the policy's mean (``deterministic_adaptation``).
 ``mrpl-spiral-trials`` also reads its own trials (Algorithm 2's context, as trajectories): after a
-failed trial the spiral resumes where that trial's states say it stopped
-(``agents.probe_baselines.arc_reached``); after a successful one the aim moves to the mean of the
-end states of the demonstration and of the successful trials, and the search starts again there.
+failed trial the spiral searches again, finer and turned (``agents.probe_baselines.SearchPlan``:
+the pass that failed slid over the hole faster than the peg drops into a tight one); after a
+successful one the aim moves to the mean of the end states of the demonstration and of the
+successful trials, and the same search starts again there.
 
 Nothing privileged: no oracle is accepted (``agents.demogoal``), the spiral reads only the states
 and the board's drawing (``tasks.scene.HOLE_DEPTH``), and every z comes from a demonstration or
@@ -125,16 +126,14 @@ class SpiralBase(SpiralPolicy):
 
 
 class SpiralResidualAdapter(PrivilegedAdapter):
-    """One adaptation session: z the demonstration's end state; with ``trials``, the search resumed
+    """One adaptation session: z the demonstration's end state; with ``trials``, the search made finer
     after a failure and the aim refined by each success (see the module docstring)."""
 
     def __init__(self, agent: SpiralResidualAgent, task_id: int, demonstration: Trajectory | None) -> None:
         super().__init__(agent, task_id, demonstration)
         self._plan = SearchPlan()
-        self._last_z: torch.Tensor | None = None
 
     def policy_for(self, z: torch.Tensor) -> Policy:
-        self._last_z = z.clone()
         plan = self._plan
         return self._tcrp(z, base=lambda rows: self._agent.base_policy(rows, plan))
 
@@ -153,8 +152,7 @@ class SpiralResidualAdapter(PrivilegedAdapter):
         super().observe(trial)
         if not self._agent.variant.trials:
             return
-        if self._last_z is not None:
-            self._plan = self._plan.after(SPIRAL, spiral_goals(self._last_z[None])[0], trial)
+        self._plan = self._plan.after(trial)
         if trial.succeeded:
             self._ends.append(end_estimate(trial))
             self._told = torch.stack(self._ends).mean(0)

@@ -63,7 +63,7 @@ class DemoGoalVariant(PrivilegedVariant):
 class SpiralResidualVariant(PrivilegedVariant):
     """A method of the ``mrpl-spiral`` recipe (``agents.spiral_residual``): z is always the
     demonstration's end (``demo-estimate``); ``trials`` says whether later trials read the earlier
-    ones (a failed trial's search is resumed, successful trials' end states refine the aim)."""
+    ones (a failed trial's search is made finer, successful trials' end states refine the aim)."""
 
     adaptation: Adaptation = "demo-estimate"
     trials: bool = False

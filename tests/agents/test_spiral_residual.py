@@ -2,8 +2,8 @@
 
 What can fail here: the residual acts only while the spiral approaches the board and the replay
 stores, on the other rows, the residual that was drawn; the stored base is the one the rollout
-added; the search of the next trial resumes where the failed trial's states say it stopped, on a
-turned spiral; the trials variant aims at the successful trials' mean end state; and the method is
+added; after a failed trial the next search is finer and turned, after a success it is the same
+search again; the trials variant aims at the successful trials' mean end state; and the method is
 not privileged (the gate tests of MRPL-DemoGoal run on it too, in test_demogoal.py).
 """
 
@@ -17,7 +17,7 @@ from test_demogoal import TINY, _sampler
 import agents
 from agents.mrpl import TCRPPolicy, transition_rows
 from agents.privileged import LATENT_UNIT, end_estimate
-from agents.probe_baselines import GOLDEN_ANGLE, SearchPlan, SpiralConfig, SpiralPolicy, arc_reached
+from agents.probe_baselines import FINE_SEARCH, GOLDEN_ANGLE, SearchPlan, SpiralConfig, SpiralPolicy
 from agents.replay import COLUMNS
 from agents.spiral_residual import SpiralBase, spiral_goals
 from tasks import controllers, suites
@@ -79,30 +79,36 @@ def test_the_residual_acts_only_while_the_spiral_approaches(sim):
     np.testing.assert_allclose(rows[:, COLUMNS["action"]], trajectories[0].actions - bases[0])
 
 
-def test_a_search_resumes_where_the_failed_trial_stopped_on_a_turned_spiral(sim):
+def test_a_failed_trial_makes_the_next_search_finer_and_turned(sim):
     test = sim[1]
     task = test.task_ids[0]
     goal = controllers.demonstration_goal(test.demonstration(task))
-    policy = SpiralPolicy(SpiralConfig(), {task: goal})
-    trial = test.sampler(0, threads=1).rollouts([task], policy, 1)[0]
-    # the replay on the trial's states retraces the policy's own search
-    assert arc_reached(SpiralConfig(), goal, trial, SearchPlan()) == float(policy._arc[0])
+    trial = test.sampler(0, threads=1).rollouts([task], SpiralPolicy(SpiralConfig(), {task: goal}), 1)[0]
     failed = type(trial)(
         trial.task_id, trial.obs, trial.actions, trial.rewards, trial.next_obs, np.zeros_like(trial.success)
     )
-    plan = SearchPlan().after(SpiralConfig(), goal, failed)
-    assert plan == SearchPlan(float(policy._arc[0]), GOLDEN_ANGLE)
-    assert SearchPlan(0.01, 1.0).after(SpiralConfig(), goal, trial if trial.succeeded else failed) in (
-        SearchPlan(),
-        SearchPlan(arc_reached(SpiralConfig(), goal, failed, SearchPlan(0.01, 1.0)), 1.0 + GOLDEN_ANGLE),
+    succeeded = type(trial)(
+        trial.task_id, trial.obs, trial.actions, trial.rewards, trial.next_obs, np.ones_like(trial.success)
     )
+    assert SearchPlan().after(failed) == SearchPlan(GOLDEN_ANGLE, FINE_SEARCH)
+    assert SearchPlan(GOLDEN_ANGLE, FINE_SEARCH).after(failed) == SearchPlan(2 * GOLDEN_ANGLE, FINE_SEARCH)
+    assert SearchPlan(1.0, FINE_SEARCH).after(succeeded) == SearchPlan(1.0, FINE_SEARCH)
+    for bad in (dict(scale=0.0), dict(scale=1.5), dict(rotation=float("nan"))):
+        with pytest.raises(ValueError, match="SearchPlan"):
+            SearchPlan(**bad)
+    # the finer spiral lays out points FINE_SEARCH as far apart along a pitch FINE_SEARCH as wide
+    coarse, fine = SpiralPolicy(SpiralConfig(), {}), SpiralPolicy(SpiralConfig(), {})
+    coarse.start(goal[None], SearchPlan())
+    fine.start(goal[None], SearchPlan(0.0, FINE_SEARCH))
+    assert fine._pitch == pytest.approx(FINE_SEARCH * coarse._pitch)
+    assert fine._arc_step == pytest.approx(FINE_SEARCH * coarse._arc_step)
 
 
-def test_the_trials_baseline_starts_as_the_spiral_and_turns_after_a_failure(sim):
+def test_the_trials_baseline_starts_as_the_spiral_and_searches_finer_after_a_failure(sim):
     test = sim[1]
     spiral, trials = agents.make("he-spiral"), agents.make("he-spiral-trials")
-    searched = 0
-    for task in test.task_ids[:6]:
+    elsewhere = 0
+    for task in test.task_ids:
         demo = test.demonstration(task)
         a = test.sampler(4, threads=1).rollouts([task], spiral.adapter(task, demo).policy(), 1)[0]
         adapter = trials.adapter(task, demo)
@@ -110,13 +116,13 @@ def test_the_trials_baseline_starts_as_the_spiral_and_turns_after_a_failure(sim)
         np.testing.assert_array_equal(a.actions, b.actions)  # trial 0 is HE-Spiral's
         failed = type(b)(b.task_id, b.obs, b.actions, b.rewards, b.next_obs, np.zeros_like(b.success))
         adapter.observe(failed)
-        goal = controllers.demonstration_goal(demo)
-        assert adapter._plan == SearchPlan(arc_reached(SpiralConfig(), goal, b, SearchPlan()), GOLDEN_ANGLE)
-        if adapter._plan.arc > 0:  # it searched: the same reset is now searched elsewhere
-            searched += 1
-            c = test.sampler(4, threads=1).rollouts([task], adapter.policy(), 1)[0]
-            assert not np.array_equal(c.actions, a.actions)
-    assert searched > 0
+        assert adapter._plan == SearchPlan(GOLDEN_ANGLE, FINE_SEARCH)
+        c = test.sampler(4, threads=1).rollouts([task], adapter.policy(), 1)[0]
+        n = min(len(a), len(c))
+        elsewhere += not np.array_equal(a.actions[:n], c.actions[:n])  # the same reset, searched finer
+        if elsewhere:
+            break
+    assert elsewhere > 0
 
 
 def test_the_trials_variant_aims_at_the_mean_end_of_its_successes(sim):
