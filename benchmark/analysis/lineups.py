@@ -22,7 +22,7 @@ TABLE_I_WHERE_RUN: tuple[str, ...] = (
 )
 """Table I's further rows where their cells exist: our non-privileged extensions (z the
 demonstration's end state; the residual over the spiral search, alone and reading its trials) and
-the practitioner's spiral search around the demonstration's goal, alone and resumed across trials."""
+the practitioner's spiral search around the demonstration's goal, alone and continued across trials."""
 SEARCH_BASELINE = "random-search"
 """The search that learns nothing, against which every learned method's zero-trial is set (gains)."""
 FINDINGS: tuple[str, ...] = ("mrpl", "mrpl-demogoal", "mrpl-demogoal-ten", "mrpl-spiral")
