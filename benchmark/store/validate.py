@@ -11,7 +11,9 @@ with a separator in it).
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -33,11 +35,23 @@ def read_rows(
     """
     path = Path(path)
     columns = tuple(CSV_COLUMNS[path.name] if columns is None else columns)
-    name = path.name
+    text = _read_text(path)
+    body = _plain_body(text, columns, nan_is_missing)
+    if body is not None:
+        return [line.split(",") for line in body.split("\n")[:-1]]
+    return _checked_rows(path.name, text, columns, nan_is_missing)
+
+
+def _read_text(path: Path) -> str:
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
-        raise CsvProblem(f"{name} unreadable: {err}") from None
+        raise CsvProblem(f"{path.name} unreadable: {err}") from None
+
+
+def _checked_rows(name: str, text: str, columns: tuple[str, ...], nan_is_missing: bool) -> list[list[str]]:
+    """The rows of ``text``, checked field by field: the reference reading, which names the first
+    problem (the fast path, ``_plain_body``, only ever says yes, and falls back to this)."""
     if not text.endswith("\n"):
         raise CsvProblem(f"{name} is truncated (empty or no final newline)")
     lines = text.splitlines()
@@ -73,8 +87,56 @@ def read_rows(
 
 def check_csv(path: Path, columns: Sequence[str] | None = None) -> str | None:
     """Why the CSV at ``path`` is unusable (see :func:`read_rows`), or None if it is fine."""
+    path = Path(path)
+    columns = tuple(CSV_COLUMNS[path.name] if columns is None else columns)
     try:
-        read_rows(path, columns)
+        text = _read_text(path)
+        if _plain_body(text, columns, False) is None:
+            _checked_rows(path.name, text, columns, False)
     except CsvProblem as problem:
         return str(problem)
     return None
+
+
+_NUMBER = r"-?+(?:[0-9]++(?:\.[0-9]*+)?+|\.[0-9]++)(?:[eE][+-]?+[0-9]++)?+|-?+inf"
+"""Numbers as the store writes them (``repr`` of a float, an integer, ``inf``): a subset of what
+``float`` reads, so every field it matches passes the field-by-field check too (the quantifiers are
+possessive: a pattern that never backtracks matches the same files, faster, or refuses one more)."""
+_NAME = "[^,\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]++"
+"""A non-empty text field holding no comma and none of the characters ``str.splitlines`` breaks at
+(so that the lines the fast path splits at newlines are the lines the check reads)."""
+
+
+def _plain_body(text: str, columns: tuple[str, ...], nan_is_missing: bool) -> str | None:
+    """The rows' text of a CSV whose every row matches ``_line_pattern`` (one regular-expression
+    match over the whole file), or None, and the caller then checks it field by field.
+
+    Checking each field in Python took most of a figures run's reading of the logs (once for the
+    store's check of every finished cell, again for the analysis); the pattern accepts only files
+    that check passes, so a file either passes here or gets the check's own verdict and message.
+    """
+    header = ",".join(columns) + "\n"
+    if not text.startswith(header):
+        return None
+    body = text[len(header) :]
+    return body if _line_pattern(columns, nan_is_missing).fullmatch(body) else None
+
+
+@functools.cache
+def _line_pattern(columns: tuple[str, ...], nan_is_missing: bool) -> re.Pattern[str]:
+    """Any number of rows (each ending with a newline) of ``columns``: a name in each text column, a
+    number in each other one (``nan`` too unless ``nan_is_missing``), empty where ``MAY_BE_EMPTY``
+    allows it always, or, for one metric only, where the metric is the column just before."""
+    number = _NUMBER if nan_is_missing else f"{_NUMBER}|nan"
+    empty_ok = MAY_BE_EMPTY.get(columns, {})
+    fields = []
+    for at, column in enumerate(columns):
+        field = _NAME if column in TEXT_COLUMNS else f"(?:{number})"
+        if column in empty_ok and column not in TEXT_COLUMNS:
+            metric = empty_ok[column]
+            if metric is None:
+                field = f"(?:{number})?"
+            elif at >= 2 and columns[at - 1] == "metric":
+                field = f"(?:{number}|(?<=,{re.escape(metric)},))"
+        fields.append(field)
+    return re.compile("(?:" + ",".join(fields) + "\n)*+")
