@@ -266,16 +266,24 @@ def read_csv_checked(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     The store's validator (``benchmark.store.validate``) checks it, NaN counting as missing here
     since it would silently bias every aggregate; then each numeric column is converted, its
     allowed empty fields (``insertion_step`` of a failed trial, the ``task`` of a loss row) as NaN.
+    The frame is built column by column, each numeric one converted from a plain array of its
+    fields: the same values and types as converting the columns of a frame of text, without
+    pandas' element-by-element walk over a text column (most of a first run's reading).
     """
     try:
         rows = read_rows(path, columns, nan_is_missing=True)
     except CsvProblem as problem:
         raise ValueError(f"corrupt results file {path}: {problem}") from None
-    frame = pd.DataFrame(rows, columns=list(columns), dtype=str)
-    for column in columns:
-        if column not in TEXT_COLUMNS:
-            frame[column] = pd.to_numeric(frame[column].where(frame[column] != ""), errors="coerce")
-    return frame
+    fields = list(zip(*rows, strict=True)) if rows else [()] * len(columns)
+    data = {}
+    for column, values in zip(columns, fields, strict=True):
+        if column in TEXT_COLUMNS:
+            data[column] = pd.Series(list(values), dtype=str)
+        else:
+            array = np.array(values, dtype=object)
+            array[array == ""] = np.nan
+            data[column] = pd.to_numeric(array, errors="coerce")
+    return pd.DataFrame(data, columns=list(columns))
 
 
 def _read_cell(cell: Cell) -> tuple[pd.DataFrame | None, pd.DataFrame]:
