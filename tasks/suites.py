@@ -35,14 +35,22 @@ offset per task.) Which reading a result used changes what one demonstration can
 constant -1 mm on x, y and z for every task and every reset -- and their reward, the exact
 distance to the true hole (``true-distance``), which leaks the goal.
 
+``sim-fixedhorizon``: ``sim`` (the same 60 tasks, the same estimated reward, the state noise drawn at
+every reset) under the authors' episode end, ``fixed-horizon``, and nothing else of theirs: the
+termination study (profile ``termination``) reads what the episode end alone changes for the
+learners, since a terminal state at success changes what SAC's soft value prefers. Its episodes
+differ from ``sim``'s, so it trains its own models; its resets are drawn from its own name, as every
+suite's.
+
 Reward readings (``tasks.episode.REWARD_READINGS``): each suite declares one in its
 :class:`SuiteInfo`, and :func:`load` sets it on every task it builds (the one source). Every suite
 but ``sim-authors`` uses ``estimated``, the paper's text: r = -||s||, the norm of the state.
 
 Episode-end readings (``tasks.episode.EPISODE_ENDS``) are declared beside them, the same way: every
-suite but ``sim-authors`` uses ``terminal`` (an episode ends at its first success, a terminal state);
-``sim-authors`` uses ``fixed-horizon``, the authors' code (``done`` is always False there): every
-episode runs its 50 steps, success is the last step's and the insertion step the first success.
+suite but ``sim-authors`` and ``sim-fixedhorizon`` uses ``terminal`` (an episode ends at its first
+success, a terminal state); those two use ``fixed-horizon``, the authors' code (``done`` is always
+False there): every episode runs its 50 steps, success is the last step's and the insertion step the
+first success.
 
 Every random stream is derived from the suite seed and the task's identity with
 ``numpy.random.SeedSequence`` over stable integers (never Python's ``hash``).
@@ -70,6 +78,7 @@ import dataclasses
 import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -253,20 +262,9 @@ class SuiteInfo:
 
 
 def _sim_split(name: str, split: str, seed: int, noise: str) -> Suite:
-    """The ``sim`` tasks of ``split`` under a noise reading (``tasks.suite_tasks.sim_tasks``)."""
+    """The ``sim`` tasks of ``split`` under a noise reading (``tasks.suite_tasks.sim_tasks``), served as
+    suite ``name``: each ``sim`` reading's builder is this with its name and noise bound (``partial``)."""
     return Suite(name, split, seed, sim_tasks(name, split, seed, noise))
-
-
-def _sim(split: str, seed: int) -> Suite:
-    return _sim_split("sim", split, seed, noise="reset")
-
-
-def _sim_tasknoise(split: str, seed: int) -> Suite:
-    return _sim_split("sim-tasknoise", split, seed, noise="task")
-
-
-def _sim_authors(split: str, seed: int) -> Suite:
-    return _sim_split("sim-authors", split, seed, noise="authors")
 
 
 def _pegs14_tasks(
@@ -286,14 +284,14 @@ def _pegs14_loosegrasp(split: str, seed: int) -> Suite:
 SUITES: dict[str, SuiteInfo] = {
     "sim": SuiteInfo(
         "sim",
-        _sim,
+        partial(_sim_split, "sim", noise="reset"),
         trained_on="sim",
         description="noise drawn at every reset (the paper's text)",
         tags=(PAPER_TEXT,),
     ),
     "sim-tasknoise": SuiteInfo(
         "sim-tasknoise",
-        _sim_tasknoise,
+        partial(_sim_split, "sim-tasknoise", noise="task"),
         trained_on="sim-tasknoise",
         description="noise fixed per task (the authors' code)",
         tags=(reading_of("sim"),),
@@ -316,12 +314,20 @@ SUITES: dict[str, SuiteInfo] = {
     ),
     "sim-authors": SuiteInfo(
         "sim-authors",
-        _sim_authors,
+        partial(_sim_split, "sim-authors", noise="authors"),
         trained_on="sim-authors",
         reward=TRUE_DISTANCE,
         episode_end=FIXED_HORIZON,
         description="the authors' code's task: a constant -1 mm noise and the true-distance reward",
         tags=(reading_of("sim"), AUTHORS_TASK),
+    ),
+    "sim-fixedhorizon": SuiteInfo(
+        "sim-fixedhorizon",
+        partial(_sim_split, "sim-fixedhorizon", noise="reset"),
+        trained_on="sim-fixedhorizon",
+        episode_end=FIXED_HORIZON,
+        description="sim under the authors' episode end: every episode runs 50 steps, success is the last's",
+        tags=(reading_of("sim"),),
     ),
 }
 """Every suite, in the order tables list them: the one source of suite names, roles, descriptions

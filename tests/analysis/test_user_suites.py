@@ -112,7 +112,7 @@ def test_every_claim_is_checked_on_the_toy_reading_of_its_suite(drawn):
 
 def test_the_builtin_suites_are_chosen_by_their_tags():
     assert suites.the(suites.PAPER_TEXT) == "sim" and suites.the(suites.PAPER_PEGS) == "pegs14"
-    assert suites.readings("sim") == ["sim", "sim-tasknoise", "sim-authors"]
+    assert suites.readings("sim") == ["sim", "sim-tasknoise", "sim-authors", "sim-fixedhorizon"]
     assert suites.readings("pegs14") == ["pegs14", "pegs14-loosegrasp"]
     assert all(suites.info(name).description for name in suites.names())
 

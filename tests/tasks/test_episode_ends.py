@@ -1,11 +1,12 @@
 """The episode-end readings: every suite's episodes end as its reading declares, on every path.
 
-``terminal`` (every suite but ``sim-authors``): an episode ends at its first success, a terminal
-state. ``fixed-horizon`` (``sim-authors``, the authors' code, whose ``done`` is always False): every
-episode runs its 50 steps, never in a terminal state; success is the last step's, the insertion
-step the first success. Checked with the expert (pi_H aimed at the true goal, which succeeds) and a
-controller that never inserts, on the rollouts, the dm_env, the gymnasium env, the demonstrations
-and the replay rows training learns from; no physics is mocked.
+``terminal`` (every suite but ``sim-authors`` and ``sim-fixedhorizon``): an episode ends at its first
+success, a terminal state. ``fixed-horizon`` (``sim-authors``, the authors' code, whose ``done`` is
+always False, and ``sim-fixedhorizon``, ``sim`` under that episode end alone): every episode runs its
+50 steps, never in a terminal state; success is the last step's, the insertion step the first
+success. Checked with the expert (pi_H aimed at the true goal, which succeeds) and a controller that
+never inserts, on the rollouts, the dm_env, the gymnasium env, the demonstrations and the replay rows
+training learns from; no physics is mocked.
 """
 
 from __future__ import annotations
@@ -59,8 +60,9 @@ def _expert_episode(name: str, seed: int = 3):
     return spec, init, goal, traj
 
 
-def test_only_sim_authors_runs_the_fixed_horizon_and_every_task_carries_its_suites_reading():
-    assert [n for n in suites.names() if suites.info(n).episode_end == FIXED_HORIZON] == ["sim-authors"]
+def test_only_sim_authors_and_its_twin_run_the_fixed_horizon_and_every_task_carries_its_suites_reading():
+    fixed = [n for n in suites.names() if suites.info(n).episode_end == FIXED_HORIZON]
+    assert fixed == ["sim-authors", "sim-fixedhorizon"]
     for name in suites.names():
         for split in ("train", "test") if suites.info(name).trains else ("test",):
             suite = suites.load(name, split, 0)
@@ -159,7 +161,7 @@ def test_a_sim_env_episode_ends_at_its_success_in_both_envs():
     assert terminated and not truncated and info["insertion_step"] == k + 1 < MAX_STEPS
 
 
-@pytest.mark.parametrize("name", ["sim", "sim-authors"])
+@pytest.mark.parametrize("name", ["sim", "sim-authors", "sim-fixedhorizon"])
 def test_demonstrations_and_replay_rows_follow_the_suite_reading(name):
     """The demonstration (the TEN's first context, a demo buffer's rows) ends as the reading says, and
     the replay's done column is set only at a terminal state: never on ``fixed-horizon`` steps."""
@@ -176,3 +178,44 @@ def test_demonstrations_and_replay_rows_follow_the_suite_reading(name):
         assert len(demo) == demo.insertion_step and demo.terminal
         assert done.tolist() == [0.0] * (len(demo) - 1) + [1.0]
         np.testing.assert_array_equal(done, demo.success.astype(float))  # as before the readings
+
+
+def test_sim_fixedhorizon_is_sim_under_the_fixed_horizon_alone():
+    """The termination study's suite: ``sim``'s tasks, reward and per-reset noise, trained on itself,
+    a reading of ``sim``; only the episode end differs, which every task carries."""
+    entry = suites.info("sim-fixedhorizon")
+    assert entry.trains and entry.reward == episode.ESTIMATED and entry.knows_tasks
+    assert entry.tags == (suites.reading_of("sim"),) and "sim-fixedhorizon" in suites.readings("sim")
+    for split in ("train", "test"):
+        sim, twin = suites.load("sim", split, 0), suites.load("sim-fixedhorizon", split, 0)
+        assert sim.task_ids == twin.task_ids and twin.episode_end == FIXED_HORIZON
+        for t in sim:
+            assert _fields(twin.spec(t)) == {**_fields(sim.spec(t)), "episode_end": FIXED_HORIZON}
+
+
+def _fields(spec) -> dict:
+    """A task's fields as comparable values (specs and pegs compare by identity): the peg by its
+    name, clearance and cross-section."""
+    out = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name != "peg"}
+    pieces = tuple(np.asarray(piece).tobytes() for piece in spec.peg.pieces)
+    return {**out, "peg": (spec.peg.name, spec.peg.clearance, pieces)}
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_sim_fixedhorizon_runs_50_steps_and_reads_success_at_the_last_while_sim_ends_at_its_first(batched):
+    """The expert inserts and then lifts the peg out: on ``sim`` the episode ends at the insertion (a
+    success); on ``sim-fixedhorizon`` the same task and reset run on to step 50 and fail (the peg is out
+    at the last step), with the insertion step still the first success."""
+    spec, init, goal, _ = _expert_episode("sim-fixedhorizon")
+    sim_spec = suites.load("sim", "test").spec(TASK)
+    expert = run_episodes([TASK], [sim_spec], [init], controllers.ExpertPolicy(goal), batched=False)[0]
+    lift = expert.insertion_step
+    (cut,) = run_episodes([TASK], [sim_spec], [init], _ExpertThenLift(goal, lift), batched=batched)
+    assert len(cut) == lift < MAX_STEPS and cut.succeeded and cut.terminal
+    (out,) = run_episodes([TASK], [spec], [init], _ExpertThenLift(goal, lift), batched=batched)
+    assert len(out) == MAX_STEPS and not out.terminal and not out.terminals().any()
+    assert out.insertion_step == lift and out.success.any() and not out.success[-1] and not out.succeeded
+    np.testing.assert_array_equal(out.obs[:lift], cut.obs)
+    twin = suites.load("sim-fixedhorizon", "test")
+    trajs = twin.sampler(seed=1, batched=batched).rollouts([TASK], _Hover())
+    assert [len(t) for t in trajs] == [MAX_STEPS] and not trajs[0].succeeded

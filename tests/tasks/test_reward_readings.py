@@ -30,7 +30,8 @@ def _expected(reading: str, next_obs: np.ndarray, true_rel: np.ndarray) -> np.nd
 
 
 def test_the_paper_suites_use_the_estimated_reading_and_only_sim_authors_the_leaky_one():
-    assert set(ESTIMATED_SUITES) == {"sim", "sim-tasknoise", "pegs14", "pegs14-loosegrasp"}
+    paper = {"sim", "sim-tasknoise", "pegs14", "pegs14-loosegrasp"}
+    assert set(ESTIMATED_SUITES) == paper | {"sim-fixedhorizon"}  # sim under the authors' episode end
     assert [n for n in suites.names() if suites.info(n).reward == TRUE_DISTANCE] == ["sim-authors"]
     for name in suites.names():
         for split in ("train", "test") if suites.info(name).trains else ("test",):
