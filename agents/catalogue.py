@@ -44,6 +44,7 @@ class Row:
 
 
 _MRPL = ("agents.mrpl:MRPLAgent", "agents.mrpl_config:MRPLConfig")
+_AUTHORS_SAC = ("agents.mrpl:MRPLAgent", "agents.mrpl_config:AuthorsSACConfig")
 _PRIVILEGED = ("agents.privileged:PrivilegedAgent", "agents.mrpl_config:PrivilegedConfig")
 _DEMOGOAL = ("agents.demogoal:DemoGoalAgent", "agents.mrpl_config:DemoGoalConfig")
 _SPIRAL_RESIDUAL = ("agents.spiral_residual:SpiralResidualAgent", "agents.mrpl_config:SpiralResidualConfig")
@@ -83,6 +84,20 @@ BUILTINS: tuple[Row, ...] = (
         recipe="mrpl-noresi",
         uses_demonstration=False,
         variant=MRPLVariant(residual=False),
+        role="ablation",
+        ablation_of="mrpl",
+    ),
+    # MRPL at the authors' SAC settings (agents.mrpl_config.AUTHORS_SAC: the entropy temperature fixed
+    # at 1, reward scale 100, gamma 0.99), every other setting the MRPL family's: its own recipe, a
+    # second model trained beside MRPL's in one profile, so that the termination study (profile
+    # `termination`) reads what the tuned SAC values do under each episode end. It changes one part
+    # of MRPL: an ablation of it, not privileged.
+    Row(
+        "mrpl-authorsac",
+        *_AUTHORS_SAC,
+        recipe="mrpl-authorsac",
+        uses_demonstration=True,
+        variant=MRPLVariant(residual=True),
         role="ablation",
         ablation_of="mrpl",
     ),

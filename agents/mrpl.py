@@ -1,6 +1,6 @@
 """MRPL (Algorithms 1 and 2 of the paper) and, through three flags, its ablations and PEARL.
 
-One implementation serves six methods; each is declared in ``agents.catalogue`` with its variant
+One implementation serves seven methods; each is declared in ``agents.catalogue`` with its variant
 (``MRPLVariant``, in ``agents.variants``: residual, adaptation protocol, aim) beside its recipe and
 its use of the demonstration:
 
@@ -13,6 +13,7 @@ name                          residual  uses_demonstration  protocol    recipe
 ``mrpl-noresi-nodemo``        no        no                  mrpl        mrpl-noresi
 ``pearl``                     no        no                  pearl       mrpl-noresi
 ``mrpl-demo-aim``             yes       yes (and pi_H aim)  mrpl        mrpl
+``mrpl-authorsac``            yes       yes                 mrpl        mrpl-authorsac
 ============================  ========  ==================  ==========  ============
 
 ``mrpl-demo-aim`` is the authors' evaluation path of MRPL: in code4MRPL ``rlkit/envs/peg_in_hole.py``
@@ -27,7 +28,8 @@ code stores the policy's own output instead, which differs from it by pi_H's cha
 Training (Algorithm 1) depends only on ``residual``, so methods of one recipe share one trained
 model and load each other's ``state_dict`` (``MRPLAgent`` refuses a variant whose recipe's other
 methods differ in it). The flags are not config fields because changing them changes *which* method
-runs, not how it is tuned; the config holds the hyper-parameters shared by all six.
+runs, not how it is tuned; the config holds the hyper-parameters shared by all seven
+(``mrpl-authorsac``'s config holds three of them at the authors' values: ``AuthorsSACConfig``).
 
 TCRP (eq. 2) and the replay rows of its rollouts (u = u' - pi_H(s, t) if residual): ``agents.tcrp_policy``.
 
@@ -67,7 +69,7 @@ import torch
 
 from agents import checkpoint
 from agents.interface import Adapter, Agent, Sampler
-from agents.mrpl_config import MRPLConfig
+from agents.mrpl_config import AuthorsSACConfig, MRPLConfig
 from agents.mrpl_learner import LOSS_NAMES, MRPLLearner, NonFiniteLossError, Scales
 from agents.precision import resolve_amp
 from agents.replay import TaskReplay
@@ -239,10 +241,7 @@ class MRPLAgent(Agent):
         return None
 
     def _store(
-        self,
-        trajectories: list[Trajectory],
-        to_context: bool,
-        bases: list[np.ndarray] | None = None,
+        self, trajectories: list[Trajectory], to_context: bool, bases: list[np.ndarray] | None = None
     ) -> dict[int, int]:
         steps: dict[int, int] = {}
         for i, traj in enumerate(trajectories):
@@ -390,6 +389,7 @@ class MRPLAgent(Agent):
 __all__ = [
     "LOSS_NAMES",
     "AdaptationProtocol",
+    "AuthorsSACConfig",
     "MRPLAdapter",
     "MRPLAgent",
     "MRPLConfig",

@@ -130,6 +130,30 @@ class MRPLConfig:
                 )
 
 
+AUTHORS_SAC: tuple[str, ...] = ("target_entropy", "reward_scale", "gamma")
+"""The SAC settings the tuned profiles override and the authors' code keeps at ``MRPLConfig``'s
+defaults: the entropy temperature fixed at 1 (no target), reward scale 100, gamma 0.99."""
+
+
+@dataclass(frozen=True)
+class AuthorsSACConfig(MRPLConfig):
+    """MRPL's settings with the three SAC values of ``AUTHORS_SAC`` held at the authors' (``MRPLConfig``'s
+    defaults), so that one profile can train MRPL at its tuned SAC values and at the authors' side
+    by side, every other setting shared (the `termination` profile's study reads whether the tuned
+    values matter under each episode end). A profile that sets one of the three to another value is
+    refused here, rather than silently training a second tuned MRPL."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in AUTHORS_SAC:
+            authors = MRPLConfig.__dataclass_fields__[name].default
+            if getattr(self, name) != authors:
+                raise ValueError(
+                    f"AuthorsSACConfig.{name} is held at the authors' {authors!r}, got "
+                    f"{getattr(self, name)!r} (the tuned value belongs to MRPLConfig's methods)"
+                )
+
+
 @dataclass(frozen=True)
 class PrivilegedConfig(MRPLConfig):
     """MRPL's settings plus those of the privileged teacher (``kl_weight`` is unused here)."""
