@@ -41,6 +41,7 @@ STYLES: dict[str, dict[str, str | tuple[float, float, float]]] = {
     "mrpl-nodemo": {"display_name": "MRPL-NoDemo", "color": "#56b4e9", "marker": "D"},
     "mrpl-demo-aim": {"display_name": "MRPL-DemoAim", "color": "#ca9161", "marker": "^"},
     "mrpl-noresi-nodemo": {"display_name": "MRPL-NoResi-NoDemo", "color": "#fbafe4", "marker": "v"},
+    "mrpl-authorsac": {"display_name": "MRPL-AuthorSAC", "color": "#004c6d", "marker": "$A$"},
     "pearl": {"display_name": "PEARL", "color": "#d55e00", "marker": "p"},
     "mrpl-demogoal": {"display_name": "MRPL-DemoGoal", "color": "#00798c", "marker": "x"},
     "mrpl-demogoal-ten": {"display_name": "MRPL-DemoGoal-TEN", "color": "#66c2a5", "marker": "2"},
