@@ -181,21 +181,29 @@ def matches_in_fewer_steps(method: str, reference: str, suites: tuple[str, ...],
     return evaluate
 
 
-def rises_over_trials(method: str, suite: str) -> Check:
+def rises_over_trials(method: str, suite: str, *others: str) -> Check:
     """``method``'s mean success over the trials after the zero-trial exceeds its zero-trial success on
-    ``suite`` (lower CI bound of the paired gain > 0)."""
+    ``suite`` (lower CI bound of the paired gain > 0) and, over those same trials, each of ``others``'
+    success (lower CI bound of the difference > 0): a rise that only catches up with a search that
+    needs no learning is no gain."""
 
     def evaluate(results: Results) -> Verdict:
         later = at_trial(results, suite, method, "later", metric="success")
         first = at_trial(results, suite, method, "first", metric="success")
         gain = difference(later, first, method, method, "success")
         name = display_name(method).removesuffix(PRIVILEGED_MARK)
-        return Verdict(
-            judge(gain, 0.0),
-            f"{suite}: {name} success over trials 1+ minus trial 0 = {gain.format(percent=True)} "
-            f"({pool(gain)})",
-            ((method, later.n_seeds),),
-        )
+        statuses = [judge(gain, 0.0)]
+        rise = gain.format(percent=True)
+        texts = [f"{suite}: {name} success over trials 1+ minus trial 0 = {rise} ({pool(gain)})"]
+        seeds = [(method, later.n_seeds)]
+        for other in others:
+            theirs = at_trial(results, suite, other, "later", metric="success")
+            above = difference(later, theirs, method, other, "success")
+            statuses.append(judge(above, 0.0))
+            what = "success over trials 1+"
+            texts.append(difference_text(name, display_name(other), above, what, "success"))
+            seeds.append((other, theirs.n_seeds))
+        return Verdict(combine(statuses), "; ".join(texts), tuple(seeds))
 
     return evaluate
 

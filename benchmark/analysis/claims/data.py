@@ -194,10 +194,12 @@ EXTENSION_CLAIMS: tuple[Claim, ...] = (
     ),
     Claim(
         "spiral-rises-over-trials",
-        "[ours] Its success rises over adaptation trials (MRPL-Spiral-Trials, pegs14).",
-        "lower CI bound of (mean success over trials 1-7 - zero-trial success) > 0, paired per model",
+        "[ours] Its success rises over adaptation trials, above the spiral search's over the same trials "
+        "(MRPL-Spiral-Trials, pegs14).",
+        "lower CI bound of (mean success over trials 1-7 - zero-trial success) > 0, paired per model, and "
+        "of (its mean success over trials 1-7 - HE-Spiral's) > 0 (Welch: different models)",
         "sensitivity.md",
-        checks.rises_over_trials("mrpl-spiral-trials", "pegs14"),
+        checks.rises_over_trials("mrpl-spiral-trials", "pegs14", "he-spiral"),
         suite="pegs14",
         about="mrpl-spiral-trials",
     ),
