@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[2]
 FOLDERS: dict[str, tuple[str, ...]] = {
     "results/reference": ("default",),
     "results/authors": ("authors",),
-    "results/studies": ("studies",),
+    "results/studies": ("studies", "termination"),
     "results/long": ("long", "long-authors"),
 }
 """Each shipped results folder and the profiles whose cells it holds."""

@@ -31,6 +31,7 @@ SHIPPED = {
     "default": REPO / "results/reference",
     "authors": REPO / "results/authors",
     "studies": REPO / "results/studies",
+    "termination": REPO / "results/studies",
     "long": REPO / "results/long",
     "long-authors": REPO / "results/long",
 }
