@@ -310,7 +310,8 @@ FINE_SEARCH = 0.5
 of the session has failed. A failed trial's states show the spiral sliding over its region without
 dropping in: on a tight clearance the peg crosses the hole faster than it falls into it (HE-Spiral's
 steps were tuned where the clearance is 1-2 mm). Halving was fixed beforehand, not swept; what it
-measured against resuming the coarse search is in ``tools/tune_spiral_trials.py``."""
+measured against repeating the same search, on the ``sim`` train tasks, is in
+``tools/tune_spiral_trials.py``."""
 
 
 @dataclass(frozen=True)
