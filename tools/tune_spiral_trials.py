@@ -23,12 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from agents.interface import Adapter
-from agents.probe_baselines import SearchPlan, SpiralConfig, SpiralPolicy
+from agents.probe_baselines import SpiralConfig, SpiralTrialsAdapter
 from benchmark import store
 from benchmark.runner.sessions import Session, run_together
 from tasks import suites
 from tasks.controllers import demonstration_goal
-from tasks.policy import Policy
 from tasks.trajectory import Trajectory
 
 SUITE, SPLIT, SUITE_SEED = suites.the(suites.PAPER_TEXT), "train", 0
@@ -36,22 +35,16 @@ RULES = ("repeat", "finer-after-failure")
 COLUMNS = ("rule", "sessions", "trials", "trial0_success", "later_success", "success_by_trial")
 
 
-class _RuleAdapter(Adapter):
-    """HE-Spiral on one task, its next plan ``SearchPlan.after`` the trial (or always the first)."""
-
-    def __init__(self, rule: str, task_id: int, goal: np.ndarray) -> None:
-        self._rule, self._task_id, self._goal, self._plan = rule, int(task_id), goal, SearchPlan()
-
-    def policy(self) -> Policy:
-        return SpiralPolicy(SpiralConfig(), {self._task_id: self._goal}, self._plan)
+class _Repeat(SpiralTrialsAdapter):
+    """HE-Spiral-Trials' adapter that never changes its plan: every trial HE-Spiral's search."""
 
     def observe(self, trial: Trajectory) -> None:
-        if self._rule == "finer-after-failure":
-            self._plan = self._plan.after(trial)
+        pass
 
 
 class _RuleAgent:
-    """What ``Session`` needs of an agent: a demonstration-reading adapter per task."""
+    """What ``Session`` needs of an agent: per task, the adapter of ``he-spiral-trials`` (the shipped
+    rule) or one that repeats HE-Spiral's search."""
 
     uses_demonstration = True
 
@@ -59,7 +52,8 @@ class _RuleAgent:
         self._rule = rule
 
     def adapter(self, task_id: int, demonstration: Trajectory) -> Adapter:
-        return _RuleAdapter(self._rule, task_id, demonstration_goal(demonstration))
+        kind = SpiralTrialsAdapter if self._rule == "finer-after-failure" else _Repeat
+        return kind(SpiralConfig(), task_id, demonstration_goal(demonstration))
 
 
 def score(rule: str, sessions: int, trials: int) -> dict:
